@@ -1,0 +1,1 @@
+"""Sequences x detectors -> detections -> scores -> sweeps -> leaderboards; also the command line."""

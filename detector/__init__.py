@@ -1,0 +1,1 @@
+"""Image + AHRS prior + camera -> horizon estimate. Never imports ``render``."""

@@ -1,0 +1,1 @@
+"""Scene + poses -> images and per-pixel ground truth, written as a sequence directory."""

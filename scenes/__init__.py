@@ -1,0 +1,45 @@
+"""What is flown, and the geometry every other part shares (pure numpy/scipy, imports nothing above it).
+
+Public API: import from here; the submodules hold the implementation.
+"""
+
+from scenes.attitude import Attitude, Mount, camera_down, world_down_in_camera, world_from_body
+from scenes.calibration import Calibration, load_calibration, save_calibration
+from scenes.camera import Camera
+from scenes.errors import (
+    CalibrationFileError,
+    DistortionFoldError,
+    HorizonBenchError,
+    InvalidParameterError,
+)
+from scenes.horizon import Earth, HorizonTruth, dip_angle, flat_horizon_line, sky_mask, true_horizon
+from scenes.horizon_curve import DistortedLine
+from scenes.lines import HorizonLine, wrap_deg
+from scenes.rig import Rig, side_by_side_rig
+
+__all__ = [
+    "Attitude",
+    "Calibration",
+    "CalibrationFileError",
+    "Camera",
+    "DistortedLine",
+    "DistortionFoldError",
+    "Earth",
+    "HorizonBenchError",
+    "HorizonLine",
+    "HorizonTruth",
+    "InvalidParameterError",
+    "Mount",
+    "Rig",
+    "camera_down",
+    "dip_angle",
+    "flat_horizon_line",
+    "load_calibration",
+    "save_calibration",
+    "side_by_side_rig",
+    "sky_mask",
+    "true_horizon",
+    "world_down_in_camera",
+    "world_from_body",
+    "wrap_deg",
+]

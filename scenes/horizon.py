@@ -1,0 +1,225 @@
+"""Exact ground-truth horizon for a camera and an attitude, on a flat or a spherical earth.
+
+With ``g`` = world down in the camera frame (unit), a ray ``r`` hits the ground when it points
+below the horizontal by at least the dip: ``g . r >= sin(dip) |r|``. On a flat earth the dip is
+zero and the horizon is the straight line ``g_x x + g_y y + g_z = 0`` in undistorted normalized
+coordinates; on a sphere it is a conic, and its line parameters are the total-least-squares line
+through the curve inside the image.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from scenes.camera import Camera
+from scenes.errors import InvalidParameterError, require_finite, require_positive, require_range
+from scenes.horizon_curve import DistortedLine
+from scenes.lines import HorizonLine, fit_line_tls
+
+EARTH_RADIUS_M = 6_371_000.0
+EarthKind = Literal["flat", "spherical"]
+
+
+@dataclass(frozen=True)
+class Earth:
+    """The ground model: ``flat``, or ``spherical`` of ``radius_m`` with a refraction coefficient.
+
+    Refraction bends rays towards the ground; it is modelled the usual way, as an effective radius
+    ``R / (1 - refraction)`` (standard atmosphere: about 0.13).
+    """
+
+    kind: EarthKind = "flat"
+    radius_m: float = EARTH_RADIUS_M
+    refraction: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("flat", "spherical"):
+            raise InvalidParameterError("world.earth", self.kind, "must be 'flat' or 'spherical'")
+        object.__setattr__(self, "radius_m", require_positive("world.radius_m", self.radius_m))
+        object.__setattr__(self, "refraction", require_range("world.refraction", self.refraction, 0.0, 0.9))
+
+    def dip_rad(self, altitude_m: float | None) -> float:
+        """Angle of the visible horizon below the horizontal at ``altitude_m`` (0 on a flat earth)."""
+        if self.kind == "flat":
+            return 0.0
+        if altitude_m is None:
+            raise InvalidParameterError(
+                "altitude_m", None, "is required for a spherical earth (metres above ground, > 0)"
+            )
+        return dip_angle(altitude_m, self.radius_m, self.refraction)
+
+    def to_dict(self) -> dict:
+        return {"earth": self.kind, "radius_m": self.radius_m, "refraction": self.refraction}
+
+
+def dip_angle(altitude_m: float, radius_m: float = EARTH_RADIUS_M, refraction: float = 0.0) -> float:
+    """Dip of the horizon in radians: ``cos(dip) = R' / (R' + h)``, ``R' = R / (1 - refraction)``."""
+    h = require_positive("altitude_m", altitude_m)
+    r_eff = require_positive("world.radius_m", radius_m) / (1.0 - refraction)
+    # acos loses precision for tiny h; this form is exact: tan(dip) = sqrt(h (2R + h)) / R.
+    return math.atan2(math.sqrt(h * (2.0 * r_eff + h)), r_eff)
+
+
+@dataclass(frozen=True)
+class HorizonTruth:
+    """The true horizon in one image."""
+
+    line: HorizonLine | None  # None when undefined (looking straight up or down; spherical and unseen)
+    visible: bool
+    polyline_px: list[np.ndarray] = field(default_factory=list)  # pixel polylines (M, 2) inside the image
+    dip_rad: float = 0.0
+
+    @property
+    def roll_deg(self) -> float:
+        return self.line.roll_deg if self.line else math.nan
+
+    @property
+    def pitch_deg(self) -> float:
+        return self.line.pitch_deg if self.line else math.nan
+
+
+def _unit(g: np.ndarray) -> np.ndarray:
+    g = np.asarray(g, dtype=float)
+    if g.shape != (3,) or not np.all(np.isfinite(g)):
+        raise InvalidParameterError("down vector", g.tolist(), "must be three finite numbers")
+    return g / np.linalg.norm(g)
+
+
+def flat_horizon_line(g_cam: np.ndarray) -> HorizonLine | None:
+    """The flat-earth horizon ``g_x x + g_y y + g_z = 0`` with its normal to the ground."""
+    g = _unit(g_cam)
+    return HorizonLine.from_homogeneous(g[0], g[1], g[2])
+
+
+def horizon_ray_cone(g_cam: np.ndarray, dip_rad: float, azimuth_rad: np.ndarray) -> np.ndarray:
+    """Unit rays (N, 3), camera frame, at ``dip_rad`` below the horizontal, around world down."""
+    g = _unit(g_cam)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(g[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    e1 = np.cross(g, helper)
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(g, e1)
+    a = np.asarray(azimuth_rad, float)[:, None]
+    return math.cos(dip_rad) * (np.cos(a) * e1 + np.sin(a) * e2) + math.sin(dip_rad) * g
+
+
+def _cone_inside(camera: Camera, g: np.ndarray, dip: float, az: np.ndarray):
+    rays = horizon_ray_cone(g, dip, az)
+    front = rays[:, 2] > 1e-9
+    z = np.where(front, rays[:, 2], 1.0)
+    x, y = rays[:, 0] / z, rays[:, 1] / z
+    r_max = camera.undistorted_corner_radius() * (1.0 + 1e-9)
+    u, v = camera.undistorted_to_pixel(x, y)
+    inside = front & (np.hypot(x, y) <= r_max) & camera.contains(u, v)
+    return inside, np.stack([x, y], -1), np.stack([u, v], -1)
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """Half-open index runs of True in ``mask``."""
+    m = np.concatenate([[False], mask, [False]]).astype(np.int8)
+    edges = np.flatnonzero(np.diff(m))
+    return list(zip(edges[::2], edges[1::2], strict=True))
+
+
+def cone_curve(camera: Camera, g_cam: np.ndarray, dip_rad: float, coarse: int = 4096, fine: int = 2048):
+    """The horizon curve of a cone of rays, inside the image: lists of undistorted-normalized
+    and of pixel polylines, one pair per piece, sampled densely in azimuth."""
+    g = _unit(g_cam)
+    step = 2.0 * math.pi / coarse
+    az = np.arange(coarse) * step
+    inside, _, _ = _cone_inside(camera, g, dip_rad, az)
+    if not inside.any():
+        return [], []
+    if inside.all():
+        pieces = [(0.0, 2.0 * math.pi)]
+    else:
+        # Start the scan at an outside sample so that no piece wraps past 2 pi.
+        shift = int(np.flatnonzero(~inside)[0])
+        rolled = np.roll(inside, -shift)
+        pieces = [((i0 + shift - 1) * step, (i1 + shift) * step) for i0, i1 in _runs(rolled)]
+    norm_out, px_out = [], []
+    for a0, a1 in pieces:
+        az_f = np.linspace(a0, a1, fine)
+        ins, _, _ = _cone_inside(camera, g, dip_rad, az_f)
+        for i0, i1 in _runs(ins):
+            if i1 - i0 < 2:
+                continue
+            # Close the piece onto the image border: bisect between the last outside and the
+            # first inside azimuth at each end.
+            ends = []
+            for a_in, a_out in (
+                (az_f[i0], az_f[i0 - 1] if i0 > 0 else None),
+                (az_f[i1 - 1], az_f[i1] if i1 < fine else None),
+            ):
+                if a_out is None:
+                    ends.append(a_in)
+                    continue
+                for _ in range(60):
+                    mid = 0.5 * (a_in + a_out)
+                    if _cone_inside(camera, g, dip_rad, np.array([mid]))[0][0]:
+                        a_in = mid
+                    else:
+                        a_out = mid
+                ends.append(a_in)
+            az_piece = np.concatenate([[ends[0]], az_f[i0:i1], [ends[1]]])
+            _, xy, uv = _cone_inside(camera, g, dip_rad, az_piece)
+            norm_out.append(xy)
+            px_out.append(uv)
+    return norm_out, px_out
+
+
+def _length(polyline: np.ndarray) -> float:
+    return float(np.sum(np.hypot(*np.diff(polyline, axis=0).T)))
+
+
+def _resample_by_length(pieces: list[np.ndarray], n: int = 4000) -> np.ndarray:
+    """Points spaced evenly along the total length of the polylines, so a TLS fit weighs the
+    curve, not the sampling."""
+    segs = [p for p in pieces if len(p) >= 2]
+    lengths = [np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))]) for p in segs]
+    total = sum(float(s[-1]) for s in lengths)
+    out = []
+    for p, s in zip(segs, lengths, strict=True):
+        k = max(2, round(n * float(s[-1]) / total)) if total > 0 else 2
+        q = np.linspace(0.0, s[-1], k)
+        out.append(np.stack([np.interp(q, s, p[:, 0]), np.interp(q, s, p[:, 1])], -1))
+    return np.concatenate(out)
+
+
+def true_horizon(camera: Camera, g_cam: np.ndarray, dip_rad: float = 0.0, spacing_px: float = 2.0) -> HorizonTruth:
+    """The true horizon for a camera whose frame sees world down as ``g_cam``.
+
+    ``dip_rad = 0`` is the flat earth: the line is exact and the curve is the degree-5 polynomial.
+    Otherwise the curve is the distorted conic and the line is its TLS fit inside the image.
+    """
+    g = _unit(g_cam)
+    dip = require_finite("dip_rad", dip_rad)
+    if dip == 0.0:
+        line = flat_horizon_line(g)
+        if line is None:
+            return HorizonTruth(None, False)
+        curve = DistortedLine.from_line(camera, line).polyline(spacing_px)
+        return HorizonTruth(line, bool(curve), curve, 0.0)
+    pieces_xy, pieces_px = cone_curve(camera, g, dip)
+    if not pieces_xy:
+        return HorizonTruth(None, False, [], dip)
+    pts = _resample_by_length(pieces_xy)
+    # Any direction with g . r > sin(dip) |r| is ground: g's own image (or its direction) is one.
+    ground = g[:2] / max(g[2], 1e-9) if g[2] > 0 else pts.mean(0) + g[:2]
+    line = fit_line_tls(pts, ground)
+    px = [_resample_by_length([p], max(2, int(_length(p) / spacing_px))) for p in pieces_px]
+    return HorizonTruth(line, True, px, dip)
+
+
+def ground_mask_of_rays(rays: np.ndarray, g_cam: np.ndarray, dip_rad: float = 0.0) -> np.ndarray:
+    """True where unit rays (..., 3) hit the ground: ``g . r > sin(dip)``."""
+    return rays @ _unit(g_cam) > math.sin(dip_rad)
+
+
+def sky_mask(camera: Camera, g_cam: np.ndarray, dip_rad: float = 0.0) -> np.ndarray:
+    """The true sky mask (height, width) uint8, 255 = sky, 0 = ground, from pixel-centre rays."""
+    ground = ground_mask_of_rays(camera.pixel_rays(), g_cam, dip_rad)
+    return np.where(ground, 0, 255).astype(np.uint8)

@@ -1,0 +1,105 @@
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from benchmark.cli import app
+from scenes.attitude import Attitude, Mount, camera_down
+from scenes.calibration import load_calibration
+from scenes.horizon import sky_mask
+
+PRESETS = Path(__file__).resolve().parents[2] / "scenes" / "presets" / "cameras"
+runner = CliRunner()
+
+
+def test_camera_check_json():
+    result = runner.invoke(app, ["camera", "check", str(PRESETS / "basler-dart-60.yaml"), "--json"])
+    assert result.exit_code == 0, result.output
+    info = json.loads(result.stdout)
+    assert info["valid"] and info["width"] == 1280
+    assert 60.0 < info["hfov_deg"] < 62.0  # 60 deg pinhole, widened a little by the barrel lens
+    assert info["fold_radius"] is None
+
+
+def test_camera_check_table_reports_fold():
+    result = runner.invoke(app, ["camera", "check", str(PRESETS / "paper-rig.toml"), "--camera", "cam1"])
+    assert result.exit_code == 0, result.output
+    assert "field of view" in result.stdout and "yaw 27.5" in result.stdout
+
+
+def test_horizon_json_and_mask(tmp_path):
+    calib = PRESETS / "basler-dart-60.yaml"
+    mask_path = tmp_path / "mask.png"
+    result = runner.invoke(
+        app,
+        [
+            "horizon",
+            "--calib",
+            str(calib),
+            "--yaw",
+            "0",
+            "--pitch",
+            "5",
+            "--roll",
+            "0",
+            "--json",
+            "--mask",
+            str(mask_path),
+        ],
+    )
+    assert result.exit_code == 0, result.output
+    out = json.loads(result.stdout)
+    assert out["visible"] and out["pitch_deg"] == pytest.approx(5.0) and out["roll_deg"] == pytest.approx(0.0)
+    assert {"nx", "ny", "d", "polyline_px"} <= set(out)
+    piece = np.array(out["polyline_px"][0])
+    assert piece[:, 0].min() == pytest.approx(-0.5) and piece[:, 0].max() == pytest.approx(1279.5)
+    mask = cv2.imread(str(mask_path), cv2.IMREAD_UNCHANGED)
+    cal = load_calibration(calib)
+    np.testing.assert_array_equal(mask, sky_mask(cal.camera, camera_down(Attitude(0, 5, 0), Mount())))
+
+
+def test_horizon_spherical_is_lower_than_flat():
+    calib = str(PRESETS / "basler-dart-60.yaml")
+    args = ["horizon", "--calib", calib, "--yaw", "0", "--pitch", "0", "--roll", "0", "--json"]
+    flat = json.loads(runner.invoke(app, args).stdout)
+    sph = json.loads(runner.invoke(app, [*args, "--earth", "spherical", "--altitude", "1000"]).stdout)
+    # The conic bows towards the image sides, so its TLS line sits a little below the dip.
+    assert sph["dip_deg"] < sph["pitch_deg"] - flat["pitch_deg"] < 1.1 * sph["dip_deg"]
+    assert sph["dip_deg"] == pytest.approx(1.015, abs=1e-3)
+
+
+def _run(*args):
+    return subprocess.run([sys.executable, "-m", "benchmark.cli", *args], capture_output=True, text=True, timeout=120)
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["--yaw", "nan", "--pitch", "0", "--roll", "0"], "attitude.yaw_deg"),
+        (["--yaw", "0", "--pitch", "inf", "--roll", "0"], "attitude.pitch_deg"),
+        (["--yaw", "0", "--pitch", "0", "--roll", "0", "--earth", "spherical"], "altitude_m"),
+        (["--yaw", "0", "--pitch", "0", "--roll", "0", "--earth", "spherical", "--altitude", "-5"], "altitude_m"),
+    ],
+)
+def test_bad_input_is_one_line_without_traceback(args, needle):
+    proc = _run("horizon", "--calib", str(PRESETS / "basler-dart-60.yaml"), *args)
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ") and needle in lines[0]
+
+
+def test_bad_calibration_file_is_one_line(tmp_path):
+    bad = tmp_path / "fold.toml"
+    bad.write_text("width = 640\nheight = 480\nfx = 300.0\nfy = 300.0\ncx = 320.0\ncy = 240.0\nk1 = -0.5\n")
+    proc = _run("camera", "check", str(bad))
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert "k1, k2" in proc.stderr and "folds at undistorted radius" in proc.stderr
+    (tmp_path / "garbage.yaml").write_text("%YAML:1.0\n---\n: : :\n")
+    proc = _run("camera", "check", str(tmp_path / "garbage.yaml"))
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr and "garbage.yaml" in proc.stderr

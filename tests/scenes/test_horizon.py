@@ -1,0 +1,118 @@
+import math
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+from scenes.attitude import Attitude, Mount, camera_down
+from scenes.camera import Camera
+from scenes.errors import InvalidParameterError
+from scenes.horizon import Earth, cone_curve, dip_angle, sky_mask, true_horizon
+from scenes.lines import wrap_deg
+
+SMALL = Camera.from_fov(320, 240, 60.0)
+SMALL_BARREL = Camera.from_fov(320, 240, 60.0, -0.35, 0.12)
+SMALL_WIDE = Camera(480, 270, 220.0, 220.0, 239.5, 134.5, -0.22, 0.03)
+
+
+def test_dip_values():
+    # cos(dip) = R / (R + h): about 0.32 deg at 100 m and 1.0 deg at 1000 m.
+    r = 6_371_000.0
+    for h in (100.0, 1000.0, 3000.0):
+        assert dip_angle(h, r) == pytest.approx(math.acos(r / (r + h)), rel=1e-6)
+    assert math.degrees(dip_angle(100.0)) == pytest.approx(0.32, abs=0.005)
+    assert math.degrees(dip_angle(1000.0)) == pytest.approx(1.01, abs=0.01)
+    assert dip_angle(1000.0, refraction=0.13) < dip_angle(1000.0)
+
+
+def test_spherical_needs_altitude():
+    with pytest.raises(InvalidParameterError, match="altitude_m"):
+        Earth("spherical").dip_rad(None)
+    with pytest.raises(InvalidParameterError, match=r"world\.earth"):
+        Earth("round")
+
+
+@pytest.mark.parametrize("altitude", [100.0, 1000.0])
+def test_spherical_level_horizon_sits_at_the_dip(altitude):
+    cam = Camera.from_fov(1280, 960, 60.0)
+    dip = Earth("spherical").dip_rad(altitude)
+    truth = true_horizon(cam, camera_down(Attitude(0, 0, 0), Mount()), dip)
+    # Level flight: the horizon curve's centre lies tan(dip) below the principal point.
+    piece = truth.polyline_px[0]
+    centre = np.interp(cam.cx, piece[:, 0], piece[:, 1])
+    assert (centre - cam.cy) / cam.fy == pytest.approx(math.tan(dip), rel=1e-4)
+    assert truth.pitch_deg > 0 and truth.roll_deg == pytest.approx(0.0, abs=1e-9)
+
+
+def test_cone_at_zero_dip_is_the_polynomial_curve():
+    g = camera_down(Attitude(0, 4, 17), Mount())
+    flat = true_horizon(SMALL_BARREL, g, spacing_px=0.02)
+    _, pieces = cone_curve(SMALL_BARREL, g, 0.0)
+    tree = cKDTree(np.concatenate(flat.polyline_px))
+    dist, _ = tree.query(np.concatenate(pieces))
+    assert dist.max() < 0.05
+
+
+def _boundary_pixels(mask):
+    m = mask > 0
+    b = np.zeros_like(m)
+    b[:, :-1] |= m[:, :-1] != m[:, 1:]
+    b[:, 1:] |= m[:, :-1] != m[:, 1:]
+    b[:-1, :] |= m[:-1, :] != m[1:, :]
+    b[1:, :] |= m[:-1, :] != m[1:, :]
+    v, u = np.nonzero(b)
+    return np.stack([u, v], -1).astype(float)
+
+
+@pytest.mark.parametrize("cam", [SMALL, SMALL_BARREL, SMALL_WIDE], ids=["pinhole", "barrel", "wide"])
+@pytest.mark.parametrize("earth_alt", [None, 100.0, 1000.0])
+@pytest.mark.parametrize(("pitch", "roll"), [(0.0, 0.0), (6.0, -25.0), (-10.0, 40.0)])
+def test_mask_boundary_follows_the_curve(cam, earth_alt, pitch, roll):
+    dip = 0.0 if earth_alt is None else Earth("spherical").dip_rad(earth_alt)
+    g = camera_down(Attitude(10.0, pitch, roll), Mount())
+    truth = true_horizon(cam, g, dip, spacing_px=0.1)
+    mask = sky_mask(cam, g, dip)
+    assert truth.visible
+    boundary = _boundary_pixels(mask)
+    assert len(boundary) > cam.width // 2
+    dist, _ = cKDTree(np.concatenate(truth.polyline_px)).query(boundary)
+    assert dist.max() < 1.0
+    # Sky above: the pixel straight up from the curve's middle is sky.
+    mid = truth.polyline_px[0][len(truth.polyline_px[0]) // 2]
+    assert mask[int(mid[1]) - 3, int(mid[0])] == 255 or mid[1] < 3
+    assert mask[min(int(mid[1]) + 3, cam.height - 1), int(mid[0])] == 0 or mid[1] > cam.height - 4
+
+
+def test_invisible_horizon():
+    g = camera_down(Attitude(0, -50.0, 0), Mount())  # nose far down: only ground
+    truth = true_horizon(SMALL, g)
+    assert not truth.visible and truth.polyline_px == []
+    assert truth.line is not None  # the flat line is still defined, just out of view
+    assert (sky_mask(SMALL, g) == 0).all()
+    up = true_horizon(SMALL, camera_down(Attitude(0, 60.0, 0), Mount()), Earth("spherical").dip_rad(500.0))
+    assert not up.visible and up.line is None
+
+
+def test_straight_down_has_no_line():
+    truth = true_horizon(SMALL, np.array([0.0, 0.0, 1.0]))
+    assert truth.line is None and not truth.visible
+
+
+def test_horizon_crossing_the_image_twice_gives_two_pieces():
+    # A barrel lens with the horizon just above the top border: the bowed curve comes in from
+    # the left, leaves through the top, comes back and leaves on the right.
+    cam = Camera(480, 360, 300.0, 300.0, 239.5, 179.5, -0.3, 0.05)
+    g = camera_down(Attitude(0, -35.0, 0), Mount())
+    truth = true_horizon(cam, g, spacing_px=0.1)
+    mask = sky_mask(cam, g)
+    assert len(truth.polyline_px) == 2
+    boundary = _boundary_pixels(mask)
+    dist, _ = cKDTree(np.concatenate(truth.polyline_px)).query(boundary)
+    assert dist.max() < 1.0
+
+
+def test_wrap_deg():
+    assert wrap_deg(180.0) == 180.0
+    assert wrap_deg(-180.0) == 180.0
+    assert wrap_deg(190.0) == pytest.approx(-170.0)
+    np.testing.assert_allclose(wrap_deg(np.array([359.0, -359.0, 0.0])), [-1.0, 1.0, 0.0])
