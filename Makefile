@@ -41,7 +41,9 @@ demo: $(STAMP)
 	    --yaw 0 --pitch 3 --roll 12 --mask $(DEMO)/cam0-flat.png
 	$(BIN)/horizon-bench horizon --calib scenes/presets/cameras/gopro-wide.toml \
 	    --yaw 0 --pitch -8 --roll 25 --earth spherical --altitude 1000 --mask $(DEMO)/gopro-spherical.png
-	@echo "demo: true sky masks written to $(DEMO)/"
+	$(BIN)/horizon-bench scene show paper-plains --out $(DEMO)/paper-plains-flight.png
+	$(BIN)/horizon-bench generate paper-plains --labels-only --frames 160 --out $(DEMO)/paper-plains-labels
+	@echo "demo: masks, flight plot and labels written to $(DEMO)/"
 
 clean-venv:
 	rm -rf $(VENV)

@@ -142,7 +142,7 @@ class Camera:
 
     def undistorted_corner_radius(self) -> float:
         """Undistorted radius of the farthest corner: no image point lies farther out."""
-        return float(distortion.undistort_radius(self.corner_radius(), self.k1, self.k2))
+        return _undistorted_corner_radius(self)
 
     def fov_deg(self) -> tuple[float, float, float]:
         """Horizontal, vertical and diagonal field of view in degrees (edges through the principal point)."""
@@ -201,6 +201,11 @@ class Camera:
             data.get("k1", 0.0),
             data.get("k2", 0.0),
         )
+
+
+@functools.lru_cache(maxsize=64)
+def _undistorted_corner_radius(camera: Camera) -> float:
+    return float(distortion.undistort_radius(camera.corner_radius(), camera.k1, camera.k2))
 
 
 @functools.lru_cache(maxsize=4)

@@ -95,25 +95,34 @@ def flat_horizon_line(g_cam: np.ndarray) -> HorizonLine | None:
     return HorizonLine.from_homogeneous(g[0], g[1], g[2])
 
 
-def horizon_ray_cone(g_cam: np.ndarray, dip_rad: float, azimuth_rad: np.ndarray) -> np.ndarray:
-    """Unit rays (N, 3), camera frame, at ``dip_rad`` below the horizontal, around world down."""
-    g = _unit(g_cam)
+def _cone_basis(g: np.ndarray) -> np.ndarray:
+    """Rows e1, e2, g: an orthonormal frame with g = world down."""
     helper = np.array([1.0, 0.0, 0.0]) if abs(g[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
     e1 = np.cross(g, helper)
     e1 /= np.linalg.norm(e1)
-    e2 = np.cross(g, e1)
-    a = np.asarray(azimuth_rad, float)[:, None]
-    return math.cos(dip_rad) * (np.cos(a) * e1 + np.sin(a) * e2) + math.sin(dip_rad) * g
+    return np.stack([e1, np.cross(g, e1), g])
 
 
-def _cone_inside(camera: Camera, g: np.ndarray, dip: float, az: np.ndarray):
-    rays = horizon_ray_cone(g, dip, az)
+def horizon_ray_cone(g_cam: np.ndarray, dip_rad: float, azimuth_rad: np.ndarray) -> np.ndarray:
+    """Unit rays (N, 3), camera frame, at ``dip_rad`` below the horizontal, around world down."""
+    return _cone_rays(_cone_basis(_unit(g_cam)), dip_rad, azimuth_rad)
+
+
+def _cone_rays(basis: np.ndarray, dip_rad: float, azimuth_rad: np.ndarray) -> np.ndarray:
+    a = np.asarray(azimuth_rad, float)
+    c = math.cos(dip_rad)
+    coef = np.stack([c * np.cos(a), c * np.sin(a), np.full_like(a, math.sin(dip_rad))], -1)
+    return coef @ basis
+
+
+def _cone_inside(camera: Camera, basis: np.ndarray, dip: float, az: np.ndarray):
+    rays = _cone_rays(basis, dip, az)
     front = rays[:, 2] > 1e-9
     z = np.where(front, rays[:, 2], 1.0)
     x, y = rays[:, 0] / z, rays[:, 1] / z
     r_max = camera.undistorted_corner_radius() * (1.0 + 1e-9)
     u, v = camera.undistorted_to_pixel(x, y)
-    inside = front & (np.hypot(x, y) <= r_max) & camera.contains(u, v)
+    inside = front & (x * x + y * y <= r_max * r_max) & camera.contains(u, v)
     return inside, np.stack([x, y], -1), np.stack([u, v], -1)
 
 
@@ -127,10 +136,10 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
 def cone_curve(camera: Camera, g_cam: np.ndarray, dip_rad: float, coarse: int = 4096, fine: int = 2048):
     """The horizon curve of a cone of rays, inside the image: lists of undistorted-normalized
     and of pixel polylines, one pair per piece, sampled densely in azimuth."""
-    g = _unit(g_cam)
+    basis = _cone_basis(_unit(g_cam))
     step = 2.0 * math.pi / coarse
     az = np.arange(coarse) * step
-    inside, _, _ = _cone_inside(camera, g, dip_rad, az)
+    inside, _, _ = _cone_inside(camera, basis, dip_rad, az)
     if not inside.any():
         return [], []
     if inside.all():
@@ -140,34 +149,27 @@ def cone_curve(camera: Camera, g_cam: np.ndarray, dip_rad: float, coarse: int = 
         shift = int(np.flatnonzero(~inside)[0])
         rolled = np.roll(inside, -shift)
         pieces = [((i0 + shift - 1) * step, (i1 + shift) * step) for i0, i1 in _runs(rolled)]
-    norm_out, px_out = [], []
+    runs = []
     for a0, a1 in pieces:
         az_f = np.linspace(a0, a1, fine)
-        ins, _, _ = _cone_inside(camera, g, dip_rad, az_f)
-        for i0, i1 in _runs(ins):
-            if i1 - i0 < 2:
-                continue
-            # Close the piece onto the image border: bisect between the last outside and the
-            # first inside azimuth at each end.
-            ends = []
-            for a_in, a_out in (
-                (az_f[i0], az_f[i0 - 1] if i0 > 0 else None),
-                (az_f[i1 - 1], az_f[i1] if i1 < fine else None),
-            ):
-                if a_out is None:
-                    ends.append(a_in)
-                    continue
-                for _ in range(60):
-                    mid = 0.5 * (a_in + a_out)
-                    if _cone_inside(camera, g, dip_rad, np.array([mid]))[0][0]:
-                        a_in = mid
-                    else:
-                        a_out = mid
-                ends.append(a_in)
-            az_piece = np.concatenate([[ends[0]], az_f[i0:i1], [ends[1]]])
-            _, xy, uv = _cone_inside(camera, g, dip_rad, az_piece)
-            norm_out.append(xy)
-            px_out.append(uv)
+        ins, _, _ = _cone_inside(camera, basis, dip_rad, az_f)
+        runs += [(az_f, i0, i1) for i0, i1 in _runs(ins) if i1 - i0 >= 2]
+    # Close each piece onto the image border: bisect, all ends at once, between the last outside
+    # and the first inside azimuth.
+    a_in = np.array([az[i] for az, i0, i1 in runs for i in (i0, i1 - 1)])
+    a_out = np.array(
+        [az[o] if 0 <= o < len(az) else az[i] for az, i0, i1 in runs for i, o in ((i0, i0 - 1), (i1 - 1, i1))]
+    )
+    for _ in range(32):  # 2^-32 of a fine step: far below a pixel
+        mid = 0.5 * (a_in + a_out)
+        ok = _cone_inside(camera, basis, dip_rad, mid)[0]
+        a_in = np.where(ok, mid, a_in)
+        a_out = np.where(ok, a_out, mid)
+    norm_out, px_out = [], []
+    for j, (az, i0, i1) in enumerate(runs):
+        _, xy, uv = _cone_inside(camera, basis, dip_rad, np.concatenate([[a_in[2 * j]], az[i0:i1], [a_in[2 * j + 1]]]))
+        norm_out.append(xy)
+        px_out.append(uv)
     return norm_out, px_out
 
 

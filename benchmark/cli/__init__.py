@@ -6,7 +6,7 @@ import sys
 
 import typer
 
-from benchmark.cli import camera, horizon
+from benchmark.cli import camera, generate, horizon, scene
 from scenes.errors import HorizonBenchError
 
 app = typer.Typer(
@@ -18,6 +18,8 @@ app = typer.Typer(
 )
 app.add_typer(camera.app, name="camera")
 app.command("horizon")(horizon.horizon)
+app.command("generate")(generate.generate)
+app.add_typer(scene.app, name="scene")
 
 
 def main() -> None:

@@ -1,0 +1,111 @@
+"""The sequence directory: the contract between renderers, detectors and the harness.
+
+``SEQ/sequence.json`` holds the schema version, seed, resolved spec, renderer, cameras and world;
+``SEQ/frames.parquet`` one row per frame and camera. See DESIGN.md for the full layout. Every
+write is atomic.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from scenes.attitude import Mount
+from scenes.calibration import Calibration
+from scenes.camera import Camera
+from scenes.errors import HorizonBenchError
+from scenes.files import atomic_write_bytes, atomic_write_text
+from scenes.horizon import Earth
+from scenes.rig import Rig
+
+SCHEMA = 1
+FRAME_COLUMNS = (
+    "frame", "camera", "t_s", "image", "mask",
+    "yaw_deg", "pitch_deg", "roll_deg",
+    "ahrs_yaw_deg", "ahrs_pitch_deg", "ahrs_roll_deg",
+    "altitude_m", "visible", "gt_nx", "gt_ny", "gt_d", "gt_roll_deg", "gt_pitch_deg", "sky_fraction",
+)  # fmt: skip
+DETECTION_COLUMNS = (
+    "frame", "camera", "valid", "nx", "ny", "d", "roll_deg", "pitch_deg", "score", "runtime_s",
+)  # fmt: skip
+
+
+class SequenceError(HorizonBenchError):
+    """A sequence directory that is missing, incomplete or of another schema."""
+
+
+def write_json(path: str | Path, data: dict[str, Any]) -> Path:
+    """Pretty JSON, written atomically."""
+    return atomic_write_text(path, json.dumps(data, indent=2, sort_keys=False) + "\n")
+
+
+def write_table(path: str | Path, table: pd.DataFrame) -> Path:
+    """A DataFrame as Parquet, written atomically."""
+    buf = io.BytesIO()
+    table.to_parquet(buf, index=False, engine="pyarrow")
+    return atomic_write_bytes(path, buf.getvalue())
+
+
+def camera_entry(cal: Calibration, mount_true: Mount | None = None) -> dict[str, Any]:
+    """The ``cameras`` entry of sequence.json for one camera."""
+    entry = {**cal.camera.to_dict(), "mount": cal.mount.to_dict()}
+    if mount_true is not None and mount_true != cal.mount:
+        entry["mount_true"] = mount_true.to_dict()
+    return entry
+
+
+@dataclass
+class Sequence:
+    """A sequence directory read back: its metadata and frame table."""
+
+    root: Path
+    meta: dict[str, Any]
+    frames: pd.DataFrame
+
+    @property
+    def camera_names(self) -> list[str]:
+        return list(self.meta["cameras"])
+
+    def calibration(self, name: str) -> Calibration:
+        """The calibrated camera and mount a detector may use."""
+        entry = self.meta["cameras"].get(name)
+        if entry is None:
+            raise SequenceError(f"{self.root}: no camera '{name}' (has {', '.join(self.camera_names)})")
+        return Calibration(Camera.from_dict(entry), Mount(**entry.get("mount", {})), name)
+
+    def true_mount(self, name: str) -> Mount:
+        entry = self.meta["cameras"][name]
+        return Mount(**entry.get("mount_true", entry.get("mount", {})))
+
+    def rig(self) -> Rig:
+        return Rig(tuple(self.calibration(n) for n in self.camera_names))
+
+    def earth(self) -> Earth:
+        w = self.meta.get("world", {})
+        return Earth(w.get("earth", "flat"), w.get("radius_m", 6_371_000.0), w.get("refraction", 0.0))
+
+
+def read_sequence(root: str | Path) -> Sequence:
+    """Read ``root/sequence.json`` and ``root/frames.parquet``, checking schema and columns."""
+    r = Path(root)
+    meta_path, frames_path = r / "sequence.json", r / "frames.parquet"
+    if not meta_path.is_file():
+        raise SequenceError(f"{r}: not a sequence directory (no sequence.json)")
+    try:
+        meta = json.loads(meta_path.read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError) as exc:
+        raise SequenceError(f"{meta_path}: unreadable ({exc})") from None
+    if meta.get("schema") != SCHEMA:
+        raise SequenceError(f"{meta_path}: schema {meta.get('schema')!r}, this version reads schema {SCHEMA}")
+    if not frames_path.is_file():
+        raise SequenceError(f"{r}: frames.parquet is missing")
+    frames = pd.read_parquet(frames_path)
+    missing = [c for c in FRAME_COLUMNS if c not in frames.columns]
+    if missing:
+        raise SequenceError(f"{frames_path}: missing column(s) {', '.join(missing)}")
+    return Sequence(r, meta, frames)

@@ -1,0 +1,313 @@
+"""The sequence spec: one TOML file declares what is flown and how it is seen.
+
+pydantic validates it; every error names the field, the value and the allowed range. The
+resolved spec (defaults filled in) is stored in sequence.json, so a sequence records exactly what
+made it.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from scenes.attitude import Mount
+from scenes.calibration import Calibration
+from scenes.camera import Camera
+from scenes.errors import HorizonBenchError, InvalidParameterError
+from scenes.horizon import EARTH_RADIUS_M, Earth
+from scenes.rig import Rig
+
+
+class SpecError(HorizonBenchError):
+    """A spec file that does not validate; the message lists every bad field."""
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class WorldSpec(_Model):
+    earth: Literal["flat", "spherical"] = "flat"
+    radius_m: Annotated[float, Field(gt=1e5, le=1e8)] = EARTH_RADIUS_M
+    refraction: Annotated[float, Field(ge=0.0, le=0.9)] = 0.0
+
+    def model(self) -> Earth:
+        return Earth(self.earth, self.radius_m, self.refraction)
+
+
+class TerrainSpec(_Model):
+    kind: Literal["plains", "hills", "sea", "urban-edge", "mixed"] = "plains"
+    relief_height_m: Annotated[float, Field(ge=0.0, le=2000.0)] = 15.0
+    relief_scale_m: Annotated[float, Field(gt=0.0, le=1e5)] = 800.0
+    field_size_m: Annotated[float, Field(gt=1.0, le=5000.0)] = 150.0
+    field_contrast: Annotated[float, Field(ge=0.0, le=1.0)] = 0.35
+    sea_state: Annotated[int, Field(ge=0, le=9)] = 3
+    building_density: Annotated[float, Field(ge=0.0, le=1.0)] = 0.0
+    building_height_m: Annotated[float, Field(ge=0.0, le=500.0)] = 12.0
+
+
+class SkySpec(_Model):
+    sun_elevation_deg: Annotated[float, Field(ge=-10.0, le=90.0)] = 35.0
+    sun_azimuth_deg: Annotated[float, Field(ge=0.0, lt=360.0)] = 150.0
+    aerosol_density: Annotated[float, Field(ge=0.0, le=10.0)] = 1.0
+    haze_visibility_km: Annotated[float, Field(gt=0.05, le=500.0)] = 30.0
+    cloud_cover: Annotated[float, Field(ge=0.0, le=1.0)] = 0.0
+
+
+class SensorSpec(_Model):
+    bit_depth: Literal[8, 10, 12, 14, 16] = 12
+    exposure_ev: Annotated[float, Field(ge=-20.0, le=20.0)] = -4.5
+    full_well_e: Annotated[float, Field(gt=100.0, le=1e6)] = 10_000.0
+    read_noise_e: Annotated[float, Field(ge=0.0, le=1000.0)] = 5.0
+    vignetting: Annotated[float, Field(ge=0.0, le=1.0)] = 0.2
+
+
+class MountSpec(_Model):
+    yaw_deg: Annotated[float, Field(ge=-180.0, le=180.0)] = 0.0
+    pitch_deg: Annotated[float, Field(ge=-90.0, le=90.0)] = 0.0
+    roll_deg: Annotated[float, Field(ge=-180.0, le=180.0)] = 0.0
+
+    def model(self) -> Mount:
+        return Mount(self.yaw_deg, self.pitch_deg, self.roll_deg)
+
+
+class CameraSpec(_Model):
+    """One camera: either ``hfov_deg`` (square pixels, centred principal point) or fx/fy/cx/cy."""
+
+    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9_-]{1,32}$")]
+    width: Annotated[int, Field(ge=16, le=16384)] = 1280
+    height: Annotated[int, Field(ge=16, le=16384)] = 960
+    hfov_deg: Annotated[float, Field(gt=1.0, lt=179.0)] | None = None
+    fx: Annotated[float, Field(gt=0.0)] | None = None
+    fy: Annotated[float, Field(gt=0.0)] | None = None
+    cx: float | None = None
+    cy: float | None = None
+    k1: Annotated[float, Field(ge=-2.0, le=2.0)] = 0.0
+    k2: Annotated[float, Field(ge=-2.0, le=2.0)] = 0.0
+    mount: MountSpec = MountSpec()
+
+    @model_validator(mode="after")
+    def _intrinsics(self) -> CameraSpec:
+        explicit = [self.fx, self.fy, self.cx, self.cy]
+        if self.hfov_deg is None and any(v is None for v in explicit):
+            raise ValueError("give either hfov_deg or all of fx, fy, cx, cy")
+        if self.hfov_deg is not None and any(v is not None for v in explicit):
+            raise ValueError("give either hfov_deg or fx/fy/cx/cy, not both")
+        self.camera()  # the camera model's own checks: principal point, folding distortion
+        return self
+
+    def camera(self) -> Camera:
+        if self.hfov_deg is not None:
+            return Camera.from_fov(self.width, self.height, self.hfov_deg, self.k1, self.k2)
+        return Camera(self.width, self.height, self.fx, self.fy, self.cx, self.cy, self.k1, self.k2)
+
+
+class RigSpec(_Model):
+    cameras: Annotated[list[CameraSpec], Field(min_length=1, max_length=8)]
+    sensor: SensorSpec = SensorSpec()
+
+    @model_validator(mode="after")
+    def _unique(self) -> RigSpec:
+        names = [c.name for c in self.cameras]
+        if len(set(names)) != len(names):
+            raise ValueError(f"camera names must be unique, got {names}")
+        return self
+
+    def model(self) -> Rig:
+        return Rig(tuple(Calibration(c.camera(), c.mount.model(), c.name) for c in self.cameras))
+
+
+class SegmentSpec(_Model):
+    """One piece of the flight plan. ``bank_deg`` > 0 turns right; ``climb_mps`` > 0 climbs."""
+
+    kind: Literal["straight", "turn", "climb", "s-turn"]
+    duration_s: Annotated[float, Field(gt=0.0, le=36000.0)]
+    bank_deg: Annotated[float, Field(ge=-75.0, le=75.0)] = 0.0
+    climb_mps: Annotated[float, Field(ge=-30.0, le=30.0)] = 0.0
+    period_s: Annotated[float, Field(gt=1.0, le=3600.0)] = 30.0
+
+    @model_validator(mode="after")
+    def _consistent(self) -> SegmentSpec:
+        if self.kind in ("turn", "s-turn") and self.bank_deg == 0.0:
+            raise ValueError(f"a {self.kind} segment needs a non-zero bank_deg")
+        if self.kind == "climb" and self.climb_mps == 0.0:
+            raise ValueError("a climb segment needs a non-zero climb_mps (negative descends)")
+        return self
+
+
+class TurbulenceSpec(_Model):
+    """Band-limited random attitude rates (deg/s, 1 sigma) below ``bandwidth_hz``."""
+
+    roll_rate_dps: Annotated[float, Field(ge=0.0, le=100.0)] = 2.0
+    pitch_rate_dps: Annotated[float, Field(ge=0.0, le=100.0)] = 1.0
+    yaw_rate_dps: Annotated[float, Field(ge=0.0, le=100.0)] = 0.5
+    bandwidth_hz: Annotated[float, Field(gt=0.01, le=20.0)] = 1.5
+    # Perturbations relax back to the flight plan with this time constant (s).
+    recovery_s: Annotated[float, Field(gt=0.1, le=600.0)] = 2.0
+
+
+class FlightSpec(_Model):
+    altitude_m: Annotated[float, Field(ge=30.0, le=3000.0)] = 250.0
+    speed_mps: Annotated[float, Field(ge=5.0, le=120.0)] = 25.0
+    heading_deg: Annotated[float, Field(ge=0.0, lt=360.0)] = 0.0
+    trim_pitch_deg: Annotated[float, Field(ge=-10.0, le=15.0)] = 2.0
+    transition_s: Annotated[float, Field(ge=0.1, le=60.0)] = 3.0
+    imu_rate_hz: Annotated[float, Field(ge=100.0, le=2000.0)] = 200.0
+    segments: Annotated[list[SegmentSpec], Field(min_length=1)] = [SegmentSpec(kind="straight", duration_s=60.0)]
+    turbulence: TurbulenceSpec = TurbulenceSpec()
+
+
+class AxisErrorSpec(_Model):
+    """Output-level error of one AHRS angle, degrees: bias + Gauss-Markov drift + white noise."""
+
+    bias_deg: Annotated[float, Field(ge=-30.0, le=30.0)] = 0.0
+    drift_sigma_deg: Annotated[float, Field(ge=0.0, le=30.0)] = 0.0
+    drift_tau_s: Annotated[float, Field(gt=0.01, le=1e5)] = 30.0
+    noise_deg: Annotated[float, Field(ge=0.0, le=30.0)] = 0.0
+
+
+class SensorGradeSpec(_Model):
+    """IEEE-style IMU noise terms and the magnetometer noise for the filter-in-the-loop model."""
+
+    gyro_arw_dps_rthz: Annotated[float, Field(ge=0.0, le=10.0)] = 0.01
+    gyro_bias_instability_dph: Annotated[float, Field(ge=0.0, le=3600.0)] = 10.0
+    gyro_rrw_dps_per_s_rthz: Annotated[float, Field(ge=0.0, le=1.0)] = 1e-4
+    gyro_bias_tau_s: Annotated[float, Field(gt=0.1, le=1e5)] = 100.0
+    accel_vrw_mps2_rthz: Annotated[float, Field(ge=0.0, le=10.0)] = 0.002
+    accel_bias_mps2: Annotated[float, Field(ge=0.0, le=10.0)] = 0.02
+    mag_noise_ut: Annotated[float, Field(ge=0.0, le=100.0)] = 0.3
+
+
+class AhrsSpec(_Model):
+    """The prior a detector gets. ``tier`` picks a named parameter set; fields given here override it."""
+
+    tier: Literal["good", "typical", "poor", "paper-like", "custom"] = "typical"
+    model: Literal["output", "filter"] = "output"
+    roll: AxisErrorSpec | None = None
+    pitch: AxisErrorSpec | None = None
+    yaw: AxisErrorSpec | None = None
+    latency_s: Annotated[float, Field(ge=0.0, le=2.0)] | None = None
+    misalignment: MountSpec | None = None
+    filter: Literal["ekf", "mahony", "madgwick"] = "ekf"
+    sensors: SensorGradeSpec | None = None
+
+
+class SequenceSpec(_Model):
+    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9_.-]{1,64}$")] = "sequence"
+    description: str = ""
+    seed: Annotated[int, Field(ge=0, le=2**63 - 1)] = 0
+    frames: Annotated[int, Field(ge=1, le=1_000_000)] = 100
+    frame_rate_hz: Annotated[float, Field(gt=0.0, le=1000.0)] = 8.0
+    world: WorldSpec = WorldSpec()
+    terrain: TerrainSpec = TerrainSpec()
+    sky: SkySpec = SkySpec()
+    rig: RigSpec = RigSpec(cameras=[CameraSpec(name="cam0", hfov_deg=60.0)])
+    flight: FlightSpec = FlightSpec()
+    ahrs: AhrsSpec = AhrsSpec()
+
+    @model_validator(mode="after")
+    def _rates(self) -> SequenceSpec:
+        ratio = self.flight.imu_rate_hz / self.frame_rate_hz
+        if abs(ratio - round(ratio)) > 1e-9:
+            raise ValueError(
+                f"flight.imu_rate_hz ({self.flight.imu_rate_hz:g}) must be a whole multiple of"
+                f" frame_rate_hz ({self.frame_rate_hz:g}) so that frames fall on IMU samples"
+            )
+        return self
+
+    @property
+    def duration_s(self) -> float:
+        return (self.frames - 1) / self.frame_rate_hz
+
+    def resolved(self) -> dict[str, Any]:
+        """The spec with every default filled in, as plain data (for sequence.json)."""
+        return self.model_dump(mode="json")
+
+
+def _format_errors(exc: ValidationError, source: str) -> str:
+    parts = []
+    for err in exc.errors():
+        where = ".".join(str(p) for p in err["loc"]) or "(spec)"
+        value = err.get("input")
+        shown = "" if isinstance(value, dict | list) else f" = {value!r}"
+        msg = err["msg"].removeprefix("Value error, ")
+        parts.append(f"{where}{shown}: {msg}")
+    return f"{source}: " + "; ".join(parts)
+
+
+def parse_spec(data: dict[str, Any], source: str = "<spec>") -> SequenceSpec:
+    """Validate spec data; a :class:`SpecError` lists every bad field with its value and range."""
+    try:
+        return SequenceSpec.model_validate(data)
+    except ValidationError as exc:
+        raise SpecError(_format_errors(exc, source)) from None
+    except InvalidParameterError as exc:
+        raise SpecError(f"{source}: {exc}") from None
+
+
+def load_spec_file(path: str | Path) -> SequenceSpec:
+    """Read and validate a spec TOML file."""
+    p = Path(path)
+    if not p.is_file():
+        raise SpecError(f"{p}: no such spec file")
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise SpecError(f"{p}: malformed TOML: {exc}") from None
+    return parse_spec(data, str(p))
+
+
+def parse_resolution(text: str) -> tuple[int, int]:
+    """``"WxH"`` to (width, height)."""
+    try:
+        w, h = (int(x) for x in text.lower().split("x"))
+    except ValueError:
+        raise InvalidParameterError("--resolution", text, "must be WIDTHxHEIGHT, for example 320x240") from None
+    if not (16 <= w <= 16384 and 16 <= h <= 16384):
+        raise InvalidParameterError("--resolution", text, "width and height must lie in [16, 16384] px")
+    return w, h
+
+
+def with_overrides(
+    spec: SequenceSpec,
+    *,
+    frames: int | None = None,
+    resolution: tuple[int, int] | None = None,
+    ahrs_tier: str | None = None,
+    seed: int | None = None,
+) -> SequenceSpec:
+    """A copy of ``spec`` shortened, resampled to another resolution, given another AHRS tier or seed.
+
+    A new resolution keeps each lens: a field-of-view camera keeps its field of view, an explicit
+    camera matrix is scaled with the image.
+    """
+    data = spec.model_dump(mode="python")
+    if frames is not None:
+        data["frames"] = frames
+    if seed is not None:
+        data["seed"] = seed
+    if ahrs_tier is not None:
+        data["ahrs"]["tier"] = ahrs_tier
+    if resolution is not None:
+        w, h = resolution
+        for cam, cam_spec in zip(data["rig"]["cameras"], spec.rig.cameras, strict=True):
+            if cam_spec.hfov_deg is None:
+                scaled = cam_spec.camera().scaled(w, h)
+                cam.update(fx=scaled.fx, fy=scaled.fy, cx=scaled.cx, cy=scaled.cy)
+            cam.update(width=w, height=h)
+    return parse_spec(data, f"{spec.name} (with overrides)")
+
+
+def load_spec(source: str | Path) -> SequenceSpec:
+    """A spec from a TOML file path, or from a bundled preset's name."""
+    from scenes.presets import preset_names, preset_path
+
+    p = Path(source)
+    if p.suffix == "" and not p.exists() and str(source) in preset_names():
+        p = preset_path(str(source))
+    if not p.is_file():
+        raise SpecError(f"{source}: no such spec file or preset (presets: {', '.join(preset_names())})")
+    return load_spec_file(p)
