@@ -9,6 +9,7 @@ unless a name ends in ``_deg``.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -105,12 +106,25 @@ class Mount:
             object.__setattr__(self, name, require_finite(f"mount.{name}", getattr(self, name)))
 
     def body_from_camera(self) -> np.ndarray:
-        """``R_bc`` (3, 3): camera-frame vectors to body-frame vectors."""
-        m = ypr_matrix(math.radians(self.yaw_deg), math.radians(self.pitch_deg), math.radians(self.roll_deg))
-        return m @ BODY_FROM_CAMERA_FORWARD
+        """``R_bc`` (3, 3): camera-frame vectors to body-frame vectors (cached, read-only)."""
+        return _body_from_camera(self)
 
     def to_dict(self) -> dict[str, float]:
         return {"yaw_deg": self.yaw_deg, "pitch_deg": self.pitch_deg, "roll_deg": self.roll_deg}
+
+
+@functools.lru_cache(maxsize=256)
+def _body_from_camera(mount: Mount) -> np.ndarray:
+    m = ypr_matrix(math.radians(mount.yaw_deg), math.radians(mount.pitch_deg), math.radians(mount.roll_deg))
+    r = m @ BODY_FROM_CAMERA_FORWARD
+    r.setflags(write=False)
+    return r
+
+
+def down_in_body(pitch_rad: float, roll_rad: float) -> np.ndarray:
+    """World down in body coordinates, ``R_wb^T e_z`` (the last row of ``R_wb``; yaw drops out)."""
+    cp = math.cos(pitch_rad)
+    return np.array([-math.sin(pitch_rad), cp * math.sin(roll_rad), cp * math.cos(roll_rad)])
 
 
 def world_down_in_camera(r_wb: np.ndarray, r_bc: np.ndarray) -> np.ndarray:
@@ -121,4 +135,5 @@ def world_down_in_camera(r_wb: np.ndarray, r_bc: np.ndarray) -> np.ndarray:
 
 def camera_down(attitude: Attitude, mount: Mount) -> np.ndarray:
     """World down in the frame of a camera with ``mount`` on an aircraft at ``attitude``."""
-    return world_down_in_camera(attitude.world_from_body(), mount.body_from_camera())
+    g_body = down_in_body(math.radians(attitude.pitch_deg), math.radians(attitude.roll_deg))
+    return mount.body_from_camera().T @ g_body

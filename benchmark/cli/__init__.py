@@ -6,7 +6,7 @@ import sys
 
 import typer
 
-from benchmark.cli import camera, generate, horizon, scene
+from benchmark.cli import bench, camera, detect, generate, horizon, scene
 from scenes.errors import HorizonBenchError
 
 app = typer.Typer(
@@ -20,6 +20,9 @@ app.add_typer(camera.app, name="camera")
 app.command("horizon")(horizon.horizon)
 app.command("generate")(generate.generate)
 app.add_typer(scene.app, name="scene")
+app.command("detect")(detect.detect)
+app.command("show")(detect.show)
+app.add_typer(bench.app, name="bench")
 
 
 def main() -> None:

@@ -11,7 +11,9 @@ from scenes.attitude import (
     Attitude,
     Mount,
     camera_down,
+    down_in_body,
     euler_from_matrix,
+    world_down_in_camera,
     world_from_body,
 )
 from scenes.errors import InvalidParameterError
@@ -94,3 +96,13 @@ def test_non_finite_angles_are_refused(field, bad):
         Attitude(**kwargs)
     with pytest.raises(InvalidParameterError, match=f"mount.{field}"):
         Mount(**kwargs)
+
+
+@given(angles, st.floats(-89.0, 89.0), angles)
+def test_down_in_body_is_the_last_row_of_r_wb(yaw, pitch, roll):
+    r = Rotation.from_euler("ZYX", [yaw, pitch, roll], degrees=True).as_matrix()
+    np.testing.assert_allclose(down_in_body(math.radians(pitch), math.radians(roll)), r.T @ [0, 0, 1], atol=1e-12)
+    m = Mount(yaw_deg=20.0, pitch_deg=-3.0)
+    np.testing.assert_allclose(
+        camera_down(Attitude(yaw, pitch, roll), m), world_down_in_camera(r, m.body_from_camera()), atol=1e-12
+    )

@@ -1,0 +1,181 @@
+"""The detector interface, its result, and the registry (built-in detectors and entry points).
+
+A detector is built from its parameters, prepared once per camera, then called per image with
+the frame's AHRS attitude (which vision-only detectors ignore). It must never raise on bad
+images or priors: it returns ``valid = False`` instead.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from importlib.metadata import entry_points
+from typing import Any, ClassVar
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, ValidationError
+
+from scenes.calibration import Calibration
+from scenes.errors import HorizonBenchError, InvalidParameterError
+from scenes.horizon_curve import DistortedLine
+from scenes.lines import HorizonLine
+
+ENTRY_POINT_GROUP = "horizon_bench.detectors"
+
+
+class Params(BaseModel):
+    """Base of every detector's parameters: unknown keys and bad values are refused."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+@dataclass(frozen=True)
+class FrameInput:
+    """What a detector gets besides the image: the calibration and the AHRS attitude (degrees)."""
+
+    calibration: Calibration
+    ahrs_yaw_deg: float = math.nan
+    ahrs_pitch_deg: float = math.nan
+    ahrs_roll_deg: float = math.nan
+
+
+@dataclass
+class Detection:
+    """A horizon estimate. ``line`` is in undistorted normalized coordinates (normal to the ground);
+    ``point_px`` and ``normal_px`` give it in ideal pixels; ``polyline_px`` is the distorted curve."""
+
+    valid: bool
+    line: HorizonLine | None = None
+    point_px: np.ndarray | None = None
+    normal_px: np.ndarray | None = None
+    polyline_px: list[np.ndarray] = field(default_factory=list)
+    score: float = math.nan
+    runtime_s: float = math.nan
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def roll_deg(self) -> float:
+        return self.line.roll_deg if self.valid and self.line else math.nan
+
+    @property
+    def pitch_deg(self) -> float:
+        return self.line.pitch_deg if self.valid and self.line else math.nan
+
+
+INVALID = Detection(valid=False)
+
+
+class Detector:
+    """Subclass this, set ``name`` and ``Params``, and implement :meth:`detect`."""
+
+    name: ClassVar[str] = ""
+    Params: ClassVar[type[Params]] = Params
+    uses_prior: ClassVar[bool] = True
+
+    def __init__(self, params: Params | None = None) -> None:
+        self.params = params if params is not None else self.Params()
+
+    def prepare(self, calibration: Calibration) -> None:
+        """Precompute what depends on the camera only (called before the first image of a camera)."""
+
+    def detect(self, image: np.ndarray, frame: FrameInput) -> Detection:
+        raise NotImplementedError
+
+    def run(self, image: np.ndarray, frame: FrameInput) -> Detection:
+        """``detect``, timed, with the distorted polyline filled in."""
+        t0 = time.perf_counter()
+        det = self.detect(image, frame)
+        det.runtime_s = time.perf_counter() - t0
+        if det.valid and det.line is not None and not det.polyline_px:
+            det.polyline_px = DistortedLine.from_line(frame.calibration.camera, det.line).polyline()
+        return det
+
+
+def normalize_image(image: np.ndarray) -> np.ndarray:
+    """A 2-D image as float32 in [0, 1] of its type's full scale (8- and 16-bit, or float)."""
+    img = np.asarray(image)
+    if img.ndim == 3:
+        img = img.mean(axis=2)
+    if img.dtype == np.uint8:
+        return img.astype(np.float32) / 255.0
+    if img.dtype == np.uint16:
+        return img.astype(np.float32) / 65535.0
+    return np.nan_to_num(img.astype(np.float32), nan=0.0, posinf=1.0, neginf=0.0)
+
+
+def raw_image(image: np.ndarray) -> tuple[np.ndarray, float]:
+    """A 2-D image to read pixels from without converting it, and its full-scale value.
+
+    Integer images stay as they are (a compiled kernel reads them directly); anything else
+    becomes float32 in [0, 1] through :func:`normalize_image`.
+    """
+    img = np.asarray(image)
+    if img.ndim == 2 and img.dtype in (np.uint8, np.uint16):
+        return img, float(np.iinfo(img.dtype).max)
+    return normalize_image(img), 1.0
+
+
+# -- the registry --------------------------------------------------------------------------------
+_BUILTIN: dict[str, str] = {
+    "gradient-sampling": "detector.gradient_sampling:GradientSampling",
+    "ahrs-only": "detector.ahrs_only:AhrsOnly",
+    "undistort-then-search": "detector.undistort_search:UndistortThenSearch",
+    "hough": "detector.hough:Hough",
+    "ettinger": "detector.ettinger:Ettinger",
+}
+
+
+def _load(target: str) -> type[Detector]:
+    module, _, attr = target.partition(":")
+    mod = __import__(module, fromlist=[attr])
+    return getattr(mod, attr)
+
+
+def available() -> dict[str, str]:
+    """Detector names and where they come from (built in, or a package's entry point)."""
+    names = dict.fromkeys(_BUILTIN, "built in")
+    for ep in entry_points(group=ENTRY_POINT_GROUP):
+        names.setdefault(ep.name, f"entry point {ep.value}")
+    return names
+
+
+def detector_class(name: str) -> type[Detector]:
+    """The detector class registered as ``name``."""
+    if name in _BUILTIN:
+        return _load(_BUILTIN[name])
+    for ep in entry_points(group=ENTRY_POINT_GROUP):
+        if ep.name == name:
+            cls = ep.load()
+            if not (isinstance(cls, type) and issubclass(cls, Detector)):
+                raise HorizonBenchError(f"entry point {name} ({ep.value}) is not a horizon-bench Detector subclass")
+            return cls
+    raise InvalidParameterError("--detector", name, f"must be one of {', '.join(available())}")
+
+
+def parse_params(cls: type[Detector], pairs: dict[str, Any] | list[str] | None) -> Params:
+    """Parameters from a dict or from ``KEY=VALUE`` strings, validated by the detector's model."""
+    data: dict[str, Any] = {}
+    if isinstance(pairs, dict):
+        data = dict(pairs)
+    elif pairs:
+        for item in pairs:
+            key, sep, value = item.partition("=")
+            if not sep or not key:
+                raise InvalidParameterError("--param", item, "must be KEY=VALUE")
+            data[key.strip()] = value.strip()
+    try:
+        return cls.Params.model_validate(data)
+    except ValidationError as exc:
+        parts = []
+        for err in exc.errors():
+            where = ".".join(str(p) for p in err["loc"])
+            parts.append(f"{where} = {err.get('input')!r}: {err['msg']}")
+        allowed = ", ".join(cls.Params.model_fields)
+        raise HorizonBenchError(f"detector {cls.name}: " + "; ".join(parts) + f" (parameters: {allowed})") from None
+
+
+def make_detector(name: str, params: dict[str, Any] | list[str] | None = None) -> Detector:
+    """Build detector ``name`` with validated parameters."""
+    cls = detector_class(name)
+    return cls(parse_params(cls, params))

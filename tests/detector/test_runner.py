@@ -1,0 +1,94 @@
+import json
+import shutil
+from importlib.metadata import EntryPoint
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from detector import base
+from detector.base import Detection, Detector, FrameInput, make_detector
+from detector.runner import run_on_sequence
+from scenes.errors import HorizonBenchError
+from scenes.lines import wrap_deg
+from scenes.sequence import DETECTION_COLUMNS, read_sequence
+
+
+def test_detections_have_the_design_columns_and_are_accurate(analytic_sequence, tmp_path):
+    seq_dir = shutil.copytree(analytic_sequence, tmp_path / "seq")
+    seq = read_sequence(seq_dir)
+    res = run_on_sequence(seq, make_detector("gradient-sampling"))
+    table = pd.read_parquet(res.path)
+    assert set(DETECTION_COLUMNS) <= set(table.columns) and len(table) == len(seq.frames)
+    merged = table.merge(seq.frames, on=["frame", "camera"], suffixes=("", "_gt"))
+    assert merged.valid.all()
+    # paper-plains' prior is 4-7 deg off; the search brings it within a step of the truth.
+    assert np.abs(wrap_deg(merged.roll_deg - merged.gt_roll_deg)).max() < 1.0
+    assert np.abs(merged.pitch_deg - merged.gt_pitch_deg).max() < 0.6
+    meta = json.loads((seq_dir / "detections" / "gradient-sampling.json").read_text())
+    assert meta["params"]["samples"] == 20
+    again = run_on_sequence(read_sequence(seq_dir), make_detector("gradient-sampling"))
+    assert again.up_to_date
+
+
+class _Interrupting(Detector):
+    name = "interrupting"
+
+    def __init__(self, inner: Detector, after: int):
+        super().__init__(inner.params)
+        self.inner, self.after, self.calls = inner, after, 0
+        self.name = inner.name
+
+    def detect(self, image, frame: FrameInput) -> Detection:
+        self.calls += 1
+        if self.calls > self.after:
+            raise KeyboardInterrupt
+        return self.inner.detect(image, frame)
+
+
+def test_an_interrupted_run_resumes_and_equals_an_uninterrupted_one(analytic_sequence, tmp_path):
+    a = shutil.copytree(analytic_sequence, tmp_path / "a")
+    b = shutil.copytree(analytic_sequence, tmp_path / "b")
+    full = pd.read_parquet(run_on_sequence(read_sequence(a), make_detector("gradient-sampling")).path)
+    with pytest.raises(KeyboardInterrupt):
+        run_on_sequence(read_sequence(b), _Interrupting(make_detector("gradient-sampling"), 7), flush_every=3)
+    assert (b / "detections" / "gradient-sampling.partial.parquet").is_file()
+    assert not (b / "detections" / "gradient-sampling.parquet").exists()
+    res = run_on_sequence(read_sequence(b), make_detector("gradient-sampling"), flush_every=3)
+    assert res.skipped == 6
+    resumed = pd.read_parquet(res.path)
+    cols = [c for c in full.columns if c != "runtime_s"]
+    pd.testing.assert_frame_equal(full[cols], resumed[cols])
+
+
+def test_labels_only_sequence_is_refused(tmp_path):
+    from typer.testing import CliRunner
+
+    from benchmark.cli import app
+
+    CliRunner().invoke(
+        app, ["generate", "sea", "--labels-only", "--frames", "2", "--resolution", "32x24", "--out", str(tmp_path)]
+    )
+    with pytest.raises(HorizonBenchError, match="no images"):
+        run_on_sequence(read_sequence(tmp_path), make_detector("ahrs-only"))
+
+
+class PluginDetector(Detector):
+    """A user's detector: the horizon straight through the principal point."""
+
+    name = "plugin-level"
+
+    def detect(self, image, frame):
+        from scenes.lines import HorizonLine
+
+        return Detection(valid=True, line=HorizonLine(0.0, 1.0, 0.0))
+
+
+def test_user_detectors_plug_in_through_an_entry_point(monkeypatch):
+    ep = EntryPoint("plugin-level", f"{__name__}:PluginDetector", base.ENTRY_POINT_GROUP)
+    monkeypatch.setattr(base, "entry_points", lambda group: [ep] if group == base.ENTRY_POINT_GROUP else [])
+    assert "plugin-level" in base.available()
+    det = make_detector("plugin-level")
+    assert isinstance(det, PluginDetector)
+    with pytest.raises(HorizonBenchError, match="--detector"):
+        make_detector("no-such-detector")
