@@ -6,7 +6,7 @@ import sys
 
 import typer
 
-from benchmark.cli import bench, camera, detect, generate, horizon, scene
+from benchmark.cli import bench, camera, detect, generate, horizon, run, scene, score
 from scenes.errors import HorizonBenchError
 
 app = typer.Typer(
@@ -22,6 +22,10 @@ app.command("generate")(generate.generate)
 app.add_typer(scene.app, name="scene")
 app.command("detect")(detect.detect)
 app.command("show")(detect.show)
+app.command("score")(score.score)
+app.command("run")(run.run)
+app.command("sweep")(run.sweep)
+app.command("leaderboard")(run.leaderboard)
 app.add_typer(bench.app, name="bench")
 
 

@@ -9,6 +9,7 @@ import statistics
 import time
 
 import cv2
+import numpy as np
 import typer
 from rich.console import Console
 from rich.table import Table
@@ -102,3 +103,124 @@ def bench_detect(
         f"distortion costs x{result['ratio_distortion']:.2f} of the distortion-free search;"
         f" the whole detector takes {result['ratio_remap']:.3f} of one full-frame remap"
     )
+
+
+@app.command("render")
+def bench_render(
+    presets: list[str] = typer.Option([], "--preset", help="Presets to time (repeatable; default: all)."),
+    resolution: str = typer.Option("1280x960", "--resolution", help="WxH of every camera."),
+    frames: int = typer.Option(2, "--frames", min=1, help="Frames timed per preset (after a warm-up frame)."),
+    samples: int = typer.Option(4, "--samples", min=1, help="Samples per pixel (the generate default is 4)."),
+    as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
+) -> None:
+    """Seconds per rendered image for each preset at the default quality, on this machine.
+
+    Each preset renders ``frames + 1`` frames of its first camera in one worker process; the
+    first frame (scene build, first-render start-up) is reported separately from the rest.
+    """
+    import tempfile
+    from pathlib import Path
+
+    from render.blender import blender_version
+    from render.dataset import RenderJob, render_pending
+    from scenes.labels import make_labels, sequence_meta
+    from scenes.presets import preset_names
+    from scenes.sequence import write_json, write_table
+    from scenes.spec import load_spec, parse_resolution, with_overrides
+
+    version = blender_version()
+    w, h = parse_resolution(resolution)
+    rows = {}
+    for name in presets or preset_names():
+        spec = with_overrides(load_spec(name), frames=frames + 1, resolution=(w, h))
+        one = spec.model_copy(update={"rig": spec.rig.model_copy(update={"cameras": spec.rig.cameras[:1]})})
+        with tempfile.TemporaryDirectory(prefix="hb-bench-") as tmp:
+            root = Path(tmp)
+            labels = make_labels(one)
+            write_table(root / "frames.parquet", labels.frames)
+            write_json(root / "sequence.json", sequence_meta(labels, {"name": "blender", "version": version}))
+            stamps: list[float] = []
+            job = RenderJob(chunk_frames=frames + 1, quality={"samples": samples})
+            t0 = time.perf_counter()
+            render_pending(root, job, progress=lambda n, stamps=stamps: stamps.append(time.perf_counter()))
+            rows[name] = {
+                "first_s": stamps[0] - t0,
+                "s_per_frame": (stamps[-1] - stamps[0]) / max(1, len(stamps) - 1),
+            }
+    result = {"machine": machine(), "renderer": f"blender {version}", "resolution": resolution,
+              "samples": samples, "presets": rows}  # fmt: skip
+    if as_json:
+        typer.echo(json.dumps(result))
+        return
+    t = Table(title=f"render {resolution}, {samples} spp, blender {version} on {result['machine']['cpu']}")
+    t.add_column("preset")
+    t.add_column("first frame s", justify="right")
+    t.add_column("s per frame", justify="right")
+    for name, r in rows.items():
+        t.add_row(name, f"{r['first_s']:.1f}", f"{r['s_per_frame']:.2f}")
+    Console().print(t)
+
+
+@app.command("quality")
+def bench_quality(
+    preset: str = typer.Option("paper-plains", "--preset", help="Preset to render."),
+    samples: str = typer.Option("1,4,16,64", "--samples", help="Comma-separated counts; the last is the reference."),
+    resolution: str = typer.Option("1280x960", "--resolution", help="WxH."),
+    out: str = typer.Option("render-quality.png", "--out", help="Figure to write (PNG)."),
+    as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
+) -> None:
+    """What the sample count costs: one frame rendered at several sample counts, crops side by
+    side around the horizon, seconds per frame and the noise against the last (reference) count."""
+    import io
+    import tempfile
+    from pathlib import Path
+
+    import matplotlib.pyplot as plt
+
+    import benchmark.plots  # noqa: F401
+    from render.blender import blender_version
+    from render.dataset import RenderJob, render_pending
+    from scenes.files import atomic_write_bytes
+    from scenes.labels import make_labels, sequence_meta
+    from scenes.sequence import read_sequence, write_json, write_table
+    from scenes.spec import load_spec, parse_resolution, with_overrides
+
+    counts = [int(x) for x in samples.split(",")]
+    w, h = parse_resolution(resolution)
+    spec = with_overrides(load_spec(preset), frames=1, resolution=(w, h))
+    spec = spec.model_copy(update={"rig": spec.rig.model_copy(update={"cameras": spec.rig.cameras[:1]})})
+    version = blender_version()
+    images, seconds = [], []
+    for n in counts:
+        with tempfile.TemporaryDirectory(prefix="hb-quality-") as tmp:
+            root = Path(tmp)
+            labels = make_labels(spec)
+            write_table(root / "frames.parquet", labels.frames)
+            write_json(root / "sequence.json", sequence_meta(labels, {"name": "blender", "version": version}))
+            t0 = time.perf_counter()
+            render_pending(root, RenderJob(quality={"samples": n}))
+            seconds.append(time.perf_counter() - t0)
+            seq = read_sequence(root)
+            images.append(cv2.imread(str(root / seq.frames.image[0]), cv2.IMREAD_UNCHANGED).astype(float) / 65535.0)
+    ref = images[-1]
+    rms = [float(np.sqrt(np.mean((im - ref) ** 2))) for im in images]
+    row = int(np.clip(labels.frames.gt_d[0] * spec.rig.cameras[0].camera().fy + h / 2, h / 4, 3 * h / 4))
+    crop = (slice(max(0, row - h // 5), min(h, row + h // 5)), slice(w // 3, 2 * w // 3))
+    fig, ax = plt.subplots(1, len(counts), figsize=(4 * len(counts), 3.4), constrained_layout=True)
+    for a, im, n, s, e in zip(np.atleast_1d(ax), images, counts, seconds, rms, strict=True):
+        a.imshow(im[crop], cmap="gray", vmin=0, vmax=min(1.0, float(ref.max()) * 1.05))
+        a.set_title(f"{n} spp: {s:.1f} s, rms {e:.4f}")
+        a.axis("off")
+    fig.suptitle(f"{preset}, {w}x{h}, centre crop at the horizon (reference {counts[-1]} spp)")
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=90)
+    plt.close(fig)
+    atomic_write_bytes(out, buf.getvalue())
+    result = {"machine": machine(), "preset": preset, "resolution": resolution, "figure": out,
+              "samples": counts, "seconds": seconds, "rms_vs_reference": rms}  # fmt: skip
+    if as_json:
+        typer.echo(json.dumps(result))
+        return
+    for n, s, e in zip(counts, seconds, rms, strict=True):
+        Console().print(f"{n:>5} spp  {s:6.1f} s per image (with start-up)  rms {e:.4f} of full scale")
+    Console().print(f"figure written to {out}")

@@ -11,11 +11,17 @@ import typer
 from rich.console import Console
 
 from benchmark.cli.progress import progress_bar
+from render.dataset import RenderJob, pending, render_pending
 from scenes.errors import HorizonBenchError
 from scenes.labels import make_labels, sequence_meta
 from scenes.presets import preset_names
 from scenes.sequence import write_json, write_table
 from scenes.spec import load_spec, parse_resolution, with_overrides
+
+
+class Renderer(StrEnum):
+    blender = "blender"
+    mitsuba = "mitsuba"
 
 
 class Tier(StrEnum):
@@ -33,11 +39,19 @@ def generate(
     ahrs: Tier | None = typer.Option(None, "--ahrs", help="Override the spec's AHRS tier."),
     seed: int | None = typer.Option(None, "--seed", min=0, help="Override the spec's seed."),
     labels_only: bool = typer.Option(False, "--labels-only", help="Write sequence.json and frames.parquet, no images."),
+    renderer: Renderer = typer.Option(Renderer.blender, "--renderer", help="Which renderer draws the images."),
+    workers: int = typer.Option(1, "--workers", min=1, max=64, help="Render processes in parallel (Dask)."),
+    samples: int = typer.Option(4, "--samples", min=1, max=4096, help="Path-tracing samples per pixel."),
+    denoise: bool = typer.Option(False, "--denoise/--no-denoise", help="Denoise renders (OpenImageDenoise)."),
+    chunk_frames: int = typer.Option(40, "--chunk-frames", min=1, help="Frames per worker process (bounds memory)."),
+    exr: bool = typer.Option(False, "--exr", help="Also write a float EXR per image: linear RGB, Y, mask, depth."),
 ) -> None:
-    """Generate a labelled sequence: true attitude, AHRS prior and exact horizon for every frame and camera.
+    """Generate a labelled sequence: images, the renderer's sky masks, true attitude, AHRS prior and
+    the exact horizon for every frame and camera.
 
-    The same spec and seed give identical files. An existing sequence made from the same spec is
-    left as it is; one made from another spec is refused rather than overwritten.
+    The same spec and seed give identical files. Rerun an interrupted generation and it renders
+    only what is missing (files that exist and match their checksums are kept). A directory
+    holding another spec's sequence is refused rather than overwritten.
     """
     s = load_spec(spec)
     s = with_overrides(
@@ -47,24 +61,51 @@ def generate(
         ahrs_tier=ahrs.value if ahrs else None,
         seed=seed,
     )
-    if not labels_only:
-        raise HorizonBenchError(
-            "rendering images is not available in this version yet; use --labels-only for labels without pixels"
-        )
     con = Console(stderr=True)
+    if not labels_only:
+        renderer_info = _renderer_info(renderer)
     meta_path = out / "sequence.json"
+    have_labels = False
     if meta_path.is_file():
         old = json.loads(meta_path.read_text(encoding="utf-8"))
-        if old.get("spec") == s.resolved() and (out / "frames.parquet").is_file():
+        if old.get("spec") != s.resolved() or not (out / "frames.parquet").is_file():
+            raise HorizonBenchError(f"{out}: holds a different sequence; choose another --out or remove it first")
+        have_labels = True
+        if labels_only:
             con.print(f"{out}: already holds this sequence ({s.frames} frames); nothing to do")
             return
-        raise HorizonBenchError(f"{out}: holds a different sequence; choose another --out or remove it first")
-    rows = s.frames * len(s.rig.cameras)
-    with progress_bar("rows") as bar:
-        task = bar.add_task("labels", total=rows)
-        labels = make_labels(s, progress=lambda n: bar.advance(task, n))
-    write_table(out / "frames.parquet", labels.frames)
-    renderer = {"name": "labels-only", "version": version("horizon-bench")}
-    write_json(meta_path, sequence_meta(labels, renderer))
-    visible = labels.frames.visible.mean()
-    con.print(f"{out}: {s.frames} frames x {len(s.rig.cameras)} camera(s), horizon visible in {visible:.0%}")
+    if not have_labels:
+        rows = s.frames * len(s.rig.cameras)
+        with progress_bar("rows") as bar:
+            task = bar.add_task("labels", total=rows)
+            labels = make_labels(s, progress=lambda n: bar.advance(task, n))
+        write_table(out / "frames.parquet", labels.frames)
+        info = {"name": "labels-only", "version": version("horizon-bench")} if labels_only else renderer_info
+        write_json(meta_path, sequence_meta(labels, info))
+        visible = labels.frames.visible.mean()
+        con.print(f"{out}: {s.frames} frames x {len(s.rig.cameras)} camera(s), horizon visible in {visible:.0%}")
+        if labels_only:
+            return
+    meta = json.loads(meta_path.read_text(encoding="utf-8"))
+    if meta.get("renderer") != renderer_info:
+        if meta.get("renderer", {}).get("name") not in ("labels-only", renderer_info["name"]):
+            raise HorizonBenchError(f"{out}: was rendered with {meta['renderer']}; render it with the same renderer")
+        meta["renderer"] = renderer_info
+        write_json(meta_path, meta)
+    todo = pending(out)
+    if not todo:
+        con.print(f"{out}: every image is rendered and matches its checksum; nothing to do")
+        return
+    job = RenderJob(renderer.value, workers, chunk_frames, exr, {"samples": samples, "denoise": denoise})
+    with progress_bar("images") as bar:
+        task = bar.add_task(f"render ({renderer.value})", total=len(todo))
+        n = render_pending(out, job, progress=lambda k: bar.advance(task, k))
+    con.print(f"{out}: rendered {n} image(s) with {renderer_info['name']} {renderer_info['version']}")
+
+
+def _renderer_info(renderer: Renderer) -> dict[str, str]:
+    if renderer is Renderer.blender:
+        from render.blender import blender_version
+
+        return {"name": "blender", "version": blender_version()}
+    raise HorizonBenchError(f"--renderer {renderer.value} is not available in this version; use --renderer blender")

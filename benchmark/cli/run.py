@@ -1,0 +1,77 @@
+"""``horizon-bench run``, ``sweep`` and ``leaderboard``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+from rich.console import Console
+
+from benchmark.cli.progress import progress_bar
+from benchmark.suite import DEFAULT_DATA, load_suite, run_suite
+
+DEFAULT_SUITE = Path("results/suites/demo.toml")
+
+
+def _progress(bar):
+    tasks: dict[str, int] = {}
+
+    def update(label: str, done: int, total: int) -> None:
+        if label not in tasks:
+            tasks[label] = bar.add_task(label, total=total)
+        bar.update(tasks[label], completed=done, total=total)
+
+    return update
+
+
+def run(
+    suite: Path = typer.Argument(DEFAULT_SUITE, help="A suite TOML file (results/suites/)."),
+    data: Path = typer.Option(DEFAULT_DATA, "--data", help="Where the suite's sequence directories live."),
+    workers: int = typer.Option(1, "--workers", min=1, max=64, help="Render processes in parallel (Dask)."),
+) -> None:
+    """Render what is missing, detect and score: resumable, and nothing unchanged is recomputed."""
+    s, _ = load_suite(suite)
+    with progress_bar("items") as bar:
+        results = run_suite(s, data, workers, _progress(bar))
+    con = Console()
+    for seq, dets in results.items():
+        con.print(f"[bold]{seq}[/bold]")
+        for name, r in dets.items():
+            con.print(
+                f"  {name:28s} roll {r['roll_mae_deg']:6.2f}  pitch {r['pitch_mae_deg']:6.2f} deg"
+                f"  mask {r['mask_error_pct']:6.2f} %  AUC {r['auc_hlw']:.3f}  valid {r['valid_frames']}/{r['frames']}"
+            )
+
+
+def leaderboard(
+    suite: Path = typer.Argument(DEFAULT_SUITE, help="The suite whose results to publish."),
+    data: Path = typer.Option(DEFAULT_DATA, "--data", help="Where the suite's sequence directories live."),
+    out: Path = typer.Option(Path("results"), "--out", help="Folder for LEADERBOARD.md, leaderboard.csv and .html."),
+) -> None:
+    """Write results/LEADERBOARD.md, results/leaderboard.csv and a self-contained HTML report."""
+    from benchmark.cli.bench import machine
+    from benchmark.leaderboard import write_leaderboard
+    from scenes.errors import HorizonBenchError
+
+    s, sha = load_suite(suite)
+    missing = [e.key for e in s.sequences if not (data / s.name / e.key / "scores").is_dir()]
+    if missing:
+        raise HorizonBenchError(f"no scores yet for {', '.join(missing)}; run  horizon-bench run {suite}  first")
+    path = write_leaderboard(s, suite, sha, data, out, machine())
+    Console().print(f"{path}, {out / 'leaderboard.csv'} and {out / 'leaderboard.html'} written")
+
+
+def sweep(
+    sweep_file: Path = typer.Argument(..., help="A sweep TOML file (results/sweeps/)."),
+    data: Path = typer.Option(DEFAULT_DATA, "--data", help="Where the sweep's sequence directories live."),
+    out: Path = typer.Option(Path("results/sweeps"), "--out", help="Folder for NAME.csv and NAME.png."),
+) -> None:
+    """Run a parameter grid on one sequence per AHRS tier; table and error-time plot with the Pareto front."""
+    from benchmark.sweep import load_sweep, run_sweep
+
+    sw = load_sweep(sweep_file)
+    with progress_bar("runs") as bar:
+        table = run_sweep(sw, data, out, _progress(bar))
+    front = table[table.pareto].sort_values(["ahrs", "ms_per_frame"])
+    Console().print(front.to_string(index=False))
+    Console().print(f"{out / (sw.name + '.csv')} and {out / (sw.name + '.png')} written ({len(table)} runs)")

@@ -1,0 +1,50 @@
+"""``horizon-bench score``: errors of every detection against the truth."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from benchmark.scoring import score_sequence
+
+
+def fmt(x, digits: int = 2, pct: bool = False) -> str:
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "-"
+    return f"{100 * x:.1f}%" if pct else f"{x:.{digits}f}"
+
+
+def score(
+    seq: Path = typer.Argument(..., help="A sequence directory with detections."),
+    detector: list[str] = typer.Option([], "--detector", help="Detection name(s) to score (default: all)."),
+    as_json: bool = typer.Option(False, "--json", help="Print one JSON object: the summary per detector."),
+) -> None:
+    """Score detections: roll, pitch and mask errors, HLW AUC, success rates, jitter, attitude errors.
+
+    Writes SEQ/scores/NAME.parquet (one row of errors per frame and camera) and NAME.json.
+    """
+    results = score_sequence(seq, detector or None)
+    if as_json:
+        typer.echo(json.dumps({"sequence": str(seq), "detectors": results}))
+        return
+    t = Table(title=f"{seq}: mean absolute errors over frames with a visible horizon")
+    for col in ("detector", "valid", "roll deg", "pitch deg", "mask %", "AUC HLW", "<=1 deg", "att roll", "att pitch"):
+        t.add_column(col, justify="left" if col == "detector" else "right")
+    for name, s in results.items():
+        t.add_row(
+            name,
+            f"{s['valid_frames']}/{s['frames']}",
+            fmt(s["roll_mae_deg"]),
+            fmt(s["pitch_mae_deg"]),
+            fmt(s["mask_error_pct"]),
+            fmt(s["auc_hlw"], 3),
+            fmt(s["success_1deg"], pct=True),
+            fmt(s["att_roll_mae_deg"]),
+            fmt(s["att_pitch_mae_deg"]),
+        )
+    Console().print(t)

@@ -1,0 +1,173 @@
+"""The published comparison of a suite: results/LEADERBOARD.md, results/leaderboard.csv and a
+self-contained HTML report with plots. Every figure comes from the suite's sequence directories,
+which come from the suite file and its seeds; rerunning reproduces every number but the timings
+(which are measurements of the machine named in the report)."""
+
+from __future__ import annotations
+
+import base64
+import html
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from benchmark.figures import error_distributions, frame_figure
+from benchmark.metrics import summarize
+from benchmark.suite import Suite
+from scenes.files import atomic_write_bytes, atomic_write_text
+from scenes.sequence import read_sequence
+
+PAPER = {"ahrs-only": (4.01, 6.75), "gradient-sampling": (1.73, 1.08)}
+COLUMNS = [
+    ("valid", "valid"), ("roll_mae_deg", "roll MAE deg"), ("pitch_mae_deg", "pitch MAE deg"),
+    ("mask_error_pct", "mask err %"), ("auc_hlw", "AUC HLW"), ("success_1deg", "<=1 deg"),
+    ("roll_jitter_deg", "roll jitter"), ("att_roll_mae_deg", "att roll MAE"), ("att_pitch_mae_deg", "att pitch MAE"),
+    ("ms_per_frame", "ms/frame"),
+]  # fmt: skip
+
+
+def _fmt(key: str, v) -> str:
+    if isinstance(v, str):
+        return v
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return "-"
+    if key == "success_1deg":
+        return f"{100 * v:.1f}%"
+    if key == "auc_hlw":
+        return f"{v:.3f}"
+    if key == "ms_per_frame":
+        return f"{v:.2f}"
+    return f"{v:.2f}"
+
+
+def collect(suite: Suite, data: Path) -> pd.DataFrame:
+    """One row per sequence and detector with the summary metrics."""
+    rows = []
+    for entry in suite.sequences:
+        root = data / suite.name / entry.key
+        seq = read_sequence(root)
+        for d in suite.detectors:
+            scores = pd.read_parquet(root / "scores" / f"{d.label}.parquet")
+            det = pd.read_parquet(root / "detections" / f"{d.label}.parquet")
+            s = summarize(scores)
+            rows.append({
+                "sequence": entry.key, "preset": entry.preset, "ahrs": seq.meta["spec"]["ahrs"]["tier"],
+                "seed": seq.meta["seed"], "detector": d.label, "valid": f"{s['valid_frames']}/{s['frames']}",
+                **s, "ms_per_frame": 1000.0 * float(np.median(det.runtime_s)),
+            })  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def _md_table(df: pd.DataFrame) -> str:
+    head = "| detector | " + " | ".join(label for _, label in COLUMNS) + " |"
+    sep = "|---|" + "---|" * len(COLUMNS)
+    lines = [head, sep]
+    for _, r in df.iterrows():
+        lines.append(f"| {r.detector} | " + " | ".join(_fmt(k, r[k]) for k, _ in COLUMNS) + " |")
+    return "\n".join(lines)
+
+
+def headline(table: pd.DataFrame) -> str | None:
+    """AHRS-only against gradient sampling on paper-plains with the paper-like tier, beside the paper."""
+    sub = table[(table.preset == "paper-plains") & (table.ahrs == "paper-like")]
+    if sub.empty or not set(PAPER) <= set(sub.detector):
+        return None
+    lines = ["| | paper: roll | ours: roll | paper: pitch | ours: pitch |", "|---|---|---|---|---|"]
+    for name, (pr, pp) in PAPER.items():
+        r = sub[sub.detector == name].iloc[0]
+        lines.append(f"| {name} | {pr:.2f} | {r.roll_mae_deg:.2f} | {pp:.2f} | {r.pitch_mae_deg:.2f} |")
+    return "\n".join(lines)
+
+
+HEADLINE_NOTES = """Why the figures differ from the paper's:
+- The paper's prior errors come from a real AHRS and a hand-annotated horizon; ours from the
+  `paper-like` tier, calibrated so that the AHRS-only errors match (mostly constant biases). A
+  pitch bias shows in the two cameras, turned 27.5 deg left and right, with a roll error of
+  opposite sign, so one camera's prior lies further off than the other's: beyond the search's
+  +-120 px (about 6 deg at 1280 px and 60 deg) the search cannot reach the horizon, and those
+  frames keep an error of several degrees. The paper's own prior errors must have had a smaller
+  spread for its 1.08 deg pitch error.
+- The search works in pixels (5 px shift steps, 1 deg rotation steps): on the small images of
+  the demo suite a step is a larger angle than at the paper's 1280x960.
+- The synthetic horizon is the exact one (with the spherical earth's dip); the paper's
+  annotation is by hand, and its terrain had hills and buildings near the horizon."""
+
+
+def _img_tag(png: bytes, alt: str) -> str:
+    return f'<img alt="{html.escape(alt)}" src="data:image/png;base64,{base64.b64encode(png).decode()}">'
+
+
+def write_leaderboard(suite: Suite, suite_path: Path, suite_sha: str, data: Path, out_dir: Path, machine: dict) -> Path:
+    """Write LEADERBOARD.md, leaderboard.csv and leaderboard.html into ``out_dir``."""
+    import cv2
+
+    table = collect(suite, data)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    csv_cols = [
+        "sequence", "preset", "ahrs", "seed", "detector", "frames", "valid_frames", *[k for k, _ in COLUMNS[1:]],
+        "roll_median_deg", "pitch_median_deg", "roll_p95_deg", "pitch_p95_deg", "success_0.5deg", "success_2deg",
+        "no_detection_rate", "center_mae_px",
+    ]  # fmt: skip
+    atomic_write_text(out_dir / "leaderboard.csv", table[csv_cols].to_csv(index=False, float_format="%.6g"))
+    md = [f"# Leaderboard: {suite.name}", "", suite.description, ""]
+    md.append(f"Suite file `{suite_path}` (sha256 `{suite_sha[:16]}`); timings measured on {machine['cpu']}"
+              f" ({machine['cores']} cores). Mean absolute errors over the frames where the true horizon is visible;"
+              " detectors ranked by AUC of the HLW edge error within each sequence.")  # fmt: skip
+    md.append("")
+    head = headline(table)
+    if head:
+        md += ["## The paper's headline", "", head, "", HEADLINE_NOTES, ""]
+    html_parts = [f"<h1>Leaderboard: {html.escape(suite.name)}</h1><p>{html.escape(suite.description)}</p>"]
+    for entry in suite.sequences:
+        sub = table[table.sequence == entry.key].sort_values("auc_hlw", ascending=False)
+        seed = int(sub.seed.iloc[0])
+        md += [f"## {entry.key}", "", f"Preset `{entry.preset}`, seed {seed}, AHRS tier `{sub.ahrs.iloc[0]}`.", ""]
+        md += [_md_table(sub), ""]
+        seq = read_sequence(data / suite.name / entry.key)
+        scores = {d.label: pd.read_parquet(seq.root / "scores" / f"{d.label}.parquet") for d in suite.detectors}
+        dist_png = error_distributions(scores, f"{entry.key}: error distributions")
+        mid = int(seq.frames.frame.median())
+        cam = seq.camera_names[0]
+        canvas, _ = frame_figure(
+            seq, mid, cam, "gradient-sampling" if "gradient-sampling" in scores else suite.detectors[0].label
+        )
+        _, frame_png = cv2.imencode(".png", canvas)
+        fig_dir = out_dir / "figures"
+        atomic_write_bytes(fig_dir / f"{entry.key}-errors.png", dist_png)
+        atomic_write_bytes(fig_dir / f"{entry.key}-frame.png", frame_png.tobytes())
+        md += [f"![errors](figures/{entry.key}-errors.png)", "",
+               f"![frame {mid}](figures/{entry.key}-frame.png) frame {mid}, {cam}: true (blue), AHRS (red),"
+               " gradient sampling (cyan)", ""]  # fmt: skip
+        rows_html = "".join(
+            "<tr><td>"
+            + html.escape(r.detector)
+            + "</td>"
+            + "".join(f"<td>{_fmt(k, r[k])}</td>" for k, _ in COLUMNS)
+            + "</tr>"
+            for _, r in sub.iterrows()
+        )
+        head_html = "<tr><th>detector</th>" + "".join(f"<th>{label}</th>" for _, label in COLUMNS) + "</tr>"
+        html_parts.append(
+            f"<h2>{html.escape(entry.key)}</h2><p>preset {entry.preset}, seed {seed}</p>"
+            f"<table>{head_html}{rows_html}</table>{_img_tag(dist_png, 'errors')}<br>"
+            + _img_tag(frame_png.tobytes(), "frame")
+        )
+    sweeps = sorted((out_dir / "sweeps").glob("*.png")) if (out_dir / "sweeps").is_dir() else []
+    if sweeps:
+        md += ["## Sweeps", ""] + [f"![{p.stem}](sweeps/{p.name})" for p in sweeps] + [""]
+        html_parts.append("<h2>Sweeps</h2>" + "".join(_img_tag(p.read_bytes(), p.stem) for p in sweeps))
+    md += [f"Reproduce: `horizon-bench run {suite_path}` then `horizon-bench leaderboard {suite_path}`.", ""]
+    atomic_write_text(out_dir / "LEADERBOARD.md", "\n".join(md))
+    style = ("body{font-family:sans-serif;max-width:1200px;margin:auto}table{border-collapse:collapse}"
+             "td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}img{max-width:100%}")  # fmt: skip
+    if head:
+        html_parts.insert(
+            1, "<h2>The paper's headline</h2><pre>" + html.escape(head + "\n\n" + HEADLINE_NOTES) + "</pre>"
+        )
+    title = html.escape(suite.name)
+    page = f"<!doctype html><html><head><meta charset='utf-8'><title>{title}</title><style>{style}</style></head><body>"
+    page += "".join(html_parts) + "</body></html>"
+    atomic_write_text(out_dir / "leaderboard.html", page)
+    return out_dir / "LEADERBOARD.md"

@@ -1,0 +1,160 @@
+"""Scores of detections against the truth of a sequence (DESIGN.md "Ground truth" and "Metrics").
+
+Per frame and camera: roll and pitch errors of the line (wrapped to (-180, 180]), the mask
+error (share of pixels whose sky/ground class differs, in percent), the HLW-style edge error
+(the larger vertical gap between the detected and true lines at the left and right image
+borders, over the image height), the vertical error at the centre column in pixels, and the
+attitude-domain errors (the detected horizon turned back into aircraft roll and pitch through
+the calibrated mount, assuming a flat earth as a user would). Lines are compared in the ideal
+(undistorted) image, where they are straight.
+
+The mask error is evaluated on every ``MASK_STEP``-th pixel in each direction (pixel centres),
+against the renderer's mask when the sequence has one and the analytic truth otherwise.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import cv2
+import numpy as np
+import pandas as pd
+
+from benchmark.kernels import mask_mismatch_analytic, mask_mismatch_truth
+from scenes.attitude import world_down_in_camera, world_from_body
+from scenes.camera import Camera
+from scenes.lines import wrap_deg
+from scenes.sequence import Sequence
+
+MASK_STEP = 4
+SUCCESS_DEG = (0.5, 1.0, 2.0)
+HLW_MAX = 0.25
+
+
+@functools.lru_cache(maxsize=16)
+def mask_grid(camera: Camera, step: int = MASK_STEP) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Unit rays (N, 3) at every ``step``-th pixel centre, and their pixel rows and columns."""
+    v = np.arange(step // 2, camera.height, step)
+    u = np.arange(step // 2, camera.width, step)
+    uu, vv = np.meshgrid(u, v)
+    rays = camera.unproject(uu.ravel().astype(float), vv.ravel().astype(float))
+    return np.ascontiguousarray(rays), vv.ravel(), uu.ravel()
+
+
+def _ideal_v(camera: Camera, nx, ny, d, u) -> np.ndarray:
+    """Row in the ideal (undistorted) image where the line crosses column ``u``."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return camera.cy + camera.fy * (d - nx * (u - camera.cx) / camera.fx) / ny
+
+
+def attitude_from_line(nx, ny, d, body_from_camera: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Aircraft (pitch, roll) in degrees that put the flat-earth horizon on this line.
+
+    The line is ``g_x x + g_y y + g_z = 0`` with world down ``g`` in the camera frame, so
+    ``g ~ (nx, ny, -d)``; in the body frame ``g = (-sin pitch, cos pitch sin roll, cos pitch cos roll)``.
+    """
+    g = np.stack([np.asarray(nx, float), np.asarray(ny, float), -np.asarray(d, float)], -1)
+    g /= np.linalg.norm(g, axis=-1, keepdims=True)
+    gb = g @ body_from_camera.T
+    pitch = np.degrees(np.arcsin(np.clip(-gb[..., 0], -1, 1)))
+    roll = np.degrees(np.arctan2(gb[..., 1], gb[..., 2]))
+    return pitch, roll
+
+
+def _truth_ground_from_masks(seq: Sequence, rows: pd.DataFrame, camera: Camera) -> np.ndarray:
+    _, vv, uu = mask_grid(camera)
+    out = np.zeros((len(rows), len(vv)), dtype=np.bool_)
+    for i, rel in enumerate(rows["mask"]):
+        m = cv2.imread(str(seq.root / rel), cv2.IMREAD_GRAYSCALE)
+        out[i] = m[vv, uu] < 128
+    return out
+
+
+def score_detections(seq: Sequence, detections: pd.DataFrame) -> pd.DataFrame:
+    """One row of errors per frame and camera (NaN where the detection is invalid)."""
+    f = seq.frames.merge(detections, on=["frame", "camera"], how="left", suffixes=("", "_det"))
+    f["valid"] = f["valid"].fillna(False).astype(bool)
+    out = pd.DataFrame({"frame": f.frame, "camera": f.camera, "visible": f.visible.astype(bool), "valid": f.valid})
+    out["roll_err_deg"] = np.where(f.valid, wrap_deg(f.roll_deg_det - f.gt_roll_deg), np.nan)
+    out["pitch_err_deg"] = np.where(f.valid, f.pitch_deg_det - f.gt_pitch_deg, np.nan)
+    for col in ("hlw_error", "center_err_px", "mask_error_pct", "att_roll_err_deg", "att_pitch_err_deg"):
+        out[col] = np.nan
+    for name in seq.camera_names:
+        sel = (f.camera == name).to_numpy()
+        if not sel.any():
+            continue
+        rows = f[sel]
+        cal = seq.calibration(name)
+        cam = cal.camera
+        det = rows[["nx", "ny", "d"]].to_numpy(float)
+        gt = rows[["gt_nx", "gt_ny", "gt_d"]].to_numpy(float)
+        valid = rows.valid.to_numpy() & np.all(np.isfinite(det), axis=1)
+        gaps = []
+        for u in cam.bounds[:2]:
+            gaps.append(np.abs(_ideal_v(cam, *det.T, u) - _ideal_v(cam, *gt.T, u)))
+        hlw = np.maximum(*gaps) / cam.height
+        centre = _ideal_v(cam, *det.T, cam.cx) - _ideal_v(cam, *gt.T, cam.cx)
+        out.loc[sel, "hlw_error"] = np.where(valid, hlw, np.nan)
+        out.loc[sel, "center_err_px"] = np.where(valid, centre, np.nan)
+        rays, _, _ = mask_grid(cam)
+        safe_det = np.where(np.isfinite(det), det, 0.0)
+        if "mask" in rows and rows["mask"].notna().all():
+            truth = _truth_ground_from_masks(seq, rows, cam)
+            share = mask_mismatch_truth(rays, safe_det, valid, truth)
+        else:
+            r_wb = world_from_body(*(np.radians(rows[c].to_numpy(float)) for c in ("yaw_deg", "pitch_deg", "roll_deg")))
+            g = world_down_in_camera(r_wb, seq.true_mount(name).body_from_camera())
+            sin_dip = np.sin(np.radians(rows.get("dip_deg", pd.Series(0.0, index=rows.index)).to_numpy(float)))
+            share = mask_mismatch_analytic(rays, safe_det, valid, np.ascontiguousarray(g), sin_dip)
+        out.loc[sel, "mask_error_pct"] = 100.0 * share
+        pitch, roll = attitude_from_line(*safe_det.T, cal.mount.body_from_camera())
+        out.loc[sel, "att_pitch_err_deg"] = np.where(valid, pitch - rows.pitch_deg.to_numpy(float), np.nan)
+        out.loc[sel, "att_roll_err_deg"] = np.where(valid, wrap_deg(roll - rows.roll_deg.to_numpy(float)), np.nan)
+    return out
+
+
+def auc_hlw(errors: np.ndarray, max_error: float = HLW_MAX) -> float:
+    """Area under the cumulative HLW-error curve up to ``max_error``, normalized to [0, 1];
+    frames without a detection count as errors beyond the range."""
+    e = np.asarray(errors, float)
+    if e.size == 0:
+        return math.nan
+    e = np.where(np.isfinite(e), e, np.inf)
+    return float(np.mean(np.clip(1.0 - e / max_error, 0.0, 1.0)))
+
+
+def _jitter(scores: pd.DataFrame, col: str) -> float:
+    parts = []
+    for _, g in scores.sort_values("frame").groupby("camera"):
+        d = np.abs(np.diff(g[col].to_numpy(float)))
+        parts.append(d[np.isfinite(d)])
+    d = np.concatenate(parts) if parts else np.empty(0)
+    return float(d.mean()) if d.size else math.nan
+
+
+def summarize(scores: pd.DataFrame) -> dict:
+    """Aggregates over the frames where the true horizon is visible."""
+    s = scores[scores.visible]
+    ok = s[s.valid]
+    out: dict = {"frames": len(s), "valid_frames": len(ok)}
+    out["no_detection_rate"] = float(1.0 - len(ok) / len(s)) if len(s) else math.nan
+    for col, key in (("roll_err_deg", "roll"), ("pitch_err_deg", "pitch"), ("att_roll_err_deg", "att_roll"),
+                     ("att_pitch_err_deg", "att_pitch")):  # fmt: skip
+        a = np.abs(ok[col].to_numpy(float))
+        out[f"{key}_mae_deg"] = float(a.mean()) if a.size else math.nan
+        if key in ("roll", "pitch"):
+            out[f"{key}_median_deg"] = float(np.median(a)) if a.size else math.nan
+            out[f"{key}_p95_deg"] = float(np.percentile(a, 95)) if a.size else math.nan
+            out[f"{key}_max_deg"] = float(a.max()) if a.size else math.nan
+            out[f"{key}_jitter_deg"] = _jitter(s, col)
+    m = ok.mask_error_pct.to_numpy(float)
+    out["mask_error_pct"] = float(m.mean()) if m.size else math.nan
+    out["mask_error_median_pct"] = float(np.median(m)) if m.size else math.nan
+    out["center_mae_px"] = float(np.abs(ok.center_err_px).mean()) if len(ok) else math.nan
+    out["auc_hlw"] = auc_hlw(s.hlw_error.to_numpy(float))
+    worst = np.maximum(np.abs(s.roll_err_deg.to_numpy(float)), np.abs(s.pitch_err_deg.to_numpy(float)))
+    worst = np.where(np.isfinite(worst), worst, np.inf)
+    for t in SUCCESS_DEG:
+        out[f"success_{t:g}deg"] = float(np.mean(worst <= t)) if len(s) else math.nan
+    return out

@@ -1,0 +1,45 @@
+"""Score the detections of a sequence: ``SEQ/scores/NAME.parquet`` and a summary per detector."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pandas as pd
+
+from benchmark.metrics import score_detections, summarize
+from scenes.errors import HorizonBenchError
+from scenes.sequence import Sequence, write_json, write_table
+
+
+def detection_names(seq: Sequence) -> list[str]:
+    """Names of the finished detection tables of a sequence."""
+    d = seq.root / "detections"
+    return sorted(p.stem for p in d.glob("*.parquet") if not p.stem.endswith(".partial")) if d.is_dir() else []
+
+
+def score_one(seq: Sequence, name: str) -> dict:
+    """Score ``detections/NAME.parquet``; writes ``scores/NAME.parquet`` and ``scores/NAME.json``."""
+    path = seq.root / "detections" / f"{name}.parquet"
+    if not path.is_file():
+        have = ", ".join(detection_names(seq)) or "none"
+        raise HorizonBenchError(f"{seq.root}: no detections named {name} (have: {have})")
+    scores = score_detections(seq, pd.read_parquet(path))
+    write_table(seq.root / "scores" / f"{name}.parquet", scores)
+    summary = summarize(scores)
+    meta_path = seq.root / "detections" / f"{name}.json"
+    if meta_path.is_file():
+        summary["params"] = json.loads(meta_path.read_text())["params"]
+    write_json(seq.root / "scores" / f"{name}.json", summary)
+    return summary
+
+
+def score_sequence(root: Path, names: list[str] | None = None) -> dict[str, dict]:
+    """Scores of the named detections (default: all) of the sequence at ``root``."""
+    from scenes.sequence import read_sequence
+
+    seq = read_sequence(root)
+    names = names or detection_names(seq)
+    if not names:
+        raise HorizonBenchError(f"{root}: no detections to score; run  horizon-bench detect {root}  first")
+    return {n: score_one(seq, n) for n in names}

@@ -1,0 +1,161 @@
+"""Suites: which sequences (preset, seed, frames, resolution, renderer, AHRS tier) and which
+detectors (with parameters) a comparison runs. A suite is a TOML file in ``results/suites/``.
+
+``run_suite`` renders what is missing, detects and scores, resuming after an interruption and
+never recomputing what is there and unchanged (each step checks its own outputs).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import tomllib
+from collections.abc import Callable
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from scenes.errors import HorizonBenchError
+from scenes.spec import SequenceSpec, load_spec, parse_resolution, with_overrides
+
+DEFAULT_DATA = Path("data")
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class SequenceEntry(_Model):
+    preset: str
+    seed: Annotated[int, Field(ge=0)] | None = None
+    frames: Annotated[int, Field(ge=1)] | None = None
+    resolution: str | None = None
+    renderer: Literal["blender"] = "blender"
+    ahrs: Literal["good", "typical", "poor", "paper-like"] | None = None
+    samples: Annotated[int, Field(ge=1, le=4096)] = 4
+
+    def spec(self) -> SequenceSpec:
+        base = load_spec(self.preset)
+        return with_overrides(
+            base,
+            frames=self.frames,
+            resolution=parse_resolution(self.resolution) if self.resolution else None,
+            ahrs_tier=self.ahrs,
+            seed=self.seed,
+        )
+
+    @property
+    def key(self) -> str:
+        """A directory name that says what the sequence is."""
+        s = self.spec()
+        res = self.resolution or "native"
+        return f"{self.preset}-{s.ahrs.tier}-s{s.seed}-{s.frames}f-{res}"
+
+
+class DetectorEntry(_Model):
+    detector: str
+    name: str | None = None  # the output name; defaults to the detector's
+    params: dict[str, Any] = {}
+
+    @property
+    def label(self) -> str:
+        return self.name or self.detector
+
+
+class Suite(_Model):
+    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9_.-]{1,64}$")]
+    description: str = ""
+    sequences: Annotated[list[SequenceEntry], Field(min_length=1)]
+    detectors: Annotated[list[DetectorEntry], Field(min_length=1)]
+
+
+def load_suite(path: str | Path) -> tuple[Suite, str]:
+    """The suite and the SHA-256 of its file (so results trace back to it)."""
+    p = Path(path)
+    if not p.is_file():
+        raise HorizonBenchError(f"{p}: no such suite file")
+    raw = p.read_bytes()
+    try:
+        data = tomllib.loads(raw.decode("utf-8"))
+        suite = Suite.model_validate(data)
+    except tomllib.TOMLDecodeError as exc:
+        raise HorizonBenchError(f"{p}: malformed TOML: {exc}") from None
+    except ValidationError as exc:
+        msgs = "; ".join(f"{'.'.join(map(str, e['loc']))} = {e.get('input')!r}: {e['msg']}" for e in exc.errors())
+        raise HorizonBenchError(f"{p}: {msgs}") from None
+    labels = [d.label for d in suite.detectors]
+    if len(set(labels)) != len(labels):
+        raise HorizonBenchError(f"{p}: detector names must be unique, got {labels}")
+    for s in suite.sequences:
+        s.spec()  # validates preset names and overrides now, not halfway through a run
+    return suite, hashlib.sha256(raw).hexdigest()
+
+
+def generate_sequence(entry: SequenceEntry, root: Path, workers: int, progress: Callable[[str, int, int], None] | None):
+    """Labels, then every missing image, for one suite sequence (resumable)."""
+    from importlib.metadata import version
+
+    from render.blender import blender_version
+    from render.dataset import RenderJob, pending, render_pending
+    from scenes.labels import make_labels, sequence_meta
+    from scenes.sequence import write_json, write_table
+
+    spec = entry.spec()
+    meta_path = root / "sequence.json"
+    info = {"name": "blender", "version": blender_version()}
+    if meta_path.is_file():
+        meta = json.loads(meta_path.read_text())
+        if meta.get("spec") != spec.resolved():
+            raise HorizonBenchError(f"{root}: holds a different sequence than the suite asks for; remove it")
+    else:
+        labels = make_labels(spec)
+        write_table(root / "frames.parquet", labels.frames)
+        write_json(meta_path, sequence_meta(labels, info))
+    todo = pending(root)
+    if todo:
+        job = RenderJob(entry.renderer, workers, 40, False, {"samples": entry.samples})
+        total = len(todo)
+        done = [0]
+
+        def tick(n: int) -> None:
+            done[0] += n
+            if progress:
+                progress(f"render {root.name}", done[0], total)
+
+        render_pending(root, job, progress=tick)
+    return version("horizon-bench")
+
+
+def run_suite(
+    suite: Suite,
+    data: Path = DEFAULT_DATA,
+    workers: int = 1,
+    progress: Callable[[str, int, int], None] | None = None,
+) -> dict[str, dict[str, dict]]:
+    """Render, detect and score everything in ``suite``; returns scores[sequence][detector]."""
+    from benchmark.scoring import score_one
+    from detector.base import make_detector
+    from detector.runner import run_on_sequence
+    from scenes.sequence import read_sequence
+
+    results: dict[str, dict[str, dict]] = {}
+    for entry in suite.sequences:
+        root = data / suite.name / entry.key
+        root.mkdir(parents=True, exist_ok=True)
+        generate_sequence(entry, root, workers, progress)
+        seq = read_sequence(root)
+        results[entry.key] = {}
+        for d in suite.detectors:
+            det = make_detector(d.detector, d.params)
+            total = len(seq.frames)
+            done = [0]
+
+            def tick(n: int, label=f"{d.label} on {entry.key}", total=total, done=done) -> None:
+                done[0] += n
+                if progress:
+                    progress(label, done[0], total)
+
+            run_on_sequence(seq, det, d.label, progress=tick)
+            results[entry.key][d.label] = score_one(seq, d.label)
+    return results

@@ -1,0 +1,68 @@
+"""The dataset writer: resumable after a kill, deterministic, checksummed (Blender, tiny images)."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pandas as pd
+import pytest
+
+from render.blender import INSTALL_HINT, require_bpy
+from render.dataset import chunks, pending
+from scenes.errors import HorizonBenchError
+
+GENERATE = ["generate", "sea", "--frames", "4", "--resolution", "64x48", "--samples", "1", "--chunk-frames", "1"]
+
+
+def _cli(*args, **kw):
+    return subprocess.Popen([sys.executable, "-m", "benchmark.cli", *args], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, start_new_session=True, **kw)  # fmt: skip
+
+
+def _rendered(path) -> int:
+    try:
+        f = pd.read_parquet(path / "frames.parquet")
+    except Exception:
+        return 0
+    return int(f["image_sha256"].notna().sum()) if "image_sha256" in f else 0
+
+
+def test_chunks_keep_the_cameras_of_a_frame_together():
+    items = [(f, c) for f in range(5) for c in ("cam0", "cam1")]
+    parts = chunks(items, 2)
+    assert [len(p) for p in parts] == [4, 4, 2]
+    assert [item for part in parts for item in part] == items
+
+
+def test_missing_bpy_is_one_clear_line(monkeypatch):
+    monkeypatch.setitem(sys.modules, "bpy", None)
+    with pytest.raises(HorizonBenchError) as err:
+        require_bpy()
+    assert str(err.value) == INSTALL_HINT and "pip install" in INSTALL_HINT
+
+
+def test_a_killed_generation_resumes_to_the_same_result(tmp_path):
+    whole, killed = tmp_path / "whole", tmp_path / "killed"
+    assert _cli(*GENERATE, "--out", str(whole)).wait(timeout=300) == 0
+    proc = _cli(*GENERATE, "--out", str(killed))
+    deadline = time.time() + 240
+    while _rendered(killed) < 3 and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.2)
+    assert proc.poll() is None, "the run finished before it could be interrupted"
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    left = pending(killed)
+    assert 0 < len(left) < 8
+    assert _cli(*GENERATE, "--out", str(killed)).wait(timeout=300) == 0
+    a = pd.read_parquet(whole / "frames.parquet")
+    b = pd.read_parquet(killed / "frames.parquet")
+    pd.testing.assert_series_equal(a.image_sha256, b.image_sha256)
+    pd.testing.assert_series_equal(a.mask_sha256, b.mask_sha256)
+    assert pending(killed) == []
+    # A damaged file is found by its checksum and rendered again, alone.
+    (killed / b.image[0]).write_bytes(b"not a png")
+    assert pending(killed) == [(0, "cam0")]
+    assert _cli(*GENERATE, "--out", str(killed)).wait(timeout=300) == 0
+    assert pd.read_parquet(killed / "frames.parquet").image_sha256[0] == a.image_sha256[0]
