@@ -5,7 +5,6 @@ PYTHON ?= python3.11
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-dev
-DEMO   := demo-out
 
 .PHONY: demo test lint venv clean-venv
 
@@ -34,17 +33,13 @@ lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 
+# The main job: render the small default suite, run every detector, score, sweep the search's
+# density, and publish the leaderboard (results/LEADERBOARD.md, leaderboard.csv, .html).
 demo: $(STAMP)
-	@mkdir -p $(DEMO)
 	$(BIN)/horizon-bench camera check scenes/presets/cameras/paper-rig.toml --camera cam0
-	$(BIN)/horizon-bench camera check scenes/presets/cameras/gopro-wide.toml
-	$(BIN)/horizon-bench horizon --calib scenes/presets/cameras/paper-rig.toml --camera cam0 \
-	    --yaw 0 --pitch 3 --roll 12 --mask $(DEMO)/cam0-flat.png
-	$(BIN)/horizon-bench horizon --calib scenes/presets/cameras/gopro-wide.toml \
-	    --yaw 0 --pitch -8 --roll 25 --earth spherical --altitude 1000 --mask $(DEMO)/gopro-spherical.png
-	$(BIN)/horizon-bench scene show paper-plains --out $(DEMO)/paper-plains-flight.png
-	$(BIN)/horizon-bench generate paper-plains --labels-only --frames 160 --out $(DEMO)/paper-plains-labels
-	@echo "demo: masks, flight plot and labels written to $(DEMO)/"
+	$(BIN)/horizon-bench run results/suites/demo.toml
+	$(BIN)/horizon-bench sweep results/sweeps/gradient-sampling.toml
+	$(BIN)/horizon-bench leaderboard results/suites/demo.toml
 
 clean-venv:
 	rm -rf $(VENV)

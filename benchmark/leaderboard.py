@@ -15,7 +15,7 @@ import pandas as pd
 
 from benchmark.figures import error_distributions, frame_figure
 from benchmark.metrics import summarize
-from benchmark.suite import Suite
+from benchmark.suite import Suite, sequence_dir
 from scenes.files import atomic_write_bytes, atomic_write_text
 from scenes.sequence import read_sequence
 
@@ -46,7 +46,7 @@ def collect(suite: Suite, data: Path) -> pd.DataFrame:
     """One row per sequence and detector with the summary metrics."""
     rows = []
     for entry in suite.sequences:
-        root = data / suite.name / entry.key
+        root = sequence_dir(data, entry)
         seq = read_sequence(root)
         for d in suite.detectors:
             scores = pd.read_parquet(root / "scores" / f"{d.label}.parquet")
@@ -81,18 +81,22 @@ def headline(table: pd.DataFrame) -> str | None:
     return "\n".join(lines)
 
 
-HEADLINE_NOTES = """Why the figures differ from the paper's:
-- The paper's prior errors come from a real AHRS and a hand-annotated horizon; ours from the
-  `paper-like` tier, calibrated so that the AHRS-only errors match (mostly constant biases). A
-  pitch bias shows in the two cameras, turned 27.5 deg left and right, with a roll error of
-  opposite sign, so one camera's prior lies further off than the other's: beyond the search's
-  +-120 px (about 6 deg at 1280 px and 60 deg) the search cannot reach the horizon, and those
-  frames keep an error of several degrees. The paper's own prior errors must have had a smaller
-  spread for its 1.08 deg pitch error.
-- The search works in pixels (5 px shift steps, 1 deg rotation steps): on the small images of
-  the demo suite a step is a larger angle than at the paper's 1280x960.
-- The synthetic horizon is the exact one (with the spherical earth's dip); the paper's
-  annotation is by hand, and its terrain had hills and buildings near the horizon."""
+HEADLINE_NOTES = """How to read it against the paper:
+- The prior errors come from the `paper-like` tier, calibrated on the full 1,220-frame
+  paper-plains so that the AHRS-only horizon errs as the paper's did (3.95 and 6.79 deg there).
+  They are mostly constant biases, so a short sequence shows about the same; the slow drifts
+  make them vary by a degree or so between seeds and lengths.
+- The search works in pixels (5 px shift steps, +-120 px, 1 deg rotation steps). On small
+  images a step is a larger angle (at 640x480 and 60 deg, 5 px is 0.5 deg and +-120 px reaches
+  +-12 deg); at the paper's 1280x960, +-120 px is about +-6 deg, and the camera whose prior a
+  pitch bias and a roll bias push apart (the two cameras look 27.5 deg left and right) can lie
+  beyond it: such frames keep the prior's error.
+- The remaining pitch error is mostly the step size and the haze: the brightest sky sits just
+  above the horizon and distant ground fades towards it, so the best H-L contrast lies a step
+  or so off the geometric horizon, which is what the truth here is (the spherical earth's dip
+  included). The paper's truth was annotated by hand on the visible edge.
+- The synthetic fields are flat to the horizon; the paper names hills and long white urban
+  structures as what disturbed its fit (see the hills and urban-edge presets)."""
 
 
 def _img_tag(png: bytes, alt: str) -> str:
@@ -125,7 +129,7 @@ def write_leaderboard(suite: Suite, suite_path: Path, suite_sha: str, data: Path
         seed = int(sub.seed.iloc[0])
         md += [f"## {entry.key}", "", f"Preset `{entry.preset}`, seed {seed}, AHRS tier `{sub.ahrs.iloc[0]}`.", ""]
         md += [_md_table(sub), ""]
-        seq = read_sequence(data / suite.name / entry.key)
+        seq = read_sequence(sequence_dir(data, entry))
         scores = {d.label: pd.read_parquet(seq.root / "scores" / f"{d.label}.parquet") for d in suite.detectors}
         dist_png = error_distributions(scores, f"{entry.key}: error distributions")
         mid = int(seq.frames.frame.median())

@@ -55,7 +55,8 @@ def attitude_from_line(nx, ny, d, body_from_camera: np.ndarray) -> tuple[np.ndar
     ``g ~ (nx, ny, -d)``; in the body frame ``g = (-sin pitch, cos pitch sin roll, cos pitch cos roll)``.
     """
     g = np.stack([np.asarray(nx, float), np.asarray(ny, float), -np.asarray(d, float)], -1)
-    g /= np.linalg.norm(g, axis=-1, keepdims=True)
+    with np.errstate(invalid="ignore", divide="ignore"):  # an all-zero (invalid) line gives NaN
+        g /= np.linalg.norm(g, axis=-1, keepdims=True)
     gb = g @ body_from_camera.T
     pitch = np.degrees(np.arcsin(np.clip(-gb[..., 0], -1, 1)))
     roll = np.degrees(np.arctan2(gb[..., 1], gb[..., 2]))

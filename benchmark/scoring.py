@@ -27,6 +27,7 @@ def score_one(seq: Sequence, name: str) -> dict:
     scores = score_detections(seq, pd.read_parquet(path))
     write_table(seq.root / "scores" / f"{name}.parquet", scores)
     summary = summarize(scores)
+    summary["per_camera"] = {str(c): summarize(g) for c, g in scores.groupby("camera")}
     meta_path = seq.root / "detections" / f"{name}.json"
     if meta_path.is_file():
         summary["params"] = json.loads(meta_path.read_text())["params"]

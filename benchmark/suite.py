@@ -17,7 +17,7 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from scenes.errors import HorizonBenchError
-from scenes.spec import SequenceSpec, load_spec, parse_resolution, with_overrides
+from scenes.spec import SequenceSpec, format_validation_error, load_spec, parse_resolution, with_overrides
 
 DEFAULT_DATA = Path("data")
 
@@ -50,7 +50,7 @@ class SequenceEntry(_Model):
         """A directory name that says what the sequence is."""
         s = self.spec()
         res = self.resolution or "native"
-        return f"{self.preset}-{s.ahrs.tier}-s{s.seed}-{s.frames}f-{res}"
+        return f"{self.preset}-{s.ahrs.tier}-s{s.seed}-{s.frames}f-{res}-{self.samples}spp"
 
 
 class DetectorEntry(_Model):
@@ -82,14 +82,18 @@ def load_suite(path: str | Path) -> tuple[Suite, str]:
     except tomllib.TOMLDecodeError as exc:
         raise HorizonBenchError(f"{p}: malformed TOML: {exc}") from None
     except ValidationError as exc:
-        msgs = "; ".join(f"{'.'.join(map(str, e['loc']))} = {e.get('input')!r}: {e['msg']}" for e in exc.errors())
-        raise HorizonBenchError(f"{p}: {msgs}") from None
+        raise HorizonBenchError(format_validation_error(exc, str(p))) from None
     labels = [d.label for d in suite.detectors]
     if len(set(labels)) != len(labels):
         raise HorizonBenchError(f"{p}: detector names must be unique, got {labels}")
     for s in suite.sequences:
         s.spec()  # validates preset names and overrides now, not halfway through a run
     return suite, hashlib.sha256(raw).hexdigest()
+
+
+def sequence_dir(data: Path, entry: SequenceEntry) -> Path:
+    """Where a suite's sequence lives: keyed by what it is, so suites and sweeps share it."""
+    return data / "sequences" / entry.key
 
 
 def generate_sequence(entry: SequenceEntry, root: Path, workers: int, progress: Callable[[str, int, int], None] | None):
@@ -141,7 +145,7 @@ def run_suite(
 
     results: dict[str, dict[str, dict]] = {}
     for entry in suite.sequences:
-        root = data / suite.name / entry.key
+        root = sequence_dir(data, entry)
         root.mkdir(parents=True, exist_ok=True)
         generate_sequence(entry, root, workers, progress)
         seq = read_sequence(root)

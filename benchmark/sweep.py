@@ -20,9 +20,10 @@ import pandas as pd
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from benchmark.figures import png_bytes
-from benchmark.suite import DEFAULT_DATA, SequenceEntry, generate_sequence
+from benchmark.suite import DEFAULT_DATA, SequenceEntry, generate_sequence, sequence_dir
 from scenes.errors import HorizonBenchError
 from scenes.files import atomic_write_bytes, atomic_write_text
+from scenes.spec import format_validation_error
 
 Tier = Literal["good", "typical", "poor", "paper-like"]
 
@@ -46,8 +47,7 @@ def load_sweep(path: str | Path) -> Sweep:
     except tomllib.TOMLDecodeError as exc:
         raise HorizonBenchError(f"{p}: malformed TOML: {exc}") from None
     except ValidationError as exc:
-        msgs = "; ".join(f"{'.'.join(map(str, e['loc']))} = {e.get('input')!r}: {e['msg']}" for e in exc.errors())
-        raise HorizonBenchError(f"{p}: {msgs}") from None
+        raise HorizonBenchError(format_validation_error(exc, str(p))) from None
 
 
 def grid_points(grid: dict[str, list[Any]]) -> list[dict[str, Any]]:
@@ -81,7 +81,7 @@ def run_sweep(
     rows = []
     for tier in sweep.ahrs:
         entry = SequenceEntry(**{**sweep.sequence, "ahrs": tier})
-        root = data / f"sweep-{sweep.name}" / entry.key
+        root = sequence_dir(data, entry)
         root.mkdir(parents=True, exist_ok=True)
         generate_sequence(entry, root, 1, progress)
         seq = read_sequence(root)
@@ -118,7 +118,8 @@ def plot_front(table: pd.DataFrame, sweep: Sweep) -> bytes:
         a.scatter(t.ms_per_frame, t.error_deg, s=18, color="0.6", label="grid point")
         f = t[t.pareto].sort_values("ms_per_frame")
         a.plot(f.ms_per_frame, f.error_deg, "o-", color="C3", label="Pareto front")
-        for _, r in f.iterrows():
+        # Label the front's cheapest, most accurate and middle points only, so labels stay legible.
+        for _, r in f.iloc[sorted({0, len(f) // 2, len(f) - 1})].iterrows():
             a.annotate(", ".join(f"{k}={r[k]:g}" for k in keys), (r.ms_per_frame, r.error_deg), fontsize=6,
                        xytext=(3, 3), textcoords="offset points")  # fmt: skip
         a.set(xscale="log", xlabel="median time per frame (ms)", ylabel="mean of roll and pitch MAE (deg)",

@@ -20,6 +20,7 @@ from scenes.calibration import Calibration
 from scenes.errors import HorizonBenchError, InvalidParameterError
 from scenes.horizon_curve import DistortedLine
 from scenes.lines import HorizonLine
+from scenes.spec import format_validation_error
 
 ENTRY_POINT_GROUP = "horizon_bench.detectors"
 
@@ -104,6 +105,12 @@ def normalize_image(image: np.ndarray) -> np.ndarray:
     return np.nan_to_num(img.astype(np.float32), nan=0.0, posinf=1.0, neginf=0.0)
 
 
+def checked_image(image: np.ndarray, camera) -> np.ndarray | None:
+    """The image as float32 in [0, 1], or None when its size does not match the camera."""
+    img = normalize_image(image)
+    return img if img.shape == (camera.height, camera.width) else None
+
+
 def raw_image(image: np.ndarray) -> tuple[np.ndarray, float]:
     """A 2-D image to read pixels from without converting it, and its full-scale value.
 
@@ -167,12 +174,10 @@ def parse_params(cls: type[Detector], pairs: dict[str, Any] | list[str] | None) 
     try:
         return cls.Params.model_validate(data)
     except ValidationError as exc:
-        parts = []
-        for err in exc.errors():
-            where = ".".join(str(p) for p in err["loc"])
-            parts.append(f"{where} = {err.get('input')!r}: {err['msg']}")
         allowed = ", ".join(cls.Params.model_fields)
-        raise HorizonBenchError(f"detector {cls.name}: " + "; ".join(parts) + f" (parameters: {allowed})") from None
+        raise HorizonBenchError(
+            f"{format_validation_error(exc, f'detector {cls.name}')} (parameters: {allowed})"
+        ) from None
 
 
 def make_detector(name: str, params: dict[str, Any] | list[str] | None = None) -> Detector:

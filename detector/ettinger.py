@@ -18,7 +18,7 @@ import cv2
 import numpy as np
 from pydantic import Field
 
-from detector.base import Detection, Detector, FrameInput, Params, normalize_image
+from detector.base import Detection, Detector, FrameInput, Params, checked_image
 from detector.prior import to_pixels
 from scenes.camera import Camera
 from scenes.lines import HorizonLine
@@ -30,6 +30,10 @@ class EttingerParams(Params):
     refine_step_deg: Annotated[float, Field(gt=0.0, le=5.0)] = 0.5
     min_fraction: Annotated[float, Field(gt=0.0, lt=0.5)] = 0.05
     min_contrast: Annotated[float, Field(ge=0.0, le=1.0)] = 0.01
+    # Without colour, a monochrome split cannot tell an upright horizon from an inverted one
+    # (a dark upper sky over a bright horizon band and ground): assume the aircraft is not
+    # inverted, |roll of the line| <= max_roll_deg.
+    max_roll_deg: Annotated[float, Field(gt=0.0, le=180.0)] = 90.0
 
 
 @functools.lru_cache(maxsize=16)
@@ -73,8 +77,8 @@ class Ettinger(Detector):
     def detect(self, image: np.ndarray, frame: FrameInput) -> Detection:
         p = self.params
         cam = frame.calibration.camera
-        img = normalize_image(image)
-        if img.shape != (cam.height, cam.width):
+        img = checked_image(image, cam)
+        if img is None:
             return Detection(valid=False, extra={"reason": "image does not match the camera"})
         xy, w, h = _grid(cam, p.width)
         vals = cv2.resize(img, (w, h), interpolation=cv2.INTER_AREA).ravel().astype(np.float64)
@@ -84,10 +88,11 @@ class Ettinger(Detector):
             n = np.array([math.sin(roll), math.cos(roll)])
             return (*_best_split(xy @ n, vals, min_n), roll)
 
-        coarse = [score(r) for r in np.radians(np.arange(-180.0, 180.0, p.roll_step_deg))]
+        limit = math.radians(p.max_roll_deg)
+        coarse = [score(r) for r in np.radians(np.arange(-p.max_roll_deg, p.max_roll_deg + 1e-9, p.roll_step_deg))]
         best = max(coarse, key=lambda c: c[0])
         fine = np.radians(np.arange(-p.roll_step_deg, p.roll_step_deg + 1e-9, p.refine_step_deg))
-        best = max((score(best[3] + dr) for dr in fine), key=lambda c: c[0])
+        best = max((score(np.clip(best[3] + dr, -limit, limit)) for dr in fine), key=lambda c: c[0])
         j, d, contrast, roll = best
         if not np.isfinite(j) or contrast < p.min_contrast:
             return Detection(valid=False, extra={"reason": "no contrast"})

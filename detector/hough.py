@@ -10,7 +10,7 @@ import cv2
 import numpy as np
 from pydantic import Field
 
-from detector.base import Detection, Detector, FrameInput, Params, normalize_image
+from detector.base import Detection, Detector, FrameInput, Params, checked_image
 from detector.prior import to_pixels
 from scenes.lines import fit_line_tls
 
@@ -22,6 +22,9 @@ class HoughParams(Params):
     band_px: Annotated[float, Field(gt=0.0, le=50.0)] = 4.0
     min_inliers: Annotated[int, Field(ge=2)] = 30
     min_contrast: Annotated[float, Field(ge=0.0, le=1.0)] = 0.01
+    # As for ettinger: the ground is taken to be on the lower side (|roll| <= 90 deg) unless
+    # the darker side says otherwise and this allows more.
+    max_roll_deg: Annotated[float, Field(gt=0.0, le=180.0)] = 90.0
 
 
 class Hough(Detector):
@@ -32,8 +35,8 @@ class Hough(Detector):
     def detect(self, image: np.ndarray, frame: FrameInput) -> Detection:
         p = self.params
         cam = frame.calibration.camera
-        img = normalize_image(image)
-        if img.shape != (cam.height, cam.width):
+        img = checked_image(image, cam)
+        if img is None:
             return Detection(valid=False, extra={"reason": "image does not match the camera"})
         scale = min(1.0, p.max_width / cam.width)
         small = cv2.resize(img, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA) if scale < 1 else img
@@ -76,6 +79,8 @@ class Hough(Detector):
         if side.all() or not side.any():
             return Detection(valid=False, extra={"reason": "line does not split the image"})
         if img[side].mean() > img[~side].mean():
+            line = type(line)(-line.nx, -line.ny, -line.d)
+        if abs(line.roll_deg) > p.max_roll_deg:
             line = type(line)(-line.nx, -line.ny, -line.d)
         px = to_pixels(cam, line)
         return Detection(valid=True, line=line, point_px=px.point, normal_px=px.normal, score=contrast)

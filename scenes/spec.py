@@ -227,7 +227,8 @@ class SequenceSpec(_Model):
         return self.model_dump(mode="json")
 
 
-def _format_errors(exc: ValidationError, source: str) -> str:
+def format_validation_error(exc: ValidationError, source: str) -> str:
+    """One line naming every bad field, its value and what is allowed."""
     parts = []
     for err in exc.errors():
         where = ".".join(str(p) for p in err["loc"]) or "(spec)"
@@ -243,7 +244,7 @@ def parse_spec(data: dict[str, Any], source: str = "<spec>") -> SequenceSpec:
     try:
         return SequenceSpec.model_validate(data)
     except ValidationError as exc:
-        raise SpecError(_format_errors(exc, source)) from None
+        raise SpecError(format_validation_error(exc, source)) from None
     except InvalidParameterError as exc:
         raise SpecError(f"{source}: {exc}") from None
 

@@ -224,3 +224,58 @@ def bench_quality(
     for n, s, e in zip(counts, seconds, rms, strict=True):
         Console().print(f"{n:>5} spp  {s:6.1f} s per image (with start-up)  rms {e:.4f} of full scale")
     Console().print(f"figure written to {out}")
+
+
+@app.command("score")
+def bench_score(
+    frames: int = typer.Option(3650, "--frames", min=1, help="Frames of two cameras (3,650 x 2 = the paper's 7,300)."),
+    as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
+) -> None:
+    """Time scoring 7,300 frame-camera pairs (the paper's test size) from their detections, one core.
+
+    The sequence is paper-plains' labels (1280x960, analytic truth); the detections are the AHRS
+    prior. Building them is not timed; scoring and summarizing is.
+    """
+    import tempfile
+    from pathlib import Path
+
+    import pandas as pd
+
+    from benchmark.metrics import score_detections, summarize
+    from detector.base import FrameInput, make_detector
+    from detector.runner import detection_row
+    from scenes.labels import make_labels, sequence_meta
+    from scenes.sequence import read_sequence, write_json, write_table
+    from scenes.spec import load_spec, with_overrides
+
+    spec = with_overrides(load_spec("paper-plains"), frames=frames)
+    with tempfile.TemporaryDirectory(prefix="hb-bench-score-") as tmp:
+        root = Path(tmp)
+        t_setup = time.perf_counter()
+        labels = make_labels(spec)
+        write_table(root / "frames.parquet", labels.frames)
+        write_json(root / "sequence.json", sequence_meta(labels, {"name": "labels-only", "version": "bench"}))
+        seq = read_sequence(root)
+        det = make_detector("ahrs-only")
+        rows = [
+            detection_row(
+                r,
+                det.run(None, FrameInput(seq.calibration(r.camera), r.ahrs_yaw_deg, r.ahrs_pitch_deg, r.ahrs_roll_deg)),
+            )
+            for r in seq.frames.itertuples(index=False)
+        ]
+        detections = pd.DataFrame(rows)
+        setup_s = time.perf_counter() - t_setup
+        score_detections(seq, detections.head(10))  # compile the kernels
+        t0 = time.perf_counter()
+        summary = summarize(score_detections(seq, detections))
+        score_s = time.perf_counter() - t0
+    result = {"machine": machine(), "pairs": len(detections), "score_s": score_s, "setup_s": setup_s,
+              "roll_mae_deg": summary["roll_mae_deg"], "pitch_mae_deg": summary["pitch_mae_deg"]}  # fmt: skip
+    if as_json:
+        typer.echo(json.dumps(result))
+        return
+    Console().print(
+        f"scored {len(detections)} frame-camera pairs in {score_s:.2f} s on {result['machine']['cpu']}"
+        f" (setup, not timed: {setup_s:.1f} s)"
+    )

@@ -8,7 +8,7 @@ import typer
 from rich.console import Console
 
 from benchmark.cli.progress import progress_bar
-from benchmark.suite import DEFAULT_DATA, load_suite, run_suite
+from benchmark.suite import DEFAULT_DATA, load_suite, run_suite, sequence_dir
 
 DEFAULT_SUITE = Path("results/suites/demo.toml")
 
@@ -54,7 +54,7 @@ def leaderboard(
     from scenes.errors import HorizonBenchError
 
     s, sha = load_suite(suite)
-    missing = [e.key for e in s.sequences if not (data / s.name / e.key / "scores").is_dir()]
+    missing = [e.key for e in s.sequences if not (sequence_dir(data, e) / "scores").is_dir()]
     if missing:
         raise HorizonBenchError(f"no scores yet for {', '.join(missing)}; run  horizon-bench run {suite}  first")
     path = write_leaderboard(s, suite, sha, data, out, machine())

@@ -27,7 +27,7 @@ BLENDER_FROM_NED = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]]
 # OpenCV camera axes (x right, y down, z forward) to Blender camera axes (x right, y up, -z forward).
 BLENDER_CAM_FROM_CV = np.diag([1.0, -1.0, -1.0])
 SKY_DEPTH = 1e9  # depth beyond this is sky: Cycles writes 1e10 where a ray hits nothing
-FLAT_EARTH_HALF_SIZE_M = 5e7  # edge 0.05 px below the horizon needs size > h f / 0.05 px
+FLAT_EARTH_HALF_SIZE_M = 2e8  # its edge lies h / size below the horizon: < 0.05 px for h f < 1e7 px m
 CAP_RINGS, CAP_SEGMENTS = 160, 1024
 RELIEF_RINGS, RELIEF_SEGMENTS = 256, 768
 

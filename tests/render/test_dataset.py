@@ -66,3 +66,15 @@ def test_a_killed_generation_resumes_to_the_same_result(tmp_path):
     assert pending(killed) == [(0, "cam0")]
     assert _cli(*GENERATE, "--out", str(killed)).wait(timeout=300) == 0
     assert pd.read_parquet(killed / "frames.parquet").image_sha256[0] == a.image_sha256[0]
+
+
+def test_parallel_workers_render_the_same_images(tmp_path):
+    args = ["generate", "hills", "--frames", "2", "--resolution", "48x36", "--samples", "1", "--chunk-frames", "1"]
+    one, two = tmp_path / "one", tmp_path / "two"
+    assert _cli(*args, "--out", str(one)).wait(timeout=300) == 0
+    assert _cli(*args, "--out", str(two), "--workers", "2").wait(timeout=300) == 0
+    a = pd.read_parquet(one / "frames.parquet")
+    b = pd.read_parquet(two / "frames.parquet")
+    assert a.image_sha256.notna().all()
+    pd.testing.assert_series_equal(a.image_sha256, b.image_sha256)
+    pd.testing.assert_series_equal(a.mask_sha256, b.mask_sha256)

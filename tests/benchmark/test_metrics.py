@@ -1,0 +1,103 @@
+import math
+import shutil
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from benchmark.metrics import attitude_from_line, auc_hlw, mask_grid, score_detections, summarize
+from scenes.attitude import Attitude, Mount, camera_down
+from scenes.camera import Camera
+from scenes.horizon import flat_horizon_line, sky_mask
+from scenes.sequence import read_sequence
+
+
+def _detections_from(frames: pd.DataFrame, d_roll=0.0, d_pitch=0.0) -> pd.DataFrame:
+    """Detections equal to the truth line turned by d_roll and shifted in pitch (degrees)."""
+    roll = np.radians(frames.gt_roll_deg + d_roll)
+    pitch = np.radians(frames.gt_pitch_deg + d_pitch)
+    return pd.DataFrame({
+        "frame": frames.frame, "camera": frames.camera, "valid": True,
+        "nx": np.sin(roll), "ny": np.cos(roll), "d": np.tan(pitch),
+        "roll_deg": np.degrees(roll), "pitch_deg": np.degrees(pitch), "score": 1.0, "runtime_s": 1e-4,
+    })  # fmt: skip
+
+
+def test_perfect_detections_score_zero(analytic_sequence):
+    seq = read_sequence(analytic_sequence)
+    s = score_detections(seq, _detections_from(seq.frames))
+    assert np.abs(s.roll_err_deg).max() < 1e-9 and np.abs(s.pitch_err_deg).max() < 1e-9
+    assert s.hlw_error.max() < 1e-9 and np.abs(s.center_err_px).max() < 1e-6
+    summary = summarize(s)
+    assert summary["auc_hlw"] == pytest.approx(1.0)
+    assert summary["success_0.5deg"] == 1.0 and summary["no_detection_rate"] == 0.0
+    # The analytic images' true mask is the spherical conic, the line its TLS fit: a sliver.
+    assert summary["mask_error_pct"] < 0.5
+
+
+def test_errors_are_what_was_put_in(analytic_sequence):
+    seq = read_sequence(analytic_sequence)
+    s = score_detections(seq, _detections_from(seq.frames, d_roll=2.0, d_pitch=-1.0))
+    np.testing.assert_allclose(s.roll_err_deg, 2.0, atol=1e-9)
+    np.testing.assert_allclose(s.pitch_err_deg, -1.0, atol=1e-9)
+    summary = summarize(s)
+    assert summary["roll_mae_deg"] == pytest.approx(2.0) and summary["success_1deg"] == 0.0
+    assert summary["success_2deg"] == 1.0 and summary["roll_jitter_deg"] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_mask_error_matches_a_full_resolution_count(analytic_sequence):
+    seq = read_sequence(analytic_sequence)
+    frames = seq.frames[seq.frames.camera == "cam0"].reset_index(drop=True)
+    det = _detections_from(frames, d_roll=3.0, d_pitch=1.5)
+    s = score_detections(seq, det)
+    cam = seq.calibration("cam0").camera
+    for i, row in frames.iterrows():
+        g = camera_down(Attitude(row.yaw_deg, row.pitch_deg, row.roll_deg), seq.true_mount("cam0"))
+        truth = sky_mask(cam, g, math.radians(row.dip_deg)) == 0
+        rays = cam.pixel_rays()
+        line = det.iloc[i]
+        ground = line.nx * rays[..., 0] + line.ny * rays[..., 1] > line.d * rays[..., 2]
+        full = 100.0 * (ground != truth).mean()
+        got = s[(s.frame == row.frame) & (s.camera == "cam0")].mask_error_pct.iloc[0]
+        assert got == pytest.approx(full, abs=0.15)  # every 4th pixel against every pixel
+
+
+def test_hlw_error_is_the_larger_border_gap():
+    cam = Camera.from_fov(640, 480, 60.0)
+    seq_frames = pd.DataFrame({"gt_nx": [0.0], "gt_ny": [1.0], "gt_d": [0.0]})
+    # A line 12 px lower in the ideal image on both borders: HLW error 12 / 480.
+    d = 12.0 / cam.fy
+    from benchmark.metrics import _ideal_v
+
+    gap = _ideal_v(cam, 0.0, 1.0, d, -0.5) - _ideal_v(cam, *seq_frames.iloc[0], -0.5)
+    assert gap == pytest.approx(12.0)
+
+
+def test_auc_hlw():
+    assert auc_hlw(np.zeros(10)) == 1.0
+    assert auc_hlw(np.full(10, 0.3)) == 0.0
+    assert auc_hlw(np.array([0.0, np.nan])) == 0.5  # a missed detection counts as a failure
+    assert auc_hlw(np.array([0.125])) == pytest.approx(0.5)
+
+
+def test_attitude_from_line_inverts_the_horizon():
+    for mount in (Mount(), Mount(yaw_deg=27.5), Mount(yaw_deg=-27.5, pitch_deg=-3.0)):
+        att = Attitude(12.0, 4.0, -17.0)
+        line = flat_horizon_line(camera_down(att, mount))
+        pitch, roll = attitude_from_line(line.nx, line.ny, line.d, mount.body_from_camera())
+        assert float(pitch) == pytest.approx(4.0, abs=1e-9) and float(roll) == pytest.approx(-17.0, abs=1e-9)
+
+
+def test_invalid_detections_count_as_missing(analytic_sequence, tmp_path):
+    seq = read_sequence(shutil.copytree(analytic_sequence, tmp_path / "s"))
+    det = _detections_from(seq.frames)
+    det.loc[det.index[:3], "valid"] = False
+    summary = summarize(score_detections(seq, det))
+    assert summary["valid_frames"] == len(det) - 3 and summary["no_detection_rate"] == pytest.approx(3 / len(det))
+    assert summary["auc_hlw"] == pytest.approx(1 - 3 / len(det))
+
+
+def test_mask_grid_samples_pixel_centres():
+    cam = Camera.from_fov(64, 48, 60.0)
+    rays, vv, uu = mask_grid(cam, 4)
+    assert len(rays) == 16 * 12 and uu.min() == 2 and vv.max() == 46

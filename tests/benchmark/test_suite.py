@@ -1,0 +1,100 @@
+"""A whole run on a tiny rendered suite: render, detect, score, sweep, leaderboard (Blender)."""
+
+import json
+
+import pandas as pd
+import pytest
+from typer.testing import CliRunner
+
+from benchmark.cli import app
+from benchmark.suite import load_suite
+from benchmark.sweep import pareto_front
+from scenes.errors import HorizonBenchError
+
+SUITE = """
+name = "tiny"
+description = "a tiny suite for the tests"
+[[sequences]]
+preset = "sea"
+frames = 2
+resolution = "96x72"
+samples = 1
+[[detectors]]
+detector = "ahrs-only"
+[[detectors]]
+detector = "gradient-sampling"
+params = { shift_step_px = 2.0 }
+[[detectors]]
+detector = "gradient-sampling"
+name = "gs-coarse"
+params = { samples = 8 }
+"""
+
+SWEEP = """
+name = "tiny-sweep"
+ahrs = ["good"]
+detector = "gradient-sampling"
+[sequence]
+preset = "sea"
+frames = 2
+resolution = "96x72"
+samples = 1
+[grid]
+samples = [6, 12]
+deg_step = [1.0]
+"""
+
+runner = CliRunner()
+
+
+def test_suite_run_sweep_and_leaderboard(tmp_path):
+    suite = tmp_path / "tiny.toml"
+    suite.write_text(SUITE)
+    data, out = tmp_path / "data", tmp_path / "results"
+    res = runner.invoke(app, ["run", str(suite), "--data", str(data)])
+    assert res.exit_code == 0, res.output
+    seq_dir = next((data / "sequences").iterdir())
+    scores = json.loads((seq_dir / "scores" / "gradient-sampling.json").read_text())
+    assert scores["frames"] == 4 and scores["params"]["shift_step_px"] == 2.0
+    stamp = (seq_dir / "detections" / "gs-coarse.parquet").stat().st_mtime_ns
+    images = {p: p.stat().st_mtime_ns for p in (seq_dir / "images").rglob("*.png")}
+    again = runner.invoke(app, ["run", str(suite), "--data", str(data)])
+    assert again.exit_code == 0, again.output
+    assert (seq_dir / "detections" / "gs-coarse.parquet").stat().st_mtime_ns == stamp  # not recomputed
+    assert {p: p.stat().st_mtime_ns for p in images} == images
+
+    sweep = tmp_path / "sweep.toml"
+    sweep.write_text(SWEEP)
+    res = runner.invoke(app, ["sweep", str(sweep), "--data", str(data), "--out", str(out / "sweeps")])
+    assert res.exit_code == 0, res.output
+    table = pd.read_csv(out / "sweeps" / "tiny-sweep.csv")
+    assert len(table) == 2 and set(table.samples) == {6, 12} and table.pareto.any()
+    assert (out / "sweeps" / "tiny-sweep.png").read_bytes()[:4] == b"\x89PNG"
+
+    res = runner.invoke(app, ["leaderboard", str(suite), "--data", str(data), "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    md = (out / "LEADERBOARD.md").read_text()
+    assert "gs-coarse" in md and "seed 11" in md and "sha256" in md and "Sweeps" in md
+    csv = pd.read_csv(out / "leaderboard.csv")
+    assert set(csv.detector) == {"ahrs-only", "gradient-sampling", "gs-coarse"}
+    html = (out / "leaderboard.html").read_text()
+    assert html.count("data:image/png;base64,") >= 3  # self-contained
+    before = (out / "leaderboard.csv").read_text()
+    runner.invoke(app, ["leaderboard", str(suite), "--data", str(data), "--out", str(out)])
+    assert (out / "leaderboard.csv").read_text() == before  # the same results publish the same numbers
+
+
+def test_bad_suites_are_refused(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('name = "x"\n[[sequences]]\npreset = "nowhere"\n[[detectors]]\ndetector = "ahrs-only"\n')
+    with pytest.raises(HorizonBenchError, match="nowhere"):
+        load_suite(bad)
+    bad.write_text('name = "x"\n[[sequences]]\npreset = "sea"\nframes = 0\n[[detectors]]\ndetector = "ahrs-only"\n')
+    with pytest.raises(HorizonBenchError, match=r"sequences\.0\.frames = 0"):
+        load_suite(bad)
+
+
+def test_pareto_front():
+    cost = pd.Series([1.0, 2.0, 3.0, 4.0]).to_numpy()
+    err = pd.Series([5.0, 3.0, 4.0, 1.0]).to_numpy()
+    assert pareto_front(cost, err).tolist() == [True, True, False, True]
