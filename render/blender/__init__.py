@@ -6,7 +6,7 @@ from scenes.errors import HorizonBenchError
 
 INSTALL_HINT = (
     "the Blender renderer needs the bpy module (Blender 5.0.1 as a Python module, Python 3.11 only):"
-    " install it with  .venv/bin/pip install 'horizon-bench[blender]'  (or  make venv-render)"
+    " install it with  pip install 'horizon-bench[blender]'  (make test and make demo install it into .venv)"
 )
 
 
