@@ -22,8 +22,8 @@ class HoughParams(Params):
     band_px: Annotated[float, Field(gt=0.0, le=50.0)] = 4.0
     min_inliers: Annotated[int, Field(ge=2)] = 30
     min_contrast: Annotated[float, Field(ge=0.0, le=1.0)] = 0.01
-    # As for ettinger: the ground is taken to be on the lower side (|roll| <= 90 deg) unless
-    # the darker side says otherwise and this allows more.
+    # The ground is the darker side, unless that would make |roll| > max_roll_deg: then the
+    # aircraft is taken to be upright, as for ettinger (monochrome cannot tell the two apart).
     max_roll_deg: Annotated[float, Field(gt=0.0, le=180.0)] = 90.0
 
 
