@@ -46,8 +46,10 @@ def generate(
     chunk_frames: int = typer.Option(40, "--chunk-frames", min=1, help="Frames per worker process (bounds memory)."),
     exr: bool = typer.Option(False, "--exr", help="Also write a float EXR per image: linear RGB, Y, mask, depth."),
 ) -> None:
-    """Generate a labelled sequence: images, the renderer's sky masks, true attitude, AHRS prior and
-    the exact horizon for every frame and camera.
+    """Generate a labelled sequence: images, sky masks and exact labels for every frame and camera.
+
+    Labels are the true attitude and position, the AHRS prior and the exact horizon; the sky
+    masks come from the renderer (rays that hit nothing).
 
     The same spec and seed give identical files. Rerun an interrupted generation and it renders
     only what is missing (files that exist and match their checksums are kept). A directory
