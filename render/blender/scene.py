@@ -406,7 +406,7 @@ class BlenderScene:
         mat = bpy.data.materials.new("buildings")
         mat.use_nodes = True
         bsdf = mat.node_tree.nodes.get("Principled BSDF")
-        bsdf.inputs["Base Color"].default_value = (0.65, 0.63, 0.6, 1.0)
+        bsdf.inputs["Base Color"].default_value = (0.42, 0.41, 0.39, 1.0)  # bright concrete, short of clipping
         bsdf.inputs["Roughness"].default_value = 0.6
         return self._mesh_object("buildings", np.concatenate(verts), [np.concatenate(faces)], mat)
 
