@@ -127,7 +127,7 @@ def generate_sequence(entry: SequenceEntry, root: Path, workers: int, progress: 
             if progress:
                 progress(f"render {root.name}", done[0], total)
 
-        render_pending(root, job, progress=tick)
+        render_pending(root, job, progress=tick, todo=todo)
     return version("horizon-bench")
 
 

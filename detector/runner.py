@@ -17,7 +17,7 @@ import cv2
 import numpy as np
 import pandas as pd
 
-from detector.base import Detector, FrameInput
+from detector.base import Detection, Detector, FrameInput
 from scenes.errors import HorizonBenchError
 from scenes.sequence import Sequence, write_json, write_table
 
@@ -105,7 +105,7 @@ def run_on_sequence(
             detector.prepare(cal)
             prepared.add(row.camera)
         if pd.isna(row.image):
-            det_row = detection_row(row, _invalid())
+            det_row = detection_row(row, Detection(valid=False))
         else:
             frame = FrameInput(cal, row.ahrs_yaw_deg, row.ahrs_pitch_deg, row.ahrs_roll_deg)
             det_row = detection_row(row, detector.run(read_image(seq, row.image), frame))
@@ -118,9 +118,3 @@ def run_on_sequence(
     write_table(final, table)
     partial.unlink(missing_ok=True)
     return RunResult(final, len(table), skipped, False)
-
-
-def _invalid():
-    from detector.base import Detection
-
-    return Detection(valid=False)

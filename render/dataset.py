@@ -137,12 +137,18 @@ class _Recorder:
         write_table(self.root / "frames.parquet", self.frames)
 
 
-def render_pending(root: Path, job: RenderJob, progress: Callable[[int], None] | None = None) -> int:
-    """Render every pending item of the sequence at ``root``; returns how many were rendered."""
+def render_pending(
+    root: Path,
+    job: RenderJob,
+    progress: Callable[[int], None] | None = None,
+    todo: list[tuple[int, str]] | None = None,
+) -> int:
+    """Render every pending item of the sequence at ``root`` (``todo``: from :func:`pending`, if
+    the caller has it already; checksumming every file is the slow part of a resume)."""
     module = RENDERERS.get(job.renderer)
     if module is None:
         raise HorizonBenchError(f"--renderer {job.renderer!r} is not available; choose one of {', '.join(RENDERERS)}")
-    todo = pending(root)
+    todo = pending(root) if todo is None else todo
     if not todo:
         return 0
     recorder = _Recorder(root)

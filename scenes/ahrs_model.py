@@ -18,6 +18,7 @@ from scipy.spatial.transform import Rotation
 from scenes.attitude import Mount, euler_from_matrix, ypr_matrix
 from scenes.flight import Trajectory
 from scenes.imu import MAGNETIC_FIELD_NED_UT, gauss_markov, synthesize
+from scenes.lines import wrap_rad
 from scenes.seeding import rng
 from scenes.spec import AhrsSpec, AxisErrorSpec, MountSpec, SensorGradeSpec
 
@@ -124,10 +125,6 @@ def true_mount(calibrated: Mount, misalignment: MountSpec) -> Mount:
     return Mount(float(yaw), float(pitch), float(roll))
 
 
-def _wrap(angle_rad: np.ndarray) -> np.ndarray:
-    return -((-angle_rad + math.pi) % (2 * math.pi)) + math.pi
-
-
 def output_model(traj: Trajectory, tier: AhrsTier, frame_t_s: np.ndarray, seed: int) -> np.ndarray:
     """AHRS (yaw, pitch, roll) in radians at frame times, shape (frames, 3): the attitude
     ``latency_s`` earlier plus per-axis bias, Gauss-Markov drift and white noise."""
@@ -141,9 +138,9 @@ def output_model(traj: Trajectory, tier: AhrsTier, frame_t_s: np.ndarray, seed: 
         drift = gauss_markov(g, len(traj.t_s), dt, math.radians(ax.drift_sigma_deg), ax.drift_tau_s)[idx]
         noise = math.radians(ax.noise_deg) * g.standard_normal(len(frame_t_s))
         out[:, k] += math.radians(ax.bias_deg) + drift + noise
-    out[:, 0] = _wrap(out[:, 0])
+    out[:, 0] = wrap_rad(out[:, 0])
     out[:, 1] = np.clip(out[:, 1], -math.pi / 2, math.pi / 2)
-    out[:, 2] = _wrap(out[:, 2])
+    out[:, 2] = wrap_rad(out[:, 2])
     return out
 
 
@@ -187,7 +184,7 @@ def filter_model(traj: Trajectory, tier: AhrsTier, frame_t_s: np.ndarray, seed: 
     """AHRS (yaw, pitch, roll) in radians at frame times from the filter in the loop, with latency."""
     est = run_filter(traj, tier.sensors, seed, kind)
     t = frame_t_s - tier.latency_s
-    yaw = _wrap(np.interp(t, traj.t_s, np.unwrap(est[:, 0])))
+    yaw = wrap_rad(np.interp(t, traj.t_s, np.unwrap(est[:, 0])))
     return np.stack([yaw, np.interp(t, traj.t_s, est[:, 1]), np.interp(t, traj.t_s, est[:, 2])], -1)
 
 

@@ -17,6 +17,7 @@ from scipy import signal
 
 from scenes.attitude import world_from_body
 from scenes.errors import InvalidParameterError
+from scenes.lines import wrap_rad
 from scenes.seeding import rng
 from scenes.spec import FlightSpec, SegmentSpec
 
@@ -49,8 +50,7 @@ class Trajectory:
     def attitude_at(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(yaw, pitch, roll) in radians linearly interpolated at times ``t_s`` (yaw wrapped to (-pi, pi])."""
         yaw = np.interp(t_s, self.t_s, np.unwrap(self.yaw_rad))
-        yaw = -((-yaw + math.pi) % (2 * math.pi)) + math.pi
-        return yaw, np.interp(t_s, self.t_s, self.pitch_rad), np.interp(t_s, self.t_s, self.roll_rad)
+        return wrap_rad(yaw), np.interp(t_s, self.t_s, self.pitch_rad), np.interp(t_s, self.t_s, self.roll_rad)
 
     def index_of(self, t_s: np.ndarray) -> np.ndarray:
         """Sample indices at times ``t_s`` (which must lie on the IMU grid)."""
@@ -188,5 +188,4 @@ def fly(spec: FlightSpec, duration_s: float, seed: int, lead_s: float = 0.0) -> 
     r_wb = world_from_body(yaw, pitch, roll)
     f_world = acc - np.array([0.0, 0.0, GRAVITY_MPS2])
     f_body = np.einsum("nji,nj->ni", r_wb, f_world)
-    yaw_wrapped = -((-yaw + math.pi) % (2 * math.pi)) + math.pi
-    return Trajectory(t, pos, vel, acc, yaw_wrapped, pitch, roll, rates, f_body)
+    return Trajectory(t, pos, vel, acc, wrap_rad(yaw), pitch, roll, rates, f_body)

@@ -101,7 +101,7 @@ def generate(
     job = RenderJob(renderer.value, workers, chunk_frames, exr, {"samples": samples, "denoise": denoise})
     with progress_bar("images") as bar:
         task = bar.add_task(f"render ({renderer.value})", total=len(todo))
-        n = render_pending(out, job, progress=lambda k: bar.advance(task, k))
+        n = render_pending(out, job, progress=lambda k: bar.advance(task, k), todo=todo)
     con.print(f"{out}: rendered {n} image(s) with {renderer_info['name']} {renderer_info['version']}")
 
 

@@ -19,7 +19,7 @@ import numpy as np
 from benchmark.images import write_png
 from render.blender.scene import SKY_DEPTH, BlenderScene, Quality
 from render.exr import write_exr
-from render.sensor import expose
+from render.sensor import LUMA, expose
 from render.warp import overscan_for, warp
 from scenes.attitude import world_from_body
 from scenes.sequence import read_sequence
@@ -64,7 +64,7 @@ def render_chunk(job: dict) -> None:
         }
         if job.get("exr"):
             rel_exr = Path("exr") / name / f"{k:06d}.exr"
-            lum = rgb_cam @ np.array([0.2126, 0.7152, 0.0722], np.float32)
+            lum = rgb_cam @ LUMA.astype(np.float32)
             write_exr(
                 seq.root / rel_exr,
                 {"R": rgb_cam[..., 0], "G": rgb_cam[..., 1], "B": rgb_cam[..., 2], "Y": lum,
