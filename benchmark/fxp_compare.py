@@ -33,8 +33,8 @@ class Agreement:
         return {**asdict(self), "same_pct": self.same_pct}
 
 
-def _index(det, step_deg: float, step_px: float) -> tuple[int, int]:
-    return round(det.extra["rotation_deg"] / step_deg), round(det.extra["shift_px"] / step_px)
+def _index(det, step_deg: float) -> tuple[int, int]:
+    return round(det.extra["rotation_deg"] / step_deg), int(det.extra["shift_index"])
 
 
 def compare_pair(float_det, fxp_det, image: np.ndarray, frame: FrameInput, out: Agreement) -> None:
@@ -53,7 +53,7 @@ def tally(a: Detection, b: Detection, p, out: Agreement) -> None:
     if not a.valid:
         out.same += 1
         return
-    ka, kb = _index(a, p.deg_step, p.shift_step_px), _index(b, p.deg_step, p.shift_step_px)
+    ka, kb = _index(a, p.deg_step), _index(b, p.deg_step)
     if ka == kb:
         out.same += 1
     elif abs(ka[0] - kb[0]) <= 1 and abs(ka[1] - kb[1]) <= 1:

@@ -129,9 +129,10 @@ HEADLINE_NOTES = """How to read it against the paper:
   step lies. What remains of the pitch error is the search's grid. A shift step is 5 px (0.47 deg
   at 640x480), and since aerial perspective darkens the ground away from the horizon, a candidate
   just below the true line (its sky samples still in the sky, its ground samples on darker
-  ground) outscores one just above it: the search errs towards the ground by up to one shift
-  step (a mean of +0.14 to +0.24 deg on the clear presets, results/presets/). Finer shift steps
-  shrink it (see the sweep).
+  ground) outscores one just above it: the search errs towards the ground by up to half a shift
+  step (a mean of +0.14 to +0.23 deg on the clear presets, results/presets/). The paper chose
+  5 px on 1280-px frames; 2.5 px is its step in angle at 640 px, and there the bias falls to
+  -0.07..+0.10 deg (`gradient-sampling-fine` in results/presets/; see also the sweep).
 - These frames are clean: a sharp, straight (once undistorted) horizon over fields of far lower
   contrast. There the vision-only `hough`, which refits the horizon's edge pixels by least
   squares, is the most precise detector, at some 70 times the time per frame of the search. What

@@ -49,7 +49,7 @@ class GradientSamplingParams(Params):
     def _bounded_search(self) -> GradientSamplingParams:
         # Each bound passes alone, yet tiny steps together ask for billions of candidates (GiB of memory).
         rotations = 2 * math.floor(self.deg_range / self.deg_step + 1e-9) + 1
-        shifts = 2 * math.floor(self.shift_range_px / self.shift_step_px + 1e-9) + 1
+        shifts = 2 * self.shift_steps + 1
         if rotations * shifts > MAX_CANDIDATES:
             raise ValueError(
                 f"deg_range {self.deg_range:g} / deg_step {self.deg_step:g} and shift_range_px {self.shift_range_px:g}"
@@ -58,6 +58,11 @@ class GradientSamplingParams(Params):
                 " (raise deg_step or shift_step_px)"
             )
         return self
+
+    @property
+    def shift_steps(self) -> int:
+        """K: the candidates lie at k shift steps from the prior, for k in -K..K."""
+        return math.floor(self.shift_range_px / self.shift_step_px + 1e-9)
 
 
 @dataclass(frozen=True)
@@ -87,7 +92,7 @@ def search_grid(prior: Prior, camera: Camera, p: GradientSamplingParams) -> Sear
         normal=prior.pixel_line.normal,
         offsets=np.linspace(-half, half, p.samples),
         angles_rad=angles,
-        shift_steps=math.floor(p.shift_range_px / p.shift_step_px + 1e-9),
+        shift_steps=p.shift_steps,
         step_px=p.shift_step_px,
         gap_steps=p.gap_steps,
     )
@@ -199,7 +204,11 @@ class GradientSampling(Detector):
             point_px=best.point,
             normal_px=best.normal,
             score=score,
-            extra={"rotation_deg": math.degrees(grid.angles_rad[r]), "shift_px": float(grid.shifts_px[k])},
+            extra={
+                "rotation_deg": math.degrees(grid.angles_rad[r]),
+                "shift_px": float(grid.shifts_px[k]),
+                "shift_index": k - grid.shift_steps,
+            },
         )
 
     def detect(self, image: np.ndarray, frame: FrameInput) -> Detection:

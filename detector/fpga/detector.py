@@ -126,6 +126,7 @@ class GradientSamplingFxp(Detector):
         extra.update(
             rotation_deg=float(spec.angles_deg[res.rotation]),
             shift_px=float((res.shift - spec.shift_steps) * spec.shift_step_px),
+            shift_index=int(res.shift - spec.shift_steps),
             endpoints_px=(np.array(res.ends, dtype=float).reshape(2, 2) * fc).tolist() if res.ends_found else None,
         )
         return Detection(
