@@ -20,6 +20,7 @@ from typing import Literal
 
 import numpy as np
 import pandas as pd
+from pydantic import ConfigDict
 from scipy.spatial.transform import Rotation, Slerp
 
 from benchmark.importers.common import ImportInputError
@@ -38,7 +39,14 @@ TIME_UNITS = {"s": 1.0, "ms": 1e-3, "us": 1e-6}
 
 @dataclass(frozen=True)
 class AhrsColumns:
-    """Which columns hold what, and the units; ``None`` means guess."""
+    """Which columns hold what, and the units; ``None`` means guess.
+
+    The one definition of these options: the command line builds it from ``--ahrs-*`` and a flight
+    TOML's ``[ahrs_columns]`` table is validated into it (pydantic checks the fields and, through
+    the config below, refuses unknown keys).
+    """
+
+    __pydantic_config__ = ConfigDict(extra="forbid")
 
     time: str | None = None
     yaw: str | None = None

@@ -21,7 +21,6 @@ import math
 import tomllib
 from collections.abc import Iterator
 from pathlib import Path
-from typing import Literal
 
 import numpy as np
 import pandas as pd
@@ -53,18 +52,9 @@ class CameraSource(_Model):
     time_offset_s: float = 0.0
 
 
-class AhrsColumnsModel(_Model):
-    time: str | None = None
-    yaw: str | None = None
-    pitch: str | None = None
-    roll: str | None = None
-    units: Literal["deg", "rad"] | None = None
-    time_unit: Literal["s", "ms", "us"] | None = None
-
-
 class FlightConfig(_Model):
     ahrs: Path
-    ahrs_columns: AhrsColumnsModel = AhrsColumnsModel()
+    ahrs_columns: AhrsColumns = AhrsColumns()
     cameras: list[CameraSource] = Field(min_length=1)
 
 
@@ -88,7 +78,7 @@ def load_flight_config(path: str | Path) -> tuple[list[CameraSource], Path, Ahrs
         c.model_copy(update={k: rel(getattr(c, k)) for k in ("calib", "video", "images", "times", "labels")})
         for c in cfg.cameras
     ]
-    return sources, rel(cfg.ahrs), AhrsColumns(**cfg.ahrs_columns.model_dump())
+    return sources, rel(cfg.ahrs), cfg.ahrs_columns
 
 
 def _frames(src: CameraSource, where: str) -> tuple[list[str], Iterator[tuple[int, np.ndarray]], np.ndarray | None]:

@@ -267,3 +267,20 @@ def test_a_toml_names_several_cameras(recording, tmp_path):
     assert int(f[f.camera == "right"].visible.sum()) == len(LABELLED) and not f[f.camera == "left"].visible.any()
     right = f[f.camera == "right"].sort_values("frame")
     np.testing.assert_allclose(right.t_s, np.arange(FRAMES) / FPS + OFFSET_S + 0.5, atol=1e-9)
+
+
+def test_a_toml_ahrs_columns_table_is_the_reader_options(tmp_path):
+    from benchmark.importers.ahrs_log import AhrsColumns
+    from benchmark.importers.common import ImportInputError
+    from benchmark.importers.flight import load_flight_config
+
+    cfg = tmp_path / "flight.toml"
+    cameras = '[[cameras]]\ncalib = "cam.toml"\nvideo = "cam.avi"\n'
+    cfg.write_text(f'ahrs = "log.csv"\n[ahrs_columns]\ntime = "when"\nunits = "rad"\n{cameras}')
+    _, log, columns = load_flight_config(cfg)
+    assert columns == AhrsColumns(time="when", units="rad") and log == tmp_path / "log.csv"
+    for table, field in (('units = "grad"', "ahrs_columns.units = 'grad'"), ('unit = "deg"', "ahrs_columns.unit")):
+        cfg.write_text(f'ahrs = "log.csv"\n[ahrs_columns]\n{table}\n{cameras}')
+        with pytest.raises(ImportInputError, match=rf"^{cfg}: {field}") as err:
+            load_flight_config(cfg)
+        assert "\n" not in str(err.value)
