@@ -45,8 +45,10 @@ def mask_grid(camera: Camera, step: int = MASK_STEP) -> tuple[np.ndarray, np.nda
 
 def _ideal_v(camera: Camera, nx, ny, d, u) -> np.ndarray:
     """Row in the ideal (undistorted) image where the line crosses column ``u``."""
+    x, _ = camera.pixel_to_normalized(u, camera.cy)
     with np.errstate(divide="ignore", invalid="ignore"):
-        return camera.cy + camera.fy * (d - nx * (u - camera.cx) / camera.fx) / ny
+        _, v = camera.normalized_to_pixel(x, (d - nx * x) / ny)
+    return v
 
 
 def attitude_from_line(nx, ny, d, body_from_camera: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -75,11 +75,6 @@ def auc_published(errors: np.ndarray, cutoff: float = HLW_CUTOFF) -> float:
 # -- lines in the ideal image -------------------------------------------------------------------
 
 
-def _pixel_normal(camera: Camera, nx, ny) -> tuple[np.ndarray, np.ndarray]:
-    """The line's normal in ideal pixels (a normal maps with the inverse transpose of diag(fx, fy))."""
-    return np.asarray(nx, float) / camera.fx, np.asarray(ny, float) / camera.fy
-
-
 def row_at(camera: Camera, nx, ny, d, u) -> np.ndarray:
     """Row (ideal pixels) where the line ``n . (x, y) = d`` crosses column ``u``; NaN if it is vertical."""
     from benchmark.metrics import _ideal_v
@@ -91,8 +86,8 @@ def row_at(camera: Camera, nx, ny, d, u) -> np.ndarray:
 
 def angle_to_rows_deg(camera: Camera, nx, ny) -> np.ndarray:
     """Angle of the line to the image rows in the ideal image, degrees, counter-clockwise as seen on screen."""
-    px, py = _pixel_normal(camera, nx, ny)
-    return np.degrees(np.arctan2(px, py))
+    m = camera.normal_to_pixels(np.stack(np.broadcast_arrays(np.asarray(nx, float), np.asarray(ny, float)), -1))
+    return np.degrees(np.arctan2(m[..., 0], m[..., 1]))
 
 
 def smd_errors(camera: Camera, det: np.ndarray, truth: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -119,8 +119,8 @@ def search_reference(img: np.ndarray, camera: Camera, grid: SearchGrid, distort:
             sky = rotated + (shift - gap) * n
             ground = rotated + (shift + gap) * n
             if distort:
-                sky = np.stack(camera.undistorted_to_pixel(*camera_ideal_to_normalized(camera, sky)), -1)
-                ground = np.stack(camera.undistorted_to_pixel(*camera_ideal_to_normalized(camera, ground)), -1)
+                sky = np.stack(camera.undistorted_to_pixel(*camera.pixels_to_normalized(sky).T), -1)
+                ground = np.stack(camera.undistorted_to_pixel(*camera.pixels_to_normalized(ground).T), -1)
             su, sv = np.floor(sky[:, 0] + 0.5).astype(int), np.floor(sky[:, 1] + 0.5).astype(int)
             gu, gv = np.floor(ground[:, 0] + 0.5).astype(int), np.floor(ground[:, 1] + 0.5).astype(int)
             ok = (su >= 0) & (su < w) & (sv >= 0) & (sv < h) & (gu >= 0) & (gu < w) & (gv >= 0) & (gv < h)
@@ -136,11 +136,6 @@ def search_reference(img: np.ndarray, camera: Camera, grid: SearchGrid, distort:
     return best[0], best[1], best[2], scores
 
 
-def camera_ideal_to_normalized(camera: Camera, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Ideal pixels (N, 2) to undistorted normalized coordinates."""
-    return (pts[:, 0] - camera.cx) / camera.fx, (pts[:, 1] - camera.cy) / camera.fy
-
-
 @functools.lru_cache(maxsize=32)
 def ideal_extent(camera: Camera, distort: bool) -> tuple[float, float, float, float]:
     """(u0, u1, v0, v1): a box in ideal pixels that holds every point imaged inside the frame."""
@@ -151,7 +146,7 @@ def ideal_extent(camera: Camera, distort: bool) -> tuple[float, float, float, fl
     u = np.concatenate([ul + s * (ur - ul), ul + s * (ur - ul), np.full_like(s, ul), np.full_like(s, ur)])
     v = np.concatenate([np.full_like(s, vt), np.full_like(s, vb), vt + s * (vb - vt), vt + s * (vb - vt)])
     x, y = camera.pixel_to_undistorted(u, v)
-    iu, iv = x * camera.fx + camera.cx, y * camera.fy + camera.cy
+    iu, iv = camera.normalized_to_pixel(x, y)
     # The border's image bounds the region (the radial map is monotonic); a pixel of margin
     # covers the sampling between border points.
     return float(iu.min() - 1), float(iu.max() + 1), float(iv.min() - 1), float(iv.max() + 1)

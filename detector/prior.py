@@ -36,20 +36,13 @@ class PixelLine:
 
 def to_pixels(camera: Camera, line: HorizonLine) -> PixelLine:
     """A normalized-coordinate line as a point and unit normal in ideal pixels."""
-    p0 = line.foot
-    # A normal transforms with the inverse transpose of diag(fx, fy).
-    n = np.array([line.nx / camera.fx, line.ny / camera.fy])
-    n /= np.linalg.norm(n)
-    point = np.array([camera.fx * p0[0] + camera.cx, camera.fy * p0[1] + camera.cy])
-    return PixelLine(point, n)
+    return PixelLine(camera.normalized_to_pixels(line.foot), camera.normal_to_pixels(line.normal))
 
 
 def from_pixels(camera: Camera, line: PixelLine) -> HorizonLine:
     """An ideal-pixel line back to ``n . (x, y) = d`` in undistorted normalized coordinates."""
-    n = np.array([line.normal[0] * camera.fx, line.normal[1] * camera.fy])
-    n /= np.linalg.norm(n)
-    x0 = (line.point[0] - camera.cx) / camera.fx
-    y0 = (line.point[1] - camera.cy) / camera.fy
+    n = camera.normal_to_normalized(line.normal)
+    x0, y0 = camera.pixels_to_normalized(line.point)
     return HorizonLine(float(n[0]), float(n[1]), float(n[0] * x0 + n[1] * y0))
 
 
@@ -96,7 +89,7 @@ def visible_endpoints(camera: Camera, line: HorizonLine, exact: bool = False) ->
             return None
         t = np.array([lo, hi])
     pts = line.foot[None, :] + t[:, None] * line.direction[None, :]
-    return np.stack([camera.fx * pts[:, 0] + camera.cx, camera.fy * pts[:, 1] + camera.cy], -1)
+    return camera.normalized_to_pixels(pts)
 
 
 def line_prior(camera: Camera, line: HorizonLine | None) -> Prior:

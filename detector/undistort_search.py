@@ -17,8 +17,7 @@ from scenes.camera import Camera
 def undistort_maps(camera: Camera) -> tuple[np.ndarray, np.ndarray]:
     """``cv2.remap`` maps from the ideal pinhole image (same camera matrix) to the distorted frame."""
     v, u = np.mgrid[0 : camera.height, 0 : camera.width].astype(np.float64)
-    x = (u - camera.cx) / camera.fx
-    y = (v - camera.cy) / camera.fy
+    x, y = camera.pixel_to_normalized(u, v)  # ideal pixels: undistorted coordinates
     map_u, map_v = camera.undistorted_to_pixel(x, y)
     return cv2.convertMaps(map_u.astype(np.float32), map_v.astype(np.float32), cv2.CV_16SC2)
 

@@ -33,6 +33,11 @@ class Overscan:
     cy: float
 
     @property
+    def pinhole(self) -> Camera:
+        """The render's own camera: square pixels, no distortion."""
+        return Camera(self.width, self.height, self.f, self.f, self.cx, self.cy)
+
+    @property
     def is_identity(self) -> bool:
         """True when the render is already the camera's image (no distortion, same grid)."""
         c = self.camera
@@ -67,8 +72,7 @@ def warp_maps(over: Overscan) -> tuple[np.ndarray, np.ndarray]:
     cam = over.camera
     v, u = np.mgrid[0 : cam.height, 0 : cam.width].astype(float)
     x, y = cam.pixel_to_undistorted(u, v)
-    map_u = (over.f * x + over.cx).astype(np.float32)
-    map_v = (over.f * y + over.cy).astype(np.float32)
+    map_u, map_v = (m.astype(np.float32) for m in over.pinhole.normalized_to_pixel(x, y))
     map_u.setflags(write=False)
     map_v.setflags(write=False)
     return map_u, map_v

@@ -3,7 +3,11 @@
 Pixels: the centre of the top-left pixel is (0, 0), u to the right, v down, so the image covers
 ``[-0.5, width - 0.5] x [-0.5, height - 0.5]``. Normalized coordinates:
 ``x = (u - cx) / fx``, ``y = (v - cy) / fy`` (distorted, as seen in the image); the undistorted
-ones are the pinhole projection ``(X / Z, Y / Z)`` of a camera-frame point.
+ones are the pinhole projection ``(X / Z, Y / Z)`` of a camera-frame point. "Ideal" pixels are
+undistorted normalized coordinates taken through the same camera matrix, ``K (x, y, 1)``: the
+pinhole image, where a horizon is a straight line. The map between pixels and normalized
+coordinates is written once, in :meth:`Camera.pixel_to_normalized` and
+:meth:`Camera.normalized_to_pixel`; the array and line-normal forms build on them.
 """
 
 from __future__ import annotations
@@ -85,6 +89,31 @@ class Camera:
         """Distorted normalized coordinates to pixels."""
         return np.asarray(x_d, float) * self.fx + self.cx, np.asarray(y_d, float) * self.fy + self.cy
 
+    def pixels_to_normalized(self, uv) -> np.ndarray:
+        """Points (..., 2) in pixels to normalized coordinates (..., 2); ideal pixels give undistorted ones."""
+        p = np.asarray(uv, float)
+        return np.stack(self.pixel_to_normalized(p[..., 0], p[..., 1]), axis=-1)
+
+    def normalized_to_pixels(self, xy) -> np.ndarray:
+        """Points (..., 2) in normalized coordinates to pixels (..., 2); undistorted ones give ideal pixels."""
+        p = np.asarray(xy, float)
+        return np.stack(self.normalized_to_pixel(p[..., 0], p[..., 1]), axis=-1)
+
+    def normal_to_pixels(self, n) -> np.ndarray:
+        """A line's normal (..., 2) in normalized coordinates to its unit normal in pixels (..., 2).
+
+        Points map by ``diag(fx, fy)``, so a normal maps by its inverse transpose, ``diag(1/fx, 1/fy)``.
+        """
+        m = np.asarray(n, float) / np.array([self.fx, self.fy])
+        with np.errstate(invalid="ignore", divide="ignore"):  # a zero (invalid) normal gives NaN
+            return m / np.linalg.norm(m, axis=-1, keepdims=True)
+
+    def normal_to_normalized(self, m) -> np.ndarray:
+        """A line's normal (..., 2) in pixels to its unit normal in normalized coordinates (..., 2)."""
+        n = np.asarray(m, float) * np.array([self.fx, self.fy])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return n / np.linalg.norm(n, axis=-1, keepdims=True)
+
     def distort(self, x, y) -> tuple[np.ndarray, np.ndarray]:
         """Undistorted to distorted normalized coordinates."""
         return distortion.distort(x, y, self.k1, self.k2)
@@ -136,8 +165,7 @@ class Camera:
     def corner_radius(self) -> float:
         """Largest distorted normalized radius in the image (at its farthest corner)."""
         ul, ur, vt, vb = self.bounds
-        xs = (np.array([ul, ur]) - self.cx) / self.fx
-        ys = (np.array([vt, vb]) - self.cy) / self.fy
+        xs, ys = self.pixel_to_normalized(np.array([ul, ur]), np.array([vt, vb]))
         return float(np.sqrt(np.max(xs**2) + np.max(ys**2)))
 
     def undistorted_corner_radius(self) -> float:

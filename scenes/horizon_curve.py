@@ -96,11 +96,11 @@ class DistortedLine:
     @property
     def pixel_coefficients(self) -> tuple[np.ndarray, np.ndarray]:
         """Coefficients of u(t) and v(t) in pixels (lowest order first)."""
-        cam = self.camera
-        pu = cam.fx * self.a
-        pv = cam.fy * self.b
-        pu[0] += cam.cx
-        pv[0] += cam.cy
+        # The pixel map is affine: the constant term maps as a point, the others as differences.
+        pu, pv = self.camera.normalized_to_pixel(self.a, self.b)
+        u0, v0 = self.camera.normalized_to_pixel(0.0, 0.0)
+        pu[1:] -= u0
+        pv[1:] -= v0
         return pu, pv
 
     def normalized(self, t) -> tuple[np.ndarray, np.ndarray]:

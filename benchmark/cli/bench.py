@@ -207,7 +207,8 @@ def bench_quality(
             images.append(cv2.imread(str(root / seq.frames.image[0]), cv2.IMREAD_UNCHANGED).astype(float) / 65535.0)
     ref = images[-1]
     rms = [float(np.sqrt(np.mean((im - ref) ** 2))) for im in images]
-    row = int(np.clip(seq.frames.gt_d[0] * spec.rig.cameras[0].camera().fy + h / 2, h / 4, 3 * h / 4))
+    _, v = seq.calibration(seq.camera_names[0]).camera.normalized_to_pixel(0.0, seq.frames.gt_d[0])
+    row = int(np.clip(v, h / 4, 3 * h / 4))  # near the horizon at the centre column
     crop = (slice(max(0, row - h // 5), min(h, row + h // 5)), slice(w // 3, 2 * w // 3))
     fig, ax = plt.subplots(1, len(counts), figsize=(4 * len(counts), 3.4), constrained_layout=True)
     for a, im, n, s, e in zip(np.atleast_1d(ax), images, counts, seconds, rms, strict=True):
