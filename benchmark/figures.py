@@ -19,7 +19,9 @@ from scenes.attitude import Attitude, camera_down
 from scenes.errors import HorizonBenchError
 from scenes.horizon import true_horizon
 from scenes.horizon_curve import DistortedLine
+from scenes.lines import HorizonLine
 from scenes.sequence import Sequence
+from scenes.tables import detections_path, read_detections
 
 COLORS = {"truth": (255, 128, 0), "ahrs": (0, 0, 255), "detected": (255, 255, 0)}  # BGR: blue, red, cyan
 
@@ -55,11 +57,17 @@ def frame_figure(
     prior = ahrs_prior(cal, row.ahrs_yaw_deg, row.ahrs_pitch_deg, row.ahrs_roll_deg)
     if prior.valid:
         _draw(canvas, DistortedLine.from_line(cam, prior.line).polyline(), COLORS["ahrs"], thick)
-    path = seq.root / "detections" / f"{detector}.parquet"
+    path = detections_path(seq.root, detector)
     if path.is_file():
-        d = pd.read_parquet(path)
+        d = read_detections(path)
         d = d[(d.frame == frame) & (d.camera == camera)]
-        pieces = [np.array(p) for p in json.loads(d.iloc[0].polyline_px)] if len(d) and d.iloc[0].valid else []
+        if not (len(d) and d.iloc[0].valid):
+            pieces = []
+        elif "polyline_px" in d:
+            pieces = [np.array(p) for p in json.loads(d.iloc[0].polyline_px)]
+        else:  # a table from elsewhere, with the line only: draw its distorted image
+            r = d.iloc[0]
+            pieces = DistortedLine.from_line(cam, HorizonLine(float(r.nx), float(r.ny), float(r.d))).polyline()
     else:
         frame_in = FrameInput(cal, row.ahrs_yaw_deg, row.ahrs_pitch_deg, row.ahrs_roll_deg)
         det = make_detector(detector).run(raw, frame_in)

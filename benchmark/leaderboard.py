@@ -20,6 +20,7 @@ from benchmark.suite import Suite, sequence_dir
 from benchmark.sweep import grid_table_markdown
 from scenes.files import atomic_write_bytes, atomic_write_text
 from scenes.sequence import read_sequence
+from scenes.tables import detections_path, read_detections, read_scores, scores_path
 
 PAPER = {"ahrs-only": (4.01, 6.75), "gradient-sampling": (1.73, 1.08)}
 COLUMNS = [
@@ -60,8 +61,8 @@ def collect(suite: Suite, data: Path) -> pd.DataFrame:
         root = sequence_dir(data, entry)
         seq = read_sequence(root)
         for d in suite.detectors:
-            scores = pd.read_parquet(root / "scores" / f"{d.label}.parquet")
-            det = pd.read_parquet(root / "detections" / f"{d.label}.parquet")
+            scores = read_scores(scores_path(root, d.label))
+            det = read_detections(detections_path(root, d.label))
             s = summarize(scores)
             rows.append({
                 "sequence": entry.key, "preset": entry.preset or "imported", "ahrs": seq.meta["spec"]["ahrs"]["tier"],
@@ -195,7 +196,7 @@ def write_leaderboard(suite: Suite, suite_path: Path, suite_sha: str, data: Path
         if check:
             md += [check, ""]
         md += [_md_table(sub), ""]
-        scores = {d.label: pd.read_parquet(seq.root / "scores" / f"{d.label}.parquet") for d in suite.detectors}
+        scores = {d.label: read_scores(scores_path(seq.root, d.label)) for d in suite.detectors}
         dist_png = error_distributions(scores, f"{entry.key}: error distributions")
         mid = int(seq.frames.frame.median())
         cam = seq.camera_names[0]

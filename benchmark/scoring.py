@@ -11,7 +11,8 @@ from benchmark.metrics import score_detections, summarize
 from scenes.errors import HorizonBenchError
 from scenes.files import sha256_file
 from scenes.names import check_name
-from scenes.sequence import DETECTION_COLUMNS, Sequence, read_table, write_json, write_table
+from scenes.sequence import Sequence, write_json
+from scenes.tables import detections_path, frames_path, read_detections, scores_path, write_scores
 
 
 def detection_names(seq: Sequence) -> list[str]:
@@ -26,15 +27,15 @@ def _inputs(seq: Sequence, name: str) -> dict:
 
     names = detection_names(seq) if "labelled" in seq.frames else [name]  # agreement reads them all
     return {
-        "detections_sha256": {n: sha256_file(seq.root / "detections" / f"{n}.parquet") for n in names},
-        "frames_sha256": sha256_file(seq.root / "frames.parquet"),
+        "detections_sha256": {n: sha256_file(detections_path(seq.root, n)) for n in names},
+        "frames_sha256": sha256_file(frames_path(seq.root)),
         "version": _version(),
     }
 
 
 def _previous(seq: Sequence, name: str, inputs: dict) -> dict | None:
     """The summary of an earlier scoring of the same inputs, if its files are intact."""
-    table, meta = seq.root / "scores" / f"{name}.parquet", seq.root / "scores" / f"{name}.json"
+    table, meta = scores_path(seq.root, name), seq.root / "scores" / f"{name}.json"
     try:
         summary = json.loads(meta.read_text(encoding="utf-8"))
         if summary.get("inputs") == inputs and summary.get("table_sha256") == sha256_file(table):
@@ -51,20 +52,17 @@ def score_one(seq: Sequence, name: str) -> dict:
     the ones the existing scores were made from (their checksums are recorded in NAME.json).
     """
     name = check_name("detection name", name)
-    path = seq.root / "detections" / f"{name}.parquet"
+    path = detections_path(seq.root, name)
     if not path.is_file():
         have = ", ".join(detection_names(seq)) or "none"
         raise HorizonBenchError(f"{seq.root}: no detections named {name} (have: {have})")
-    detections = read_table(path)
-    missing = [c for c in DETECTION_COLUMNS if c not in detections.columns]
-    if missing:
-        raise HorizonBenchError(f"{path}: missing column(s) {', '.join(missing)}")
+    detections = read_detections(path)
     inputs = _inputs(seq, name)
     previous = _previous(seq, name, inputs)
     if previous is not None:
         return _with_hardware(previous, seq, name)
     scores = score_detections(seq, detections)
-    table_path = write_table(seq.root / "scores" / f"{name}.parquet", scores)
+    table_path = write_scores(scores_path(seq.root, name), scores)
     summary = summarize(scores)
     summary["per_camera"] = {str(c): summarize(g) for c, g in scores.groupby("camera")}
     if summary["unseen_frames"]:
@@ -108,7 +106,7 @@ def _published_and_unlabelled(seq: Sequence, name: str) -> dict:
     from benchmark.published_metrics import published_scores
 
     def table(n: str) -> pd.DataFrame:
-        return read_table(seq.root / "detections" / f"{n}.parquet")
+        return read_detections(detections_path(seq.root, n))
 
     out = {"published": published_scores(seq, table(name))} if seq.frames.visible.any() else {}
     # Imported recordings mark their frames without a label; synthetic frames all have truth.

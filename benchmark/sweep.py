@@ -22,6 +22,7 @@ from benchmark.figures import png_bytes
 from benchmark.suite import DEFAULT_DATA, SequenceEntry, generate_sequence, sequence_dir
 from scenes.files import atomic_write_bytes, atomic_write_text
 from scenes.spec import AhrsTierName, load_toml_model
+from scenes.tables import detections_path, read_detections
 
 
 class Sweep(BaseModel):
@@ -78,7 +79,7 @@ def run_sweep(
             name = f"sweep-{tag}"
             run_on_sequence(seq, make_detector(sweep.detector, params), name)
             s = score_one(seq, name)
-            det = pd.read_parquet(seq.root / "detections" / f"{name}.parquet")
+            det = read_detections(detections_path(seq.root, name))
             rows.append({"ahrs": tier, **params, "roll_mae_deg": s["roll_mae_deg"], "pitch_mae_deg": s["pitch_mae_deg"],
                          "mask_error_pct": s["mask_error_pct"], "auc_hlw": s["auc_hlw"],
                          "valid_frames": s["valid_frames"], "frames": s["frames"],

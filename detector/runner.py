@@ -24,7 +24,8 @@ from scenes import images
 from scenes.errors import HorizonBenchError
 from scenes.files import sha256_file
 from scenes.names import check_name
-from scenes.sequence import Sequence, write_json, write_table
+from scenes.sequence import Sequence, write_json
+from scenes.tables import detections_path, read_detections, write_detections
 
 
 @dataclass(frozen=True)
@@ -123,8 +124,8 @@ def _earlier_rows(final: Path, partial: Path, meta: dict | None, ident: dict) ->
         if finished and meta.get("table_sha256") != sha256_file(path):
             continue  # edited or corrupted since it was written
         try:
-            table = pd.read_parquet(path)
-        except (OSError, ValueError):
+            table = read_detections(path)
+        except HorizonBenchError:
             continue
         if "image_sha256" in table:
             return table.to_dict("records"), finished
@@ -167,7 +168,7 @@ def run_on_sequence(
     out_dir = seq.root / "detections"
     name = check_name("detection name", name or detector.name)
     final, meta_path, partial = (
-        out_dir / f"{name}.parquet",
+        detections_path(seq.root, name),
         out_dir / f"{name}.json",
         out_dir / f"{name}.partial.parquet",
     )
@@ -206,7 +207,8 @@ def run_on_sequence(
             try:
                 image = read_image(seq, row.image, row.camera)
             except HorizonBenchError as exc:
-                write_table(partial, pd.DataFrame(rows))  # keep what is done
+                if rows:
+                    write_detections(partial, pd.DataFrame(rows))  # keep what is done
                 raise HorizonBenchError(f"frame {key[0]}, camera {key[1]}: {exc}") from None
             frame = FrameInput(cal, row.ahrs_yaw_deg, row.ahrs_pitch_deg, row.ahrs_roll_deg)
             det_row = detection_row(row, detector.run(image, frame), checksums[key])
@@ -214,10 +216,10 @@ def run_on_sequence(
         if progress:
             progress(1)
         if len(rows) % flush_every == 0:
-            write_table(partial, pd.DataFrame(rows))
+            write_detections(partial, pd.DataFrame(rows))
     table = pd.DataFrame(rows).sort_values(["frame", "camera"], kind="stable").reset_index(drop=True)
     table["image_sha256"] = table["image_sha256"].astype("string")
-    write_table(final, table)
+    write_detections(final, table)
     write_json(
         meta_path,
         {**ident, "table_sha256": sha256_file(final), "images": {f"{f}/{c}": v for (f, c), v in checksums.items()}},

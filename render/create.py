@@ -22,11 +22,10 @@ from scenes.sequence import (
     clear_sequence,
     read_json_object,
     read_sequence,
-    read_table,
     write_json,
-    write_table,
 )
 from scenes.spec import SequenceSpec
+from scenes.tables import frames_path, read_frames, write_frames
 
 LABELS_ONLY = "labels-only"
 
@@ -42,7 +41,7 @@ def _read_meta(path: Path) -> dict:
 
 def _read_frames(out: Path):
     try:
-        return read_table(out / "frames.parquet")
+        return read_frames(frames_path(out))
     except HorizonBenchError as exc:
         raise HorizonBenchError(f"{exc}; pass --restart to generate it afresh") from None
 
@@ -83,7 +82,7 @@ def create_or_open(
     from scenes.labels import make_labels, sequence_meta
 
     labels = make_labels(spec, progress=progress)
-    write_table(out / "frames.parquet", labels.frames)
+    write_frames(frames_path(out), labels.frames)
     meta = sequence_meta(labels, renderer_info if renderer_info is not None else labels_only_info())
     if settings is not None:
         meta[SETTINGS_KEY] = settings

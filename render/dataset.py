@@ -28,7 +28,8 @@ from render import visibility
 from render.base import REGISTRY
 from render.protocol import Job, RecordReader
 from scenes.errors import HorizonBenchError
-from scenes.sequence import read_sequence, write_table
+from scenes.sequence import read_sequence
+from scenes.tables import frames_path, write_frames
 
 RENDERERS = tuple(REGISTRY)
 WORKER = "render.worker"
@@ -193,7 +194,7 @@ class _Recorder:
             for col in visibility.COLUMNS:
                 if col in r:
                     self.frames.loc[i, col] = r[col]
-        write_table(self.root / "frames.parquet", self.frames)
+        write_frames(frames_path(self.root), self.frames)
 
 
 def render_pending(

@@ -25,7 +25,7 @@ import pandas as pd
 
 from render import visibility
 from render.settings import SETTINGS_KEY
-from scenes.sequence import read_table
+from scenes.tables import frames_path, read_frames
 
 NOT_IN_PICTURE = ("ahrs", "name", "description", "frames")
 POSE_COLUMNS = ("t_s", "yaw_deg", "pitch_deg", "roll_deg", "north_m", "east_m", "altitude_m")
@@ -107,7 +107,7 @@ def share_from_siblings(root: Path, frames: pd.DataFrame, todo: list[tuple[int, 
     results = []
     for donor in donors(root):
         try:
-            theirs = read_table(donor / "frames.parquet")
+            theirs = read_frames(frames_path(donor))
         except Exception:  # a donor being rewritten or broken: just not a donor
             continue
         if "image_sha256" not in theirs:

@@ -24,6 +24,10 @@ class DistortionFoldError(InvalidParameterError):
     """k1/k2 distortion that is not one-to-one over the image, so it cannot be inverted."""
 
 
+class SequenceError(HorizonBenchError):
+    """A sequence directory, or one of its files, that is missing, incomplete or of another schema."""
+
+
 class CalibrationFileError(HorizonBenchError):
     """A calibration file that cannot be read or lacks a required entry."""
 

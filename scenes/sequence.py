@@ -1,13 +1,13 @@
 """The sequence directory: the contract between renderers, detectors and the harness.
 
 ``SEQ/sequence.json`` holds the schema version, seed, resolved spec, renderer, cameras and world;
-``SEQ/frames.parquet`` one row per frame and camera. See docs/design.md, "The sequence directory",
-for the full layout. Every write is atomic.
+``SEQ/frames.parquet`` one row per frame and camera (read and written through ``scenes/tables.py``,
+as are the detection and score tables). See docs/design.md, "The sequence directory", for the full
+layout. Every write is atomic.
 """
 
 from __future__ import annotations
 
-import io
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,45 +18,20 @@ import pandas as pd
 from scenes.attitude import Mount
 from scenes.calibration import Calibration
 from scenes.camera import Camera
-from scenes.errors import HorizonBenchError
-from scenes.files import atomic_write_bytes, atomic_write_text
+from scenes.errors import SequenceError
+from scenes.files import atomic_write_text
 from scenes.horizon import Earth
 from scenes.rig import Rig
+from scenes.tables import DETECTIONS, FRAMES, read_frames
 
 SCHEMA = 1
-FRAME_COLUMNS = (
-    "frame", "camera", "t_s", "image", "mask",
-    "yaw_deg", "pitch_deg", "roll_deg",
-    "ahrs_yaw_deg", "ahrs_pitch_deg", "ahrs_roll_deg",
-    "altitude_m", "visible", "gt_nx", "gt_ny", "gt_d", "gt_roll_deg", "gt_pitch_deg", "sky_fraction",
-)  # fmt: skip
-DETECTION_COLUMNS = (
-    "frame", "camera", "valid", "nx", "ny", "d", "roll_deg", "pitch_deg", "score", "runtime_s",
-)  # fmt: skip
-
-
-class SequenceError(HorizonBenchError):
-    """A sequence directory that is missing, incomplete or of another schema."""
+FRAME_COLUMNS = FRAMES.names
+DETECTION_COLUMNS = DETECTIONS.names
 
 
 def write_json(path: str | Path, data: dict[str, Any]) -> Path:
     """Pretty JSON, written atomically."""
     return atomic_write_text(path, json.dumps(data, indent=2, sort_keys=False) + "\n")
-
-
-def write_table(path: str | Path, table: pd.DataFrame) -> Path:
-    """A DataFrame as Parquet, written atomically."""
-    buf = io.BytesIO()
-    table.to_parquet(buf, index=False, engine="pyarrow")
-    return atomic_write_bytes(path, buf.getvalue())
-
-
-def read_table(path: str | Path) -> pd.DataFrame:
-    """A Parquet table; a truncated or corrupt file raises :class:`SequenceError` naming it."""
-    try:
-        return pd.read_parquet(path)
-    except (OSError, ValueError) as exc:  # pyarrow's ArrowInvalid is a ValueError
-        raise SequenceError(f"{path}: not a readable Parquet table ({str(exc).splitlines()[0]:.160})") from None
 
 
 def camera_entry(cal: Calibration, mount_true: Mount | None = None) -> dict[str, Any]:
@@ -124,11 +99,7 @@ def read_sequence(root: str | Path) -> Sequence:
         raise SequenceError(f"{meta_path}: 'cameras' must be a non-empty object of camera entries, got {cams!r:.80}")
     if not frames_path.is_file():
         raise SequenceError(f"{r}: frames.parquet is missing")
-    frames = read_table(frames_path)
-    missing = [c for c in FRAME_COLUMNS if c not in frames.columns]
-    if missing:
-        raise SequenceError(f"{frames_path}: missing column(s) {', '.join(missing)}")
-    return Sequence(r, meta, frames)
+    return Sequence(r, meta, read_frames(frames_path))
 
 
 # What a sequence directory holds that a fresh start replaces (the lock file stays: it is held).

@@ -11,8 +11,9 @@ from benchmark.synthetic import horizon_image
 from scenes.attitude import Attitude
 from scenes.images import write_png
 from scenes.labels import make_labels, sequence_meta
-from scenes.sequence import write_json, write_table
+from scenes.sequence import write_json
 from scenes.spec import load_spec, with_overrides
+from scenes.tables import write_frames
 
 
 def write_analytic_sequence(out: Path, preset: str = "paper-plains", frames: int = 6, resolution=(640, 480)) -> Path:
@@ -34,7 +35,7 @@ def write_analytic_sequence(out: Path, preset: str = "paper-plains", frames: int
         paths.append(rel)
     f["image"] = paths
     f["image"] = f["image"].astype("string")
-    write_table(out / "frames.parquet", f)
+    write_frames(out / "frames.parquet", f)
     write_json(out / "sequence.json", sequence_meta(labels, {"name": "analytic-test-images", "version": "0"}))
     return out
 

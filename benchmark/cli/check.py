@@ -13,7 +13,8 @@ from rich.table import Table
 
 from benchmark.cli.progress import progress_bar
 from render import visibility
-from scenes.sequence import read_sequence, write_table
+from scenes.sequence import read_sequence
+from scenes.tables import frames_path, write_frames
 
 
 def remeasure(seq, bar=None) -> pd.DataFrame:
@@ -53,7 +54,7 @@ def check(
     if remeasure_images or "horizon_contrast" not in frames or frames["horizon_contrast"].isna().all():
         with progress_bar("images") as bar:
             frames = remeasure(s, bar)
-        write_table(s.root / "frames.parquet", frames)
+        write_frames(frames_path(s.root), frames)
     result = visibility.summary(s, frames)
     if as_json:
         typer.echo(json.dumps({"sequence": str(seq), **result}))

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import pandas as pd
 import typer
 from rich.console import Console
 
@@ -16,6 +15,7 @@ from scenes.images import write_png
 from scenes.locking import sequence_lock
 from scenes.names import check_name
 from scenes.sequence import read_sequence
+from scenes.tables import read_detections
 
 
 def detect(
@@ -40,7 +40,7 @@ def detect(
     if res.up_to_date:
         con.print(f"{res.path}: up to date ({res.rows} rows, same detector, parameters and images){unrendered}")
         return
-    table = pd.read_parquet(res.path)
+    table = read_detections(res.path)
     reused = f", {res.skipped} reused (unchanged)" if res.skipped else ""
     con.print(
         f"{res.path}: {res.rows} rows{reused}; valid {table.valid.mean():.1%},"

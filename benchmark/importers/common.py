@@ -30,7 +30,8 @@ from scenes.errors import HorizonBenchError
 from scenes.horizon import EARTH_RADIUS_M
 from scenes.images import write_png
 from scenes.lines import HorizonLine
-from scenes.sequence import FRAME_COLUMNS, SCHEMA, camera_entry, write_json, write_table
+from scenes.sequence import FRAME_COLUMNS, SCHEMA, camera_entry, write_json
+from scenes.tables import write_frames
 
 TRUTH_KINDS = ("hand-labelled", "dataset", "none")
 
@@ -188,7 +189,7 @@ class SequenceWriter:
         for col in ("image", "mask", "image_sha256"):
             if col in table:
                 table[col] = table[col].astype("string")
-        write_table(self.tmp / "frames.parquet", table)
+        write_frames(self.tmp / "frames.parquet", table)
         write_json(self.tmp / "sequence.json", meta)
         if self.out.exists():
             raise ImportInputError(f"--out {self.out}: appeared while importing; nothing was written there")

@@ -17,8 +17,9 @@ from render.mitsuba.sky import sky_path
 from scenes.attitude import Attitude, camera_down
 from scenes.horizon import true_horizon
 from scenes.labels import make_labels, sequence_meta
-from scenes.sequence import read_sequence, write_json, write_table
+from scenes.sequence import read_sequence, write_json
 from scenes.spec import load_spec, parse_spec, with_overrides
+from scenes.tables import write_frames
 from tests.render.test_truth_agreement import _boundary_midpoints, _spec
 
 pytest.importorskip("mitsuba")
@@ -27,7 +28,7 @@ SKY_WIDTH = 256  # a coarse bake: the masks do not depend on it, and it takes se
 
 def _sequence(root, spec, renderer: str, samples: int):
     labels = make_labels(spec)
-    write_table(root / "frames.parquet", labels.frames)
+    write_frames(root / "frames.parquet", labels.frames)
     write_json(root / "sequence.json", sequence_meta(labels, {"name": renderer, "version": "test"}))
     if renderer == "mitsuba":
         spec_file = root / "spec.json"

@@ -11,8 +11,9 @@ from render.dataset import RenderJob, render_pending
 from scenes.attitude import Attitude, camera_down
 from scenes.horizon import sky_mask, true_horizon
 from scenes.labels import make_labels, sequence_meta
-from scenes.sequence import read_sequence, write_json, write_table
+from scenes.sequence import read_sequence, write_json
 from scenes.spec import parse_spec
+from scenes.tables import write_frames
 
 
 def _spec(earth: str, k1: float, k2: float, altitude: float) -> dict:
@@ -66,7 +67,7 @@ def _boundary_midpoints(mask: np.ndarray) -> np.ndarray:
 def test_rendered_mask_agrees_with_the_analytic_horizon(tmp_path, earth, k1, k2, altitude):
     spec = parse_spec(_spec(earth, k1, k2, altitude))
     labels = make_labels(spec)
-    write_table(tmp_path / "frames.parquet", labels.frames)
+    write_frames(tmp_path / "frames.parquet", labels.frames)
     write_json(tmp_path / "sequence.json", sequence_meta(labels, {"name": "blender", "version": "test"}))
     assert render_pending(tmp_path, RenderJob(quality={"samples": 1})) == 4
     seq = read_sequence(tmp_path)

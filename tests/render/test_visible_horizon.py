@@ -16,8 +16,9 @@ from scenes.attitude import Attitude, camera_down
 from scenes.horizon import true_horizon
 from scenes.images import read_image
 from scenes.labels import make_labels, sequence_meta
-from scenes.sequence import read_sequence, write_json, write_table
+from scenes.sequence import read_sequence, write_json
 from scenes.spec import load_spec, with_overrides
+from scenes.tables import write_frames
 
 SIZE = (160, 120)
 
@@ -25,7 +26,7 @@ SIZE = (160, 120)
 def _render(tmp_path, preset: str):
     spec = with_overrides(load_spec(preset), frames=1, resolution=SIZE)
     labels = make_labels(spec)
-    write_table(tmp_path / "frames.parquet", labels.frames)
+    write_frames(tmp_path / "frames.parquet", labels.frames)
     write_json(tmp_path / "sequence.json", sequence_meta(labels, {"name": "blender", "version": "test"}))
     render_pending(tmp_path, RenderJob(quality={"samples": 4}))
     return read_sequence(tmp_path)

@@ -9,8 +9,8 @@ import scenes
 
 SCENES = Path(scenes.__file__).resolve().parent
 PROJECT = {"scenes", "render", "detector", "benchmark"}
-# pyarrow is used through pandas (Parquet), never imported by name.
-THIRD_PARTY = {"numpy", "scipy", "pandas", "pydantic", "yaml", "tomli_w", "ahrs", "cv2"}
+# pyarrow reads and checks the Parquet tables (scenes/tables.py).
+THIRD_PARTY = {"numpy", "scipy", "pandas", "pyarrow", "pydantic", "yaml", "tomli_w", "ahrs", "cv2"}
 
 
 def _top_level_imports(path: Path) -> set[str]:

@@ -15,10 +15,11 @@ from benchmark.cli import app
 from benchmark.importers.common import ImportInputError
 from benchmark.scoring import score_one
 from benchmark.synthetic import horizon_image
+from scenes import tables
 from scenes.attitude import Attitude, camera_down
 from scenes.camera import Camera
 from scenes.horizon import flat_horizon_line
-from scenes.sequence import read_sequence, write_table
+from scenes.sequence import read_sequence
 
 runner = CliRunner()
 # KITTI-horizon's pickles hold numpy matrices, as the dataset's own processing script writes them.
@@ -43,7 +44,7 @@ def write_detections(root: Path, name: str, frames: pd.DataFrame, d_pitch_deg: f
     det["d"] = np.tan(np.arctan(frames.gt_d.to_numpy()) + math.radians(d_pitch_deg))
     det["roll_deg"], det["pitch_deg"] = frames.gt_roll_deg, frames.gt_pitch_deg + d_pitch_deg
     det["score"], det["runtime_s"] = 1.0, 0.0
-    write_table(root / "detections" / f"{name}.parquet", det)
+    tables.write_detections(tables.detections_path(root, name), det)
 
 
 # -- HLW -----------------------------------------------------------------------------------------

@@ -68,12 +68,13 @@ def test_simulation_equals_emulation_on_rendered_frames(tmp_path):
     from render.dataset import RenderJob, render_pending
     from scenes.images import read_image
     from scenes.labels import make_labels, sequence_meta
-    from scenes.sequence import read_sequence, write_json, write_table
+    from scenes.sequence import read_sequence, write_json
     from scenes.spec import load_spec, with_overrides
+    from scenes.tables import write_frames
 
     spec = with_overrides(load_spec("paper-plains"), frames=1, resolution=(160, 120), ahrs_tier="typical")
     labels = make_labels(spec)
-    write_table(tmp_path / "frames.parquet", labels.frames)
+    write_frames(tmp_path / "frames.parquet", labels.frames)
     write_json(tmp_path / "sequence.json", sequence_meta(labels, {"name": "blender", "version": "test"}))
     render_pending(tmp_path, RenderJob(quality={"samples": 1}))
     seq = read_sequence(tmp_path)

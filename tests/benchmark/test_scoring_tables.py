@@ -1,0 +1,58 @@
+"""Scoring reads detections through the typed reader: a malformed table stops ``score`` with one
+line naming the file and the column, and writes no scores."""
+
+import shutil
+
+import pandas as pd
+import pytest
+
+from benchmark.cli import run_cli
+from scenes import tables
+
+
+@pytest.fixture
+def detected(analytic_sequence, tmp_path):
+    seq = shutil.copytree(analytic_sequence, tmp_path / "seq")
+    assert run_cli(["detect", str(seq), "--detector", "ahrs-only"]) == 0
+    return seq
+
+
+def _score_error(seq, capsys) -> str:
+    capsys.readouterr()
+    assert run_cli(["score", str(seq)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    return err.rstrip("\n")
+
+
+@pytest.mark.parametrize(
+    ("change", "says"),
+    [
+        (lambda t: t.drop(columns=["valid"]), "not a detections table, missing column(s) valid"),
+        (lambda t: t.assign(valid=t.valid.map({True: "yes", False: "no"})),
+         "column 'valid' of the detections table is large_string, must be boolean"),
+        (lambda t: t.assign(nx=t.nx.astype(str)),
+         "column 'nx' of the detections table is large_string, must be number"),
+    ],
+)  # fmt: skip
+def test_a_malformed_detection_table_stops_score_with_one_line(detected, capsys, change, says):
+    path = tables.detections_path(detected, "ahrs-only")
+    change(pd.read_parquet(path)).to_parquet(path, index=False)
+    assert _score_error(detected, capsys) == f"error: {path}: {says}"
+    assert not tables.scores_path(detected, "ahrs-only").exists()
+
+
+def test_a_detection_table_that_is_not_parquet_stops_score_with_one_line(detected, capsys):
+    path = tables.detections_path(detected, "ahrs-only")
+    path.write_text("frame,camera,valid\n0,cam0,true\n")
+    assert _score_error(detected, capsys).startswith(f"error: {path}: not a readable Parquet table (")
+
+
+def test_scores_written_by_score_read_back_as_a_scores_table(detected, capsys):
+    assert run_cli(["score", str(detected)]) == 0
+    scores = tables.read_scores(tables.scores_path(detected, "ahrs-only"))
+    frames = tables.read_frames(tables.frames_path(detected))
+    assert len(scores) == len(frames) and scores.valid.dtype == bool
+    assert list(scores[["frame", "camera"]].itertuples(index=False)) == list(
+        frames[["frame", "camera"]].itertuples(index=False)
+    )
