@@ -69,7 +69,7 @@ def create_or_open(
     meta_path = out / "sequence.json"
     if meta_path.is_file():
         meta = _read_meta(meta_path)
-        if meta.get("spec") != spec.resolved() or not (out / "frames.parquet").is_file():
+        if meta.get("spec") != spec.resolved() or not frames_path(out).is_file():
             raise HorizonBenchError(
                 f"{out}: holds a different sequence; choose another --out, or pass --restart to replace it"
             )

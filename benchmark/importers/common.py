@@ -31,7 +31,7 @@ from scenes.horizon import EARTH_RADIUS_M
 from scenes.images import write_png
 from scenes.lines import HorizonLine
 from scenes.sequence import FRAME_COLUMNS, SCHEMA, camera_entry, write_json
-from scenes.tables import write_frames
+from scenes.tables import frames_path, write_frames
 
 TRUTH_KINDS = ("hand-labelled", "dataset", "none")
 
@@ -189,7 +189,7 @@ class SequenceWriter:
         for col in ("image", "mask", "image_sha256"):
             if col in table:
                 table[col] = table[col].astype("string")
-        write_frames(self.tmp / "frames.parquet", table)
+        write_frames(frames_path(self.tmp), table)
         write_json(self.tmp / "sequence.json", meta)
         if self.out.exists():
             raise ImportInputError(f"--out {self.out}: appeared while importing; nothing was written there")
