@@ -3,11 +3,16 @@
 Both cores take the prior's centre ``cu, cv`` (coord codes) and normal ``nu, nv`` (normal codes),
 read pixels from an external frame memory (one read port per lane, address ``v * stride + u`` with a
 power-of-two ``stride``, data one cycle later) and return the winning candidate (rotation, candidate
-index, acc code, pair count), as ``fast.run_kernel``'s search does, bit for bit.
+index, acc code, pair count), as ``fast.run_kernel``'s search does, bit for bit, and per signal the
+number of re-quantizations that overflowed (saturating counters, the emulation's ``ovf_<signal>``).
 
 - ``speed``: a pipeline issuing one grid point (one base point shifted along the rotated normal; its
   pixel serves two candidates, as the H point of one and the L point of another) per cycle per lane;
-  ``lanes`` rotations run side by side, each with its own multipliers and accumulator memory.
+  ``lanes`` rotations run side by side, each with its own multipliers and accumulator memory. Every
+  operation takes three registered stages (products, aligned and rounded sum, overflow clamp), the
+  ROMs and the frame address are registered, the accumulator's read-modify-write spans three
+  stages and the running best two (a forwarded compare), so no path holds more than one multiplier
+  or one carry chain. The next sample's base point is computed while the current one issues.
 - ``area``: one multiplier time-multiplexed over every product, one product per cycle.
 
 Per candidate the sums accumulate in a small memory (read-modify-write, one candidate per grid
@@ -25,10 +30,13 @@ from amaranth.hdl import Array, Cat, Const, Elaboratable, Module, Mux, Signal, V
 from amaranth.lib.memory import Memory
 
 from detector.fpga.roms import Roms
-from detector.fpga.rtl.ops import ONE, Op, code_shape, roms_consts, rq, search_ops
+from detector.fpga.rtl.ops import ONE, Op, code_shape, roms_consts, rq_ovf, rq_post, rq_pre, search_ops
 
 STRATEGIES = ("speed", "area")
-ACC_LATENCY = 3  # cycles from a pixel's address to its lane best: memory, acc read, acc write + compare
+LANE_LATENCY = 5  # cycles from a pixel's arrival to its lane best: delay line, acc read, acc write, 2 compare
+OP_STAGES = 3  # speed core: products, sum, clamp
+BASE_LATENCY = 1 + OP_STAGES  # speed core: offset ROM register, then the base point's operation
+OVF_BITS = 24  # overflow counters saturate at 2^24 - 1
 
 
 @dataclass(frozen=True)
@@ -65,38 +73,90 @@ def geometry(roms: Roms) -> dict[str, int]:
             "vbits": max(1, math.ceil(math.log2(cam.height)))}  # fmt: skip
 
 
+def search_signals(roms: Roms) -> tuple[str, ...]:
+    """The design's signals the search re-quantizes (the core's overflow counters), in a fixed order."""
+    ops = search_ops(roms)
+    names = [op.signal for op in (*ops.rotation, *ops.base, *(op for st in ops.point for op in st))]
+    return tuple(dict.fromkeys([*names, "address", "diff", "acc"]))
+
+
 def point_cycles(roms: Roms) -> int:
     """Cycles per grid point of the area core: one per product term, one per sum, one address cycle."""
     return sum(_op_cycles(op) for stage in search_ops(roms).point for op in stage) + 1
 
 
+def speed_drain(roms: Roms) -> int:
+    """Cycles of the speed core from its last issued grid point to its lanes' final best: the ROM
+    register, every dependency stage's three, the address register, the memory, and the lane."""
+    return 1 + OP_STAGES * len(search_ops(roms).point) + 2 + LANE_LATENCY - 1
+
+
 def cycles_per_frame(roms: Roms, params: CoreParams) -> int:
     """The exact cycle count from ``start`` to ``done`` (the tests check it against simulation).
 
-    speed: ``ceil(R / L) * (1 + S * (1 + G) + (stages + 3) + L) + 2``; area:
-    ``R * (rot + S * (base + G * P) + 3 + 1) + 2`` with ``P`` from :func:`point_cycles`."""
+    speed: ``ceil(R / L) * (4 + 4 + S * G + drain + 2 L) + 2`` with ``drain`` from
+    :func:`speed_drain`; area: ``R * (rot + S * (base + G * P) + 5 + 2) + 2`` with ``P`` from
+    :func:`point_cycles`."""
     g = geometry(roms)
     ops = search_ops(roms)
     if params.strategy == "speed":
         passes = math.ceil(g["R"] / params.lanes)
-        drain = len(ops.point) + ACC_LATENCY
-        return passes * (1 + g["S"] * (1 + g["G"]) + drain + params.lanes) + 2
+        rot = 1 + OP_STAGES
+        return passes * (rot + BASE_LATENCY + g["S"] * g["G"] + speed_drain(roms) + 2 * params.lanes) + 2
     rot = sum(_op_cycles(op) for op in ops.rotation)
     base = sum(_op_cycles(op) for op in ops.base)
-    return g["R"] * (rot + g["S"] * (base + g["G"] * point_cycles(roms)) + ACC_LATENCY + 1) + 2
+    return g["R"] * (rot + g["S"] * (base + g["G"] * point_cycles(roms)) + LANE_LATENCY + 2) + 2
+
+
+def _delay(m: Module, v: Value, n: int, name: str) -> Value:
+    """``v`` registered ``n`` times."""
+    for k in range(n):
+        r = Signal(v.shape(), name=f"{name}_d{k}")
+        m.d.sync += r.eq(v)
+        v = r
+    return v
+
+
+def _pipe_op(m: Module, op: Op, env: dict[str, Value], name: str) -> tuple[Signal, Signal]:
+    """One operation in three registered stages (products; aligned, rounded sum; overflow clamp),
+    free-running on ``env``; returns (result, overflowed), valid ``OP_STAGES`` cycles after ``env``."""
+    prods = []
+    for t, term in enumerate(op.terms):
+        a, b = term.operands(env)
+        v = a if term.b == ONE else a * b
+        r = Signal(v.shape(), name=f"{name}_p{t}")
+        m.d.sync += r.eq(v)
+        prods.append(r)
+    add = None
+    if op.add is not None:
+        add = _delay(m, op.add.value(env), 1, f"{name}_add")
+    pre = op.presum(prods, add)
+    s = Signal(pre.shape(), name=f"{name}_s")
+    m.d.sync += s.eq(pre)
+    val, over = rq_post(s, op.fmt)
+    out, ovf = Signal(code_shape(op.fmt), name=name), Signal(name=f"{name}_ovf")
+    m.d.sync += [out.eq(val), ovf.eq(over)]
+    return out, ovf
 
 
 class _Lane:
-    """One lane's accumulate-and-best unit: pixels in grid order -> per-candidate sums -> lane best."""
+    """One lane's accumulate-and-best unit: pixels in grid order -> per-candidate sums -> lane best.
 
-    def __init__(self, m: Module, roms: Roms, name: str) -> None:
+    L0: the pixel pairs with the one 2g grid points back (same base point), the difference is
+    re-quantized, the candidate's sum is read; L1: the aligned sum; L2: its clamp, written back (the
+    same candidate is read again a line later, >= 3 cycles on); L3: the final sum of the last sample,
+    multiplied against the lane best and against the candidate ahead of it; L4: the compare, using
+    the candidate ahead when that one just became the best (so the loop holds one compare)."""
+
+    def __init__(self, m: Module, roms: Roms, name: str, flag) -> None:
         d = roms.design
         g = geometry(roms)
         c = roms_consts(roms)
         self.acc_shape, self.cnt_shape = code_shape(d["acc"]), unsigned(max(1, g["S"].bit_length()))
         accw, cntw = self.acc_shape.width, self.cnt_shape.width
-        # Inputs, valid in the cycle the pixel arrives.
+        # Inputs, valid in the cycle the pixel arrives; ``active``: this lane's rotation exists.
         self.valid, self.first, self.last, self.inside = (Signal(name=f"{name}_{s}") for s in ("v", "f", "l", "in"))
+        self.active = Signal(init=1, name=f"{name}_active")
         self.j = Signal(range(g["G"] + 1), name=f"{name}_j")
         self.pixel = Signal(16, name=f"{name}_pix")
         self.has, self.bq = Signal(name=f"{name}_has"), Signal(range(g["Q"] + 1), name=f"{name}_bq")
@@ -105,7 +165,7 @@ class _Lane:
         mem = Memory(shape=unsigned(accw + cntw), depth=max(2, g["Q"]), init=[])
         m.submodules[f"{name}_mem"] = mem
         rd, wr = mem.read_port(), mem.write_port()
-        # A0: the pixel 2g grid points back (the same base point) pairs with this one.
+        # L0
         g2 = g["gap2"]
         dl_in = [Signal(name=f"{name}_dli{k}") for k in range(g2)]
         dl_px = [Signal(16, name=f"{name}_dlp{k}") for k in range(g2)]
@@ -119,30 +179,55 @@ class _Lane:
         s1["dd"] = Signal(code_shape(d["diff"]), name=f"{name}_s1dd")
         sky = Cat(dl_px[g2 - 1], Const(0, 1)).as_signed()
         ground = Cat(self.pixel, Const(0, 1)).as_signed()
+        dd, dd_ovf = rq_ovf(sky - ground, 0, d["diff"])
+        cand, pair = self.valid & (self.j >= g2), dl_in[g2 - 1] & self.inside
+        flag("diff", cand & pair & self.active & dd_ovf)
         m.d.comb += rd.addr.eq(q)
-        m.d.sync += [s1["cand"].eq(self.valid & (self.j >= g2)), s1["q"].eq(q), s1["first"].eq(self.first),
-                     s1["last"].eq(self.last), s1["pair"].eq(dl_in[g2 - 1] & self.inside),
-                     s1["dd"].eq(rq(sky - ground, 0, d["diff"]))]  # fmt: skip
-        # A1: read-modify-write of the candidate's sum and count.
+        m.d.sync += [s1["cand"].eq(cand), s1["q"].eq(q), s1["first"].eq(self.first), s1["last"].eq(self.last),
+                     s1["pair"].eq(pair), s1["dd"].eq(dd)]  # fmt: skip
+        # L1: the candidate's sum and count so far (none at the first sample), plus this pair.
         old_acc = Mux(s1["first"], 0, rd.data[:accw].as_signed())
         old_cnt = Mux(s1["first"], 0, rd.data[accw:])
         fa, fd = d["acc"].frac, d["diff"].frac
         f = max(fa, fd)
-        added = rq((old_acc << (f - fa)) + (s1["dd"] << (f - fd)), f, d["acc"])
-        new_acc = Mux(s1["pair"], added, old_acc)
-        new_cnt = (old_cnt + s1["pair"])[:cntw]
-        m.d.comb += [wr.addr.eq(s1["q"]), wr.data.eq(Cat(new_acc[:accw], new_cnt)), wr.en.eq(s1["cand"])]
+        pre = rq_pre((old_acc << (f - fa)) + (s1["dd"] << (f - fd)), f, d["acc"])
+        s2 = {k: Signal(s1[k].shape(), name=f"{name}_s2{k}") for k in ("cand", "q", "pair", "last")}
+        s2["old"] = Signal(self.acc_shape, name=f"{name}_s2old")
+        s2["pre"] = Signal(pre.shape(), name=f"{name}_s2pre")
+        s2["cnt"] = Signal(self.cnt_shape, name=f"{name}_s2cnt")
+        s2["active"] = Signal(name=f"{name}_s2act")
+        m.d.sync += [s2[k].eq(s1[k]) for k in ("cand", "q", "pair", "last")]
+        m.d.sync += [s2["old"].eq(old_acc), s2["pre"].eq(pre), s2["cnt"].eq((old_cnt + s1["pair"])[:cntw]),
+                     s2["active"].eq(_delay(m, self.active, 1, f"{name}_act"))]  # fmt: skip
+        # L2: clamp, write back.
+        added, acc_ovf = rq_post(s2["pre"], d["acc"])
+        new_acc = Mux(s2["pair"], added, s2["old"])
+        flag("acc", s2["cand"] & s2["pair"] & s2["active"] & acc_ovf)
+        m.d.comb += [wr.addr.eq(s2["q"]), wr.data.eq(Cat(new_acc[:accw], s2["cnt"])), wr.en.eq(s2["cand"])]
         self.fin = Signal(name=f"{name}_fin")
         self.fq = Signal(len(self.bq), name=f"{name}_fq")
         self.facc, self.fcnt = Signal(self.acc_shape, name=f"{name}_facc"), Signal(self.cnt_shape, name=f"{name}_fcnt")
-        m.d.sync += [self.fin.eq(s1["cand"] & s1["last"]), self.fq.eq(s1["q"]), self.facc.eq(new_acc),
-                     self.fcnt.eq(new_cnt)]  # fmt: skip
-        # A2: the lane's running best over its rotation's candidates (first maximum).
-        better = (self.fcnt >= c["min_pairs"]) & (~self.has | (self.facc * self.bcnt > self.bacc * self.fcnt))
+        m.d.sync += [self.fin.eq(s2["cand"] & s2["last"]), self.fq.eq(s2["q"]), self.facc.eq(new_acc),
+                     self.fcnt.eq(s2["cnt"])]  # fmt: skip
+        # L3: products against the lane best and against the candidate ahead (y, in L4).
+        y = {k: Signal(v.shape(), name=f"{name}_y{k}") for k, v in
+             (("ok", self.fin), ("q", self.fq), ("acc", self.facc), ("cnt", self.fcnt))}  # fmt: skip
+        prods = {"xb": self.facc * self.bcnt, "bx": self.bacc * self.fcnt, "xy": self.facc * y["cnt"],
+                 "yx": y["acc"] * self.fcnt}  # fmt: skip
+        pr = {k: Signal(v.shape(), name=f"{name}_pr{k}") for k, v in prods.items()}
+        m.d.sync += [pr[k].eq(v) for k, v in prods.items()]
+        m.d.sync += [y["ok"].eq(self.fin & (self.fcnt >= c["min_pairs"])), y["q"].eq(self.fq),
+                     y["acc"].eq(self.facc), y["cnt"].eq(self.fcnt)]  # fmt: skip
+        # L4: the decision; ``took``: y became the best (the next candidate's compare with the best is stale).
+        took = Signal(name=f"{name}_took")
+        beat = Mux(took, pr["xy"] > pr["yx"], ~self.has | (pr["xb"] > pr["bx"]))
+        take = y["ok"] & beat
         with m.If(self.clear):
-            m.d.sync += self.has.eq(0)
-        with m.Elif(self.fin & better):
-            m.d.sync += [self.has.eq(1), self.bq.eq(self.fq), self.bacc.eq(self.facc), self.bcnt.eq(self.fcnt)]
+            m.d.sync += [self.has.eq(0), took.eq(0)]
+        with m.Else():
+            m.d.sync += took.eq(take)
+            with m.If(take):
+                m.d.sync += [self.has.eq(1), self.bq.eq(y["q"]), self.bacc.eq(y["acc"]), self.bcnt.eq(y["cnt"])]
 
 
 class SearchCore(Elaboratable):
@@ -153,6 +238,8 @@ class SearchCore(Elaboratable):
             raise ValueError("the core needs min_pairs >= 1 (the merge relies on counts >= 1)")
         self.roms, self.params = roms, params
         d, g = roms.design, geometry(roms)
+        if params.strategy == "speed" and g["G"] <= BASE_LATENCY:
+            raise ValueError(f"grid points {g['G']}: the speed core needs > {BASE_LATENCY} (a wider shift range)")
         self.g = g
         lanes = params.lanes
         self.start = Signal()
@@ -165,6 +252,9 @@ class SearchCore(Elaboratable):
         self.best_r, self.best_q = Signal(range(g["R"] + 1)), Signal(range(g["Q"] + 1))
         self.best_acc = Signal(code_shape(d["acc"]))
         self.best_cnt = Signal(unsigned(max(1, g["S"].bit_length())))
+        # Overflows per signal since ``start`` (saturating).
+        self.ovf = {sig: Signal(OVF_BITS, name=f"ovf_{sig}") for sig in search_signals(roms)}
+        self._flags: dict[str, list[Value]] = {sig: [] for sig in self.ovf}
         # Debug stream: every candidate's final sum, per lane, with its rotation.
         self.cand = [
             {"valid": Signal(name=f"cand_valid{k}"), "r": Signal(range(g["R"] + lanes), name=f"cand_r{k}"),
@@ -177,32 +267,63 @@ class SearchCore(Elaboratable):
     def ports(self) -> list[Signal]:
         """Top-level ports (the debug stream only when ``debug``)."""
         ps = [self.start, self.cu, self.cv, self.nu, self.nv, *self.pix_addr, *self.pix_data, self.done,
-              self.best_has, self.best_r, self.best_q, self.best_acc, self.best_cnt]  # fmt: skip
+              self.best_has, self.best_r, self.best_q, self.best_acc, self.best_cnt, *self.ovf.values()]  # fmt: skip
         if self.params.debug:
             ps += [s for c in self.cand for s in c.values()]
         return ps
 
     # Shared pieces ------------------------------------------------------------------------------
 
-    def _address(self, m: Module, env: dict[str, Value], lane: int) -> Value:
-        """Round the pixel coordinates, test the frame, drive the read address; returns ``inside``."""
+    def _flag(self, signal: str, cond: Value) -> None:
+        """One re-quantization of ``signal`` overflowed in this cycle when ``cond``."""
+        self._flags[signal].append(cond)
+
+    def _counters(self, m: Module) -> None:
+        top = (1 << OVF_BITS) - 1
+        for sig, ctr in self.ovf.items():
+            flags = self._flags[sig]
+            if not flags:
+                continue
+            inc = sum(Cat(f, Const(0, 1)).as_unsigned() for f in flags) if len(flags) > 1 else flags[0]
+            total = ctr + inc
+            with m.If(self.start & ~self.busy):
+                m.d.sync += ctr.eq(0)
+            with m.Else():
+                m.d.sync += ctr.eq(Mux(total > top, top, total))
+
+    def _box(self, env: dict[str, Value]) -> Value:
+        """The emulation's ``ok``: the undistorted point lies in the search box."""
+        c = roms_consts(self.roms)
+        pu, pv = env["pu"], env["pv"]
+        return (pu >= c["bu0"]) & (pu <= c["bu1"]) & (pv >= c["bv0"]) & (pv <= c["bv1"])
+
+    def _address(self, env: dict[str, Value], ok: Value, count: Value) -> tuple[Value, Value]:
+        """Round the pixel coordinates and test the frame: (address, inside); counts the address's
+        overflows when ``count`` (the emulation rounds only points in the search box)."""
         roms, d, c, g = self.roms, self.roms.design, roms_consts(self.roms), self.g
         ops = search_ops(roms)
         fc = d["coord"].frac
-        iu = rq(env[ops.address_from[0]], fc, d["address"])
-        iv = rq(env[ops.address_from[1]], fc, d["address"])
-        pu, pv = env["pu"], env["pv"]
-        ok = (pu >= c["bu0"]) & (pu <= c["bu1"]) & (pv >= c["bv0"]) & (pv <= c["bv1"])
+        iu, ou = rq_ovf(env[ops.address_from[0]], fc, d["address"])
+        iv, ov = rq_ovf(env[ops.address_from[1]], fc, d["address"])
+        self._flag("address", count & ok & ou)
+        self._flag("address", count & ok & ov)
         inside = ok & (iu >= 0) & (iu < c["w"]) & (iv >= 0) & (iv < c["h"])
-        m.d.comb += self.pix_addr[lane].eq(Cat(iu[: g["ubits"]], iv[: g["vbits"]]))
-        return inside
+        return Cat(iu[: g["ubits"]], iv[: g["vbits"]]), inside
 
-    def _merge(self, m: Module, lane: _Lane, r: Value) -> None:
-        """Fold a lane's rotation best into the frame's best (rotation order, first maximum)."""
-        better = ~self.best_has | (lane.bacc * self.best_cnt > self.best_acc * lane.bcnt)
-        with m.If(lane.has & (r < self.g["R"]) & better):
-            m.d.sync += [self.best_has.eq(1), self.best_r.eq(r), self.best_q.eq(lane.bq),
-                         self.best_acc.eq(lane.bacc), self.best_cnt.eq(lane.bcnt)]  # fmt: skip
+    def _merge(self, m: Module, lanes: list[_Lane], step: Value, base_r: Value) -> None:
+        """Fold the lanes' rotation bests into the frame's best (rotation order, first maximum):
+        lane ``step // 2``; products at even steps, the compare at odd ones."""
+        k = step >> 1
+        sel = {n: Array(getattr(ln, n) for ln in lanes)[k] for n in ("has", "bq", "bacc", "bcnt")}
+        p1 = Signal(signed(len(sel["bacc"]) + len(self.best_cnt) + 1))
+        p2 = Signal.like(p1)
+        with m.If(~step[0]):
+            m.d.sync += [p1.eq(sel["bacc"] * self.best_cnt), p2.eq(self.best_acc * sel["bcnt"])]
+        r = base_r + k
+        better = ~self.best_has | (p1 > p2)
+        with m.If(step[0] & sel["has"] & (r < self.g["R"]) & better):
+            m.d.sync += [self.best_has.eq(1), self.best_r.eq(r), self.best_q.eq(sel["bq"]),
+                         self.best_acc.eq(sel["bacc"]), self.best_cnt.eq(sel["bcnt"])]  # fmt: skip
 
     def _debug(self, m: Module, lanes: list[_Lane], r_of) -> None:
         for k, ln in enumerate(lanes):
@@ -212,10 +333,13 @@ class SearchCore(Elaboratable):
 
     def elaborate(self, platform) -> Module:
         m = Module()
+        self._flags = {sig: [] for sig in self.ovf}
+        self.busy = Signal()
         if self.params.strategy == "speed":
             self._speed(m)
         else:
             self._area(m)
+        self._counters(m)
         return m
 
     # Speed: a pipeline per lane ---------------------------------------------------------------
@@ -223,89 +347,119 @@ class SearchCore(Elaboratable):
     def _speed(self, m: Module) -> None:
         roms, g, L = self.roms, self.g, self.params.lanes
         ops = search_ops(roms)
-        lanes = [_Lane(m, roms, f"lane{k}") for k in range(L)]
+        lanes = [_Lane(m, roms, f"lane{k}", self._flag) for k in range(L)]
         cos, sin = _rom(roms.rot_cos), _rom(roms.rot_sin)
         offs, shifts = _rom(roms.offsets), _rom(roms.shifts)
         base_r = Signal(range(g["R"] + L + 1))
         i = Signal(range(g["S"] + 1))
+        bidx = Signal(range(g["S"] + 2))  # the sample whose base point is being computed
         j = Signal(range(g["G"] + 1))
-        count = Signal(range(max(len(ops.point) + ACC_LATENCY, L) + 2))
-        issue = Signal()
-        regs = [{op.dst: Signal(code_shape(op.fmt), name=f"{op.dst}{k}") for op in (*ops.rotation, *ops.base)}
-                for k in range(L)]  # fmt: skip
+        count = Signal(range(max(speed_drain(roms), 2 * L, BASE_LATENCY + 1) + 2))
+        issue, latch, rot_done = Signal(), Signal(), Signal()
+        # Free-running per-lane rotation and base-point pipelines; their inputs hold still while used.
+        regs, nxt = [], []
+        for k in range(L):
+            r = base_r + k
+            rom = {"cos": Signal(cos[r].shape(), name=f"cos{k}"), "sin": Signal(sin[r].shape(), name=f"sin{k}")}
+            m.d.sync += [rom["cos"].eq(cos[r]), rom["sin"].eq(sin[r])]
+            env = {**rom, "nu": self.nu, "nv": self.nv}
+            rg, nx = {}, {}
+            for op in ops.rotation:
+                rg[op.dst], ovf = _pipe_op(m, op, env, f"{op.dst}{k}")
+                self._flag(op.signal, rot_done & (r < g["R"]) & ovf)
+            off = Signal(offs[bidx].shape(), name=f"off{k}")
+            m.d.sync += off.eq(offs[bidx])
+            env = {"offset": off, "cu": self.cu, "cv": self.cv, **rg}
+            for op in ops.base:
+                nx[op.dst], ovf = _pipe_op(m, op, env, f"n{op.dst}{k}")
+                rg[op.dst] = Signal(code_shape(op.fmt), name=f"{op.dst}{k}")
+                self._flag(op.signal, latch & (r < g["R"]) & ovf)
+                with m.If(latch):
+                    m.d.sync += rg[op.dst].eq(nx[op.dst])
+            regs.append(rg)
+            nxt.append(nx)
         with m.FSM():
             with m.State("IDLE"):
                 with m.If(self.start):
-                    m.d.sync += [self.best_has.eq(0), base_r.eq(0), self.done.eq(0)]
+                    m.d.sync += [self.best_has.eq(0), base_r.eq(0), self.done.eq(0), count.eq(0)]
                     m.next = "ROT"
             with m.State("ROT"):
-                for k in range(L):
-                    r = base_r + k
-                    env = {"cos": cos[r], "sin": sin[r], "nu": self.nu, "nv": self.nv}
-                    m.d.sync += [regs[k][op.dst].eq(op.value(env)) for op in ops.rotation]
-                m.d.comb += [ln.clear.eq(1) for ln in lanes]
-                m.d.sync += i.eq(0)
-                m.next = "BASE"
+                m.d.comb += [self.busy.eq(1), *(ln.clear.eq(1) for ln in lanes)]
+                m.d.sync += [count.eq(count + 1), bidx.eq(0)]
+                with m.If(count == 1 + OP_STAGES - 1):
+                    m.d.sync += count.eq(0)
+                    m.next = "BASE"
             with m.State("BASE"):
-                for k in range(L):
-                    env = {"offset": offs[i], "cu": self.cu, "cv": self.cv, **regs[k]}
-                    m.d.sync += [regs[k][op.dst].eq(op.value(env)) for op in ops.base]
-                m.d.sync += j.eq(0)
-                m.next = "ISSUE"
+                m.d.comb += [self.busy.eq(1), rot_done.eq(count == 0)]
+                m.d.sync += count.eq(count + 1)
+                with m.If(count == BASE_LATENCY - 1):
+                    m.d.comb += latch.eq(1)
+                    m.d.sync += [count.eq(0), i.eq(0), j.eq(0), bidx.eq(1)]
+                    m.next = "ISSUE"
             with m.State("ISSUE"):
-                m.d.comb += issue.eq(1)
+                m.d.comb += [self.busy.eq(1), issue.eq(1)]
                 m.d.sync += j.eq(j + 1)
                 with m.If(j == g["G"] - 1):
+                    m.d.sync += j.eq(0)
                     with m.If(i == g["S"] - 1):
                         m.d.sync += count.eq(0)
                         m.next = "DRAIN"
                     with m.Else():
-                        m.d.sync += i.eq(i + 1)
-                        m.next = "BASE"
+                        m.d.comb += latch.eq(1)
+                        m.d.sync += [i.eq(i + 1), bidx.eq(bidx + 1)]
             with m.State("DRAIN"):
+                m.d.comb += self.busy.eq(1)
                 m.d.sync += count.eq(count + 1)
-                with m.If(count == len(ops.point) + ACC_LATENCY - 1):
+                with m.If(count == speed_drain(roms) - 1):
                     m.d.sync += count.eq(0)
                     m.next = "MERGE"
             with m.State("MERGE"):
-                for k in range(L):
-                    with m.If(count == k):
-                        self._merge(m, lanes[k], base_r + k)
+                m.d.comb += self.busy.eq(1)
+                self._merge(m, lanes, count, base_r)
                 m.d.sync += count.eq(count + 1)
-                with m.If(count == L - 1):
+                with m.If(count == 2 * L - 1):
+                    m.d.sync += count.eq(0)
                     with m.If(base_r + L >= g["R"]):
                         m.next = "DONE"
                     with m.Else():
                         m.d.sync += base_r.eq(base_r + L)
                         m.next = "ROT"
             with m.State("DONE"):
+                m.d.comb += self.busy.eq(1)
                 m.d.sync += self.done.eq(1)
                 m.next = "IDLE"
-        # The per-lane pipeline: stage 0 issues pu, pv; the others follow search_ops' stages.
-        tags = {"valid": issue, "j": j, "first": i == 0, "last": i == g["S"] - 1}
+        # The per-lane point pipeline: a register stage for the shift ROM and the line's base point,
+        # then OP_STAGES per dependency stage of search_ops, then the address register.
         for k in range(L):
-            env = {**regs[k], "shift": shifts[j], **tags}
-            keep = {"valid", "j", "first", "last", "pu", "pv", *ops.address_from}
+            active = base_r + k < g["R"]
+            env = {"valid": issue, "j": j, "first": i == 0, "last": i == g["S"] - 1, "shift": shifts[j], **regs[k]}
+            env = {n: _delay(m, v, 1, f"{n}{k}_rom") for n, v in env.items()}
+            keep = {"valid", "j", "first", "last", "ok", *ops.address_from}
             for s, stage in enumerate(ops.point):
                 later = set(keep)
                 for st in ops.point[s + 1 :]:
                     for op in st:
                         later |= op.sources
-                new = {}
+                new, ovfs = {}, {}
                 for op in stage:
-                    reg = Signal(code_shape(op.fmt), name=f"{op.dst}{k}_s{s}")
-                    m.d.sync += reg.eq(op.value(env))
-                    new[op.dst] = reg
+                    new[op.dst], ovfs[op.dst] = _pipe_op(m, op, env, f"{op.dst}{k}")
                 for n, v in env.items():
                     if n in later and n not in new:
-                        reg = Signal(v.shape(), name=f"{n}{k}_s{s}")
-                        m.d.sync += reg.eq(v)
-                        new[n] = reg
+                        new[n] = _delay(m, v, OP_STAGES, f"{n}{k}_s{s}")
+                if s == 0:
+                    new["ok"] = self._box(new)
+                for op in stage:
+                    gate = new["valid"] & active & (new["ok"] if s > 0 else 1)
+                    self._flag(op.signal, gate & ovfs[op.dst])
                 env = new
-            inside = self._address(m, env, k)
+            addr, inside = self._address(env, env["ok"], env["valid"] & active)
+            a = {"addr": addr, "valid": env["valid"], "j": env["j"], "first": env["first"], "last": env["last"],
+                 "inside": inside}  # fmt: skip
+            a = {n: _delay(m, v, 1, f"a{n}{k}") for n, v in a.items()}
+            m.d.comb += self.pix_addr[k].eq(a["addr"])
             ln = lanes[k]
-            m.d.sync += [ln.valid.eq(env["valid"]), ln.j.eq(env["j"]), ln.first.eq(env["first"]),
-                         ln.last.eq(env["last"]), ln.inside.eq(inside)]  # fmt: skip
+            m.d.sync += [ln.valid.eq(a["valid"]), ln.j.eq(a["j"]), ln.first.eq(a["first"]), ln.last.eq(a["last"]),
+                         ln.inside.eq(a["inside"]), ln.active.eq(active)]  # fmt: skip
             m.d.comb += ln.pixel.eq(self.pix_data[k])
         self._debug(m, lanes, lambda k: base_r + k)
 
@@ -314,16 +468,18 @@ class SearchCore(Elaboratable):
     def _area(self, m: Module) -> None:
         roms, g = self.roms, self.g
         ops = search_ops(roms)
-        lane = _Lane(m, roms, "lane0")
+        lane = _Lane(m, roms, "lane0", self._flag)
         cos, sin = _rom(roms.rot_cos), _rom(roms.rot_sin)
         offs, shifts = _rom(roms.offsets), _rom(roms.shifts)
         r = Signal(range(g["R"] + 1))
         i = Signal(range(g["S"] + 1))
         j = Signal(range(g["G"] + 1))
         point_ops = [op for stage in ops.point for op in stage]
+        distortion_ops = {op.dst for stage in ops.point[1:] for op in stage}
         regs = {op.dst: Signal(code_shape(op.fmt), name=op.dst) for op in (*ops.rotation, *ops.base, *point_ops)}
         env = {**regs, "cos": cos[r], "sin": sin[r], "nu": self.nu, "nv": self.nv, "cu": self.cu, "cv": self.cv,
                "offset": offs[i], "shift": shifts[j]}  # fmt: skip
+        ok = self._box(regs)
         # The one multiplier: its operands are the widest any product needs.
         terms = [t for op in (*ops.rotation, *ops.base, *point_ops) for t in op.terms if t.b != ONE]
         wa = max(t.operands(env)[0].shape().width for t in terms)
@@ -346,10 +502,14 @@ class SearchCore(Elaboratable):
                 m.d.sync += tmp.eq(p)
             else:
                 prods = ([tmp] if t else []) + [p]
-                m.d.sync += regs[op.dst].eq(op.combine(prods, env))
+                val, over = op.combine_ovf(prods, env)
+                m.d.sync += regs[op.dst].eq(val)
+                wrote = Signal(name=f"{op.dst}_wr")  # this cycle writes the operation's result
+                m.d.comb += wrote.eq(1)
+                self._flag(op.signal, wrote & over & (ok if op.dst in distortion_ops else 1))
 
         step = Signal(range(max(len(program(point_ops)), 4) + 2))
-        count = Signal(range(ACC_LATENCY + 2))
+        count = Signal(range(LANE_LATENCY + 2))
         addr_cycle = Signal()
         with m.FSM():
             with m.State("IDLE"):
@@ -359,6 +519,7 @@ class SearchCore(Elaboratable):
             for phase, op_list, nxt in (("ROT", ops.rotation, "BASE"), ("BASE", ops.base, "POINT")):
                 prog = program(op_list)
                 with m.State(phase):
+                    m.d.comb += self.busy.eq(1)
                     if phase == "ROT":
                         m.d.comb += lane.clear.eq(step == 0)
                     m.d.sync += step.eq(step + 1)
@@ -374,6 +535,7 @@ class SearchCore(Elaboratable):
                         m.next = nxt
             prog = program(point_ops)
             with m.State("POINT"):
+                m.d.comb += self.busy.eq(1)
                 m.d.sync += step.eq(step + 1)
                 for s, (op, t) in enumerate(prog):
                     with m.If(step == s):
@@ -389,20 +551,27 @@ class SearchCore(Elaboratable):
                             m.d.sync += i.eq(i + 1)
                             m.next = "BASE"
             with m.State("DRAIN"):
+                m.d.comb += self.busy.eq(1)
                 m.d.sync += count.eq(count + 1)
-                with m.If(count == ACC_LATENCY - 1):
+                with m.If(count == LANE_LATENCY - 1):
+                    m.d.sync += count.eq(0)
                     m.next = "MERGE"
             with m.State("MERGE"):
-                self._merge(m, lane, r)
-                with m.If(r == g["R"] - 1):
-                    m.next = "DONE"
-                with m.Else():
-                    m.d.sync += r.eq(r + 1)
-                    m.next = "ROT"
+                m.d.comb += self.busy.eq(1)
+                self._merge(m, [lane], count, r)
+                m.d.sync += count.eq(count + 1)
+                with m.If(count == 1):
+                    with m.If(r == g["R"] - 1):
+                        m.next = "DONE"
+                    with m.Else():
+                        m.d.sync += r.eq(r + 1)
+                        m.next = "ROT"
             with m.State("DONE"):
+                m.d.comb += self.busy.eq(1)
                 m.d.sync += self.done.eq(1)
                 m.next = "IDLE"
-        inside = self._address(m, regs, 0)
+        addr, inside = self._address(regs, ok, addr_cycle)
+        m.d.comb += self.pix_addr[0].eq(addr)
         m.d.sync += [lane.valid.eq(addr_cycle), lane.j.eq(j), lane.first.eq(i == 0), lane.last.eq(i == g["S"] - 1),
                      lane.inside.eq(inside)]  # fmt: skip
         m.d.comb += lane.pixel.eq(self.pix_data[0])

@@ -33,6 +33,10 @@ class Src:
 
 
 ONE = Src(0, const=1)
+# Each operation's destination signal in the design (``formats.SIGNALS``).
+SIGNAL_OF = {"nru": "normal", "nrv": "normal", "bu": "coord", "bv": "coord", "pu": "coord", "pv": "coord",
+             "x": "norm", "y": "norm", "xd": "norm", "yd": "norm", "r2": "r2", "p1": "poly", "p2": "poly",
+             "p3": "poly", "p4": "poly", "du": "coord", "dv": "coord"}  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -66,6 +70,11 @@ class Op:
     add: Src | None = None
 
     @property
+    def signal(self) -> str:
+        """The design's signal (format) this operation writes, as the emulation counts overflows."""
+        return SIGNAL_OF[self.dst]
+
+    @property
     def sum_frac(self) -> int:
         fr = [t.frac for t in self.terms] + ([self.add.frac] if self.add is not None else [])
         return max(fr)
@@ -79,16 +88,26 @@ class Op:
             names.add(self.add.name)
         return names
 
-    def combine(self, products: list[Value], env: dict[str, Value]) -> Value:
-        """The re-quantized result from the terms' (un-negated) products."""
+    def presum(self, products: list[Value], add: Value | None) -> Value:
+        """The aligned sum of the terms' (un-negated) products and the addend, rounded and shifted
+        to the destination's fraction bits, before the overflow handling (:func:`rq_post`)."""
         f = self.sum_frac
         total: Value | None = None
         for t, p in zip(self.terms, products, strict=True):
             v = (-p if t.neg else p) << (f - t.frac)
             total = v if total is None else total + v
         if self.add is not None:
-            total = total + (self.add.value(env) << (f - self.add.frac))
-        return rq(total, f, self.fmt)
+            total = total + (add << (f - self.add.frac))
+        return rq_pre(total, f, self.fmt)
+
+    def combine(self, products: list[Value], env: dict[str, Value]) -> Value:
+        """The re-quantized result from the terms' (un-negated) products."""
+        return self.combine_ovf(products, env)[0]
+
+    def combine_ovf(self, products: list[Value], env: dict[str, Value]) -> tuple[Value, Value]:
+        """(re-quantized result, overflowed) from the terms' (un-negated) products."""
+        add = self.add.value(env) if self.add is not None else None
+        return rq_post(self.presum(products, add), self.fmt)
 
     def value(self, env: dict[str, Value]) -> Value:
         """The operation with its own multipliers (the pipelined core)."""
@@ -106,6 +125,16 @@ def code_shape(fmt: Format):
 
 def rq(x: Value, f_in: int, fmt: Format) -> Value:
     """``fixed.requantize`` in logic: ``x`` (``f_in`` fraction bits) cast to ``fmt``'s codes."""
+    return rq_post(rq_pre(x, f_in, fmt), fmt)[0]
+
+
+def rq_ovf(x: Value, f_in: int, fmt: Format) -> tuple[Value, Value]:
+    """:func:`rq` and its overflow flag (the value left the format's range: saturated or wrapped)."""
+    return rq_post(rq_pre(x, f_in, fmt), fmt)
+
+
+def rq_pre(x: Value, f_in: int, fmt: Format) -> Value:
+    """The first half of :func:`rq`: rounding and shifting to ``fmt``'s fraction bits (signed)."""
     if not x.shape().signed:
         x = Cat(x, Const(0, 1)).as_signed()
     shift = f_in - fmt.frac
@@ -113,11 +142,17 @@ def rq(x: Value, f_in: int, fmt: Format) -> Value:
         x = (x + (1 << (shift - 1))) >> shift if fmt.quant == "RND" else x >> shift
     elif shift < 0:
         x = x << -shift
+    return x
+
+
+def rq_post(x: Value, fmt: Format) -> tuple[Value, Value]:
+    """The second half of :func:`rq`: the overflow test and SAT clamp or WRAP; (codes, overflowed)."""
     lo, hi = fmt.min_code, fmt.max_code
+    over = (x < lo) | (x > hi)
     if fmt.overflow == "SAT":
         x = Mux(x < lo, lo, Mux(x > hi, hi, x))
     bits = x[: fmt.word]
-    return bits.as_signed() if fmt.signed else Cat(bits, Const(0, 1)).as_signed()
+    return (bits.as_signed() if fmt.signed else Cat(bits, Const(0, 1)).as_signed()), over
 
 
 @dataclass(frozen=True)

@@ -2,7 +2,7 @@
 
 ``fast.run_kernel`` keeps its accumulators to itself; :func:`candidate_sums` repeats its search loop
 with the same compiled primitives (``fast._rq``, ``fast._add``, ``fast._distort``) and returns every
-candidate's accumulated difference and pair count. The tests check that its winner is the one
+candidate's accumulated difference and pair count, and the search's overflow counts per signal. The tests check that its winner is the one
 ``FastPath.run`` returns, so the two loops cannot drift apart unnoticed.
 """
 
@@ -15,13 +15,13 @@ from numba import njit
 
 from detector.fpga import fast
 from detector.fpga.fast import ACC, ADDRESS, COORD, DIFF, NORMAL, ROT_TRIG, FastPath
+from detector.fpga.formats import SIGNALS
 from detector.fpga.roms import Roms
 
 
 @njit(cache=True, nogil=True)
-def _sums(img, F, C, prior, rot_cos, rot_sin, offsets, shifts, acc, cnt):  # pragma: no cover - numba
+def _sums(img, F, C, prior, rot_cos, rot_sin, offsets, shifts, acc, cnt, counts):  # pragma: no cover - numba
     fc, fnl, ftr, facc, fdiff = F[COORD, 1], F[NORMAL, 1], F[ROT_TRIG, 1], F[ACC, 1], F[DIFF, 1]
-    counts = np.zeros(F.shape[0], np.int64)
     cu, cv, nu, nv = prior[0], prior[1], prior[2], prior[3]
     h, w = img.shape
     n_grid = shifts.shape[0]
@@ -68,6 +68,7 @@ class CandidateSums:
     acc: np.ndarray
     count: np.ndarray
     best: tuple[int, int, int, int] | None  # rotation, candidate, acc, count; None without a winner
+    overflows: dict[str, int]  # the search's overflowing re-quantizations per signal (no pre-calculation)
 
 
 def best_of(acc: np.ndarray, count: np.ndarray, min_pairs: int) -> tuple[int, int, int, int] | None:
@@ -87,6 +88,8 @@ def candidate_sums(roms: Roms, img: np.ndarray, prior: tuple[int, int, int, int]
     n_cand = roms.shifts.shape[0] - 2 * roms.spec.gap_steps
     acc = np.zeros((roms.rot_cos.shape[0], n_cand), np.int64)
     cnt = np.zeros_like(acc)
+    counts = np.zeros(len(SIGNALS), np.int64)
     _sums(np.ascontiguousarray(img), fp.table, fp.consts, np.array(prior, np.int64), roms.rot_cos, roms.rot_sin,
-          roms.offsets, roms.shifts, acc, cnt)  # fmt: skip
-    return CandidateSums(acc, cnt, best_of(acc, cnt, roms.spec.min_pairs))
+          roms.offsets, roms.shifts, acc, cnt, counts)  # fmt: skip
+    ovf = {s: int(counts[i]) for i, s in enumerate(SIGNALS)}
+    return CandidateSums(acc, cnt, best_of(acc, cnt, roms.spec.min_pairs), ovf)

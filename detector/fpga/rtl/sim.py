@@ -22,6 +22,7 @@ class SimResult:
     acc: np.ndarray  # (R, Q) every candidate's final sum (acc codes), from the debug stream
     count: np.ndarray  # (R, Q) pair counts
     seen: np.ndarray  # (R, Q) bool: the candidate was reported (each exactly once)
+    overflows: dict[str, int]  # the core's overflow counters at ``done``, per signal
 
 
 class _Top(Elaboratable):
@@ -81,9 +82,10 @@ def simulate(roms: Roms, params: CoreParams, img: np.ndarray, prior: tuple[int, 
             if cycles > max_cycles:
                 raise RuntimeError(f"the core did not finish in {max_cycles} cycles")
         out["cycles"] = cycles
+        out["overflows"] = {sig: int(ctx.get(ctr)) for sig, ctr in core.ovf.items()}
         if ctx.get(core.best_has):
             out["best"] = (ctx.get(core.best_r), ctx.get(core.best_q), ctx.get(core.best_acc), ctx.get(core.best_cnt))
 
     sim.add_testbench(bench)
     sim.run()
-    return SimResult(out["cycles"], out.get("best"), acc, cnt, seen)
+    return SimResult(out["cycles"], out.get("best"), acc, cnt, seen, out["overflows"])

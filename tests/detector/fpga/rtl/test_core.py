@@ -1,5 +1,6 @@
 """The Amaranth cores, simulated, equal the fixed-point emulation bit for bit (every candidate's sum and
-count, and the winner), and take exactly the cycles their formula says."""
+count, the winner, and the overflow count of every signal), and take exactly the cycles their formula
+says."""
 
 from __future__ import annotations
 
@@ -34,9 +35,43 @@ def test_simulation_equals_emulation_bit_for_bit(distort, params):
         np.testing.assert_array_equal(sim.acc, ref.acc)
         np.testing.assert_array_equal(sim.count, ref.count)
         assert sim.best == ref.best
+        assert sim.overflows == {k: ref.overflows[k] for k in sim.overflows}
         assert sim.cycles == cycles_per_frame(roms, params)
         valid += res.valid
     assert valid >= 2
+
+
+def _narrow(roms):
+    """The frame's design with formats too narrow for it: differences, sums, addresses and (with
+    distortion) normalized coordinates overflow."""
+    import dataclasses
+
+    from detector.fpga.roms import build_roms
+    from scenes.attitude import Mount
+
+    d = roms.design
+    f = dict(d.formats)
+    f["acc"] = dataclasses.replace(d["acc"], word=9, integer=9)
+    f["diff"] = dataclasses.replace(d["diff"], word=10, integer=10)
+    f["address"] = dataclasses.replace(d["address"], word=8, integer=8, overflow="WRAP")
+    f["norm"] = dataclasses.replace(d["norm"], word=d["norm"].word - 4, integer=0)
+    return build_roms(dataclasses.replace(d, formats=f), roms.camera, Mount(), roms.spec)
+
+
+@pytest.mark.parametrize("params", [CoreParams("speed", 2), CoreParams("area")], ids=["speed2", "area"])
+@pytest.mark.parametrize("distort", [False, True], ids=["nodist", "dist"])
+def test_overflow_counters_equal_the_emulations_counts(distort, params):
+    roms, img, prior, _ = small_frames(distort, n=1)[0]
+    roms = _narrow(roms)
+    ref = candidate_sums(roms, img, prior)
+    sim = simulate(roms, params, img, prior)
+    np.testing.assert_array_equal(sim.acc, ref.acc)
+    assert sim.best == ref.best
+    overflowing = {"acc", "diff", "address"} | ({"norm"} if distort else set())
+    assert all(ref.overflows[k] > 0 for k in overflowing), ref.overflows
+    assert sim.overflows == {k: ref.overflows[k] for k in sim.overflows}
+    # Every search signal the emulation counts has a counter in the core.
+    assert {k for k, v in ref.overflows.items() if v} <= set(sim.overflows)
 
 
 def test_cycle_formula_at_another_size():
@@ -90,6 +125,7 @@ def test_simulation_equals_emulation_on_rendered_frames(tmp_path):
         np.testing.assert_array_equal(sim.acc, ref.acc)
         np.testing.assert_array_equal(sim.count, ref.count)
         assert sim.best == ref.best
+        assert sim.overflows == {k: ref.overflows[k] for k in sim.overflows}
         assert res.valid and ref.best == (res.rotation, res.shift, res.acc, res.count)
         compared += 1
     assert compared == 2
