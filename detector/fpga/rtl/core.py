@@ -33,6 +33,7 @@ from detector.fpga.roms import Roms
 from detector.fpga.rtl.ops import ONE, Op, code_shape, roms_consts, rq_ovf, rq_post, rq_pre, search_ops
 
 STRATEGIES = ("speed", "area")
+SPLITS = ("rotations", "samples")  # what the speed core's lanes run side by side
 LANE_LATENCY = 5  # cycles from a pixel's arrival to its lane best: delay line, acc read, acc write, 2 compare
 OP_STAGES = 3  # speed core: products, sum, clamp
 BASE_LATENCY = 1 + OP_STAGES  # speed core: offset ROM register, then the base point's operation
@@ -41,17 +42,32 @@ OVF_BITS = 24  # overflow counters saturate at 2^24 - 1
 
 @dataclass(frozen=True)
 class CoreParams:
-    """What a core is generated from besides its ROMs: the strategy and the lanes (speed only)."""
+    """What a core is generated from besides its ROMs: the strategy, the lanes and what they split
+    (speed only): ``rotations`` (lane k runs rotation k of each group) or ``samples`` (lane k the
+    k-th sample point of each group of one candidate line, summed in sample order)."""
 
     strategy: str = "speed"
     lanes: int = 1
     debug: bool = False  # expose every candidate's final sum as a stream (simulation)
+    split: str = "rotations"
 
     def __post_init__(self) -> None:
         if self.strategy not in STRATEGIES:
             raise ValueError(f"strategy {self.strategy!r}: must be one of {', '.join(STRATEGIES)}")
         if self.lanes < 1 or (self.strategy == "area" and self.lanes != 1):
             raise ValueError(f"lanes {self.lanes}: must be >= 1 (speed) or 1 (area)")
+        if self.split not in SPLITS:
+            raise ValueError(f"split {self.split!r}: must be one of {', '.join(SPLITS)}")
+
+    @property
+    def rotation_lanes(self) -> int:
+        """Rotations side by side (one accumulate-and-best unit each)."""
+        return self.lanes if self.split == "rotations" else 1
+
+    @property
+    def fronts(self) -> int:
+        """Sample points side by side per accumulate-and-best unit."""
+        return 1 if self.split == "rotations" else self.lanes
 
 
 def _rom(values) -> Array:
@@ -85,24 +101,25 @@ def point_cycles(roms: Roms) -> int:
     return sum(_op_cycles(op) for stage in search_ops(roms).point for op in stage) + 1
 
 
-def speed_drain(roms: Roms) -> int:
+def speed_drain(roms: Roms, fronts: int = 1) -> int:
     """Cycles of the speed core from its last issued grid point to its lanes' final best: the ROM
-    register, every dependency stage's three, the address register, the memory, and the lane."""
-    return 1 + OP_STAGES * len(search_ops(roms).point) + 2 + LANE_LATENCY - 1
+    register, every dependency stage's three, the address register, the memory, and the lane
+    (two more per extra sample front)."""
+    return 1 + OP_STAGES * len(search_ops(roms).point) + 2 + LANE_LATENCY - 1 + 2 * (fronts - 1)
 
 
 def cycles_per_frame(roms: Roms, params: CoreParams) -> int:
     """The exact cycle count from ``start`` to ``done`` (the tests check it against simulation).
 
-    speed: ``ceil(R / L) * (4 + 4 + S * G + drain + 2 L) + 2`` with ``drain`` from
-    :func:`speed_drain`; area: ``R * (rot + S * (base + G * P) + 5 + 2) + 2`` with ``P`` from
-    :func:`point_cycles`."""
+    speed: ``ceil(R / Lr) * (4 + 4 + ceil(S / Ls) * G + drain + 2 Lr) + 2`` with ``Lr`` rotation
+    lanes, ``Ls`` sample lanes (one of them is 1) and ``drain`` from :func:`speed_drain`;
+    area: ``R * (rot + S * (base + G * P) + 5 + 2) + 2`` with ``P`` from :func:`point_cycles`."""
     g = geometry(roms)
     ops = search_ops(roms)
     if params.strategy == "speed":
-        passes = math.ceil(g["R"] / params.lanes)
-        rot = 1 + OP_STAGES
-        return passes * (rot + BASE_LATENCY + g["S"] * g["G"] + speed_drain(roms) + 2 * params.lanes) + 2
+        rl, groups = params.rotation_lanes, math.ceil(g["S"] / params.fronts)
+        drain = speed_drain(roms, params.fronts)
+        return math.ceil(g["R"] / rl) * (1 + OP_STAGES + BASE_LATENCY + groups * g["G"] + drain + 2 * rl) + 2
     rot = sum(_op_cycles(op) for op in ops.rotation)
     base = sum(_op_cycles(op) for op in ops.base)
     return g["R"] * (rot + g["S"] * (base + g["G"] * point_cycles(roms)) + LANE_LATENCY + 2) + 2
@@ -146,19 +163,30 @@ class _Lane:
     re-quantized, the candidate's sum is read; L1: the aligned sum; L2: its clamp, written back (the
     same candidate is read again a line later, >= 3 cycles on); L3: the final sum of the last sample,
     multiplied against the lane best and against the candidate ahead of it; L4: the compare, using
-    the candidate ahead when that one just became the best (so the loop holds one compare)."""
+    the candidate ahead when that one just became the best (so the loop holds one compare).
 
-    def __init__(self, m: Module, roms: Roms, name: str, flag) -> None:
+    With ``fronts`` > 1 (sample lanes) the unit takes that many samples' pixels of one grid point at
+    once (front ``k`` the ``k``-th sample of the group) and adds their differences in sample order,
+    one re-quantizing adder per front (sum, clamp: two stages each), as the emulation's sequential
+    sum does; the write-back comes ``2 (fronts - 1)`` cycles later."""
+
+    def __init__(self, m: Module, roms: Roms, name: str, flag, fronts: int = 1) -> None:
         d = roms.design
         g = geometry(roms)
         c = roms_consts(roms)
         self.acc_shape, self.cnt_shape = code_shape(d["acc"]), unsigned(max(1, g["S"].bit_length()))
         accw, cntw = self.acc_shape.width, self.cnt_shape.width
-        # Inputs, valid in the cycle the pixel arrives; ``active``: this lane's rotation exists.
+        sfx = [""] + [str(k) for k in range(1, fronts)]
+        # Inputs, valid in the cycle the pixel arrives; ``active``: this lane's rotation (sample) exists.
         self.valid, self.first, self.last, self.inside = (Signal(name=f"{name}_{s}") for s in ("v", "f", "l", "in"))
         self.active = Signal(init=1, name=f"{name}_active")
         self.j = Signal(range(g["G"] + 1), name=f"{name}_j")
         self.pixel = Signal(16, name=f"{name}_pix")
+        self.insides, self.pixels, self.actives = [self.inside], [self.pixel], [self.active]
+        for k in range(1, fronts):
+            self.insides.append(Signal(name=f"{name}_in{k}"))
+            self.pixels.append(Signal(16, name=f"{name}_pix{k}"))
+            self.actives.append(Signal(init=1, name=f"{name}_active{k}"))
         self.has, self.bq = Signal(name=f"{name}_has"), Signal(range(g["Q"] + 1), name=f"{name}_bq")
         self.bacc, self.bcnt = Signal(self.acc_shape, name=f"{name}_bacc"), Signal(self.cnt_shape, name=f"{name}_bcnt")
         self.clear = Signal(name=f"{name}_clear")
@@ -167,24 +195,35 @@ class _Lane:
         rd, wr = mem.read_port(), mem.write_port()
         # L0
         g2 = g["gap2"]
-        dl_in = [Signal(name=f"{name}_dli{k}") for k in range(g2)]
-        dl_px = [Signal(16, name=f"{name}_dlp{k}") for k in range(g2)]
-        with m.If(self.valid):
-            m.d.sync += [dl_in[0].eq(self.inside), dl_px[0].eq(self.pixel)]
-            m.d.sync += [dl_in[k].eq(dl_in[k - 1]) for k in range(1, g2)]
-            m.d.sync += [dl_px[k].eq(dl_px[k - 1]) for k in range(1, g2)]
         q = (self.j - g2)[: len(self.bq)]
+        cand = self.valid & (self.j >= g2)
+        pairs, dds = [], []
+        for k in range(fronts):
+            dl_in = [Signal(name=f"{name}_dli{sfx[k]}{n}") for n in range(g2)]
+            dl_px = [Signal(16, name=f"{name}_dlp{sfx[k]}{n}") for n in range(g2)]
+            with m.If(self.valid):
+                m.d.sync += [dl_in[0].eq(self.insides[k]), dl_px[0].eq(self.pixels[k])]
+                m.d.sync += [dl_in[n].eq(dl_in[n - 1]) for n in range(1, g2)]
+                m.d.sync += [dl_px[n].eq(dl_px[n - 1]) for n in range(1, g2)]
+            sky = Cat(dl_px[g2 - 1], Const(0, 1)).as_signed()
+            ground = Cat(self.pixels[k], Const(0, 1)).as_signed()
+            dd, dd_ovf = rq_ovf(sky - ground, 0, d["diff"])
+            pair = dl_in[g2 - 1] & self.insides[k]
+            flag("diff", cand & pair & self.actives[k] & dd_ovf)
+            pairs.append(pair)
+            dds.append(dd)
         s1 = {k: Signal(s, name=f"{name}_s1{k}") for k, s in
               (("cand", 1), ("q", len(self.bq)), ("pair", 1), ("first", 1), ("last", 1))}  # fmt: skip
         s1["dd"] = Signal(code_shape(d["diff"]), name=f"{name}_s1dd")
-        sky = Cat(dl_px[g2 - 1], Const(0, 1)).as_signed()
-        ground = Cat(self.pixel, Const(0, 1)).as_signed()
-        dd, dd_ovf = rq_ovf(sky - ground, 0, d["diff"])
-        cand, pair = self.valid & (self.j >= g2), dl_in[g2 - 1] & self.inside
-        flag("diff", cand & pair & self.active & dd_ovf)
         m.d.comb += rd.addr.eq(q)
         m.d.sync += [s1["cand"].eq(cand), s1["q"].eq(q), s1["first"].eq(self.first), s1["last"].eq(self.last),
-                     s1["pair"].eq(pair), s1["dd"].eq(dd)]  # fmt: skip
+                     s1["pair"].eq(pairs[0]), s1["dd"].eq(dds[0])]  # fmt: skip
+        more = []  # the other fronts' (pair, difference, active), registered like front 0's
+        for k in range(1, fronts):
+            pk, dk = Signal(name=f"{name}_s1pair{k}"), Signal(code_shape(d["diff"]), name=f"{name}_s1dd{k}")
+            ak = Signal(name=f"{name}_s1act{k}")
+            m.d.sync += [pk.eq(pairs[k]), dk.eq(dds[k]), ak.eq(self.actives[k])]
+            more.append((pk, dk, ak))
         # L1: the candidate's sum and count so far (none at the first sample), plus this pair.
         old_acc = Mux(s1["first"], 0, rd.data[:accw].as_signed())
         old_cnt = Mux(s1["first"], 0, rd.data[accw:])
@@ -196,19 +235,40 @@ class _Lane:
         s2["pre"] = Signal(pre.shape(), name=f"{name}_s2pre")
         s2["cnt"] = Signal(self.cnt_shape, name=f"{name}_s2cnt")
         s2["active"] = Signal(name=f"{name}_s2act")
+        new_cnt = old_cnt + s1["pair"]
+        for pk, _, _ in more:
+            new_cnt = new_cnt + pk
         m.d.sync += [s2[k].eq(s1[k]) for k in ("cand", "q", "pair", "last")]
-        m.d.sync += [s2["old"].eq(old_acc), s2["pre"].eq(pre), s2["cnt"].eq((old_cnt + s1["pair"])[:cntw]),
+        m.d.sync += [s2["old"].eq(old_acc), s2["pre"].eq(pre), s2["cnt"].eq(new_cnt[:cntw]),
                      s2["active"].eq(_delay(m, self.active, 1, f"{name}_act"))]  # fmt: skip
-        # L2: clamp, write back.
+        # L2: clamp (and, with more fronts, the next front's sum and clamp, two stages each); write back.
         added, acc_ovf = rq_post(s2["pre"], d["acc"])
         new_acc = Mux(s2["pair"], added, s2["old"])
         flag("acc", s2["cand"] & s2["pair"] & s2["active"] & acc_ovf)
-        m.d.comb += [wr.addr.eq(s2["q"]), wr.data.eq(Cat(new_acc[:accw], s2["cnt"])), wr.en.eq(s2["cand"])]
+        tags = {k: s2[k] for k in ("cand", "q", "last", "cnt")}
+        for k, (pk, dk, ak) in enumerate(more, start=1):
+            # Stage A: the running sum registered with this front's (delayed) pair and difference.
+            dl = 2 * k  # front k's s1 registers to this stage
+            pk, dk, ak = (_delay(m, v, dl, f"{name}_f{k}{n}") for v, n in ((pk, "p"), (dk, "d"), (ak, "a")))
+            run = Signal(self.acc_shape, name=f"{name}_run{k}")
+            m.d.sync += run.eq(new_acc)
+            tags = {n: _delay(m, v, 1, f"{name}_t{k}a{n}") for n, v in tags.items()}
+            pre_k = rq_pre((run << (f - fa)) + (dk << (f - fd)), f, d["acc"])
+            # Stage B: the clamp.
+            pre_r = Signal(pre_k.shape(), name=f"{name}_pre{k}")
+            run_r = Signal(self.acc_shape, name=f"{name}_runb{k}")
+            m.d.sync += [pre_r.eq(pre_k), run_r.eq(run)]
+            pk, ak = _delay(m, pk, 1, f"{name}_f{k}pb"), _delay(m, ak, 1, f"{name}_f{k}ab")
+            tags = {n: _delay(m, v, 1, f"{name}_t{k}b{n}") for n, v in tags.items()}
+            added, acc_ovf = rq_post(pre_r, d["acc"])
+            new_acc = Mux(pk, added, run_r)
+            flag("acc", tags["cand"] & pk & ak & acc_ovf)
+        m.d.comb += [wr.addr.eq(tags["q"]), wr.data.eq(Cat(new_acc[:accw], tags["cnt"])), wr.en.eq(tags["cand"])]
         self.fin = Signal(name=f"{name}_fin")
         self.fq = Signal(len(self.bq), name=f"{name}_fq")
         self.facc, self.fcnt = Signal(self.acc_shape, name=f"{name}_facc"), Signal(self.cnt_shape, name=f"{name}_fcnt")
-        m.d.sync += [self.fin.eq(s2["cand"] & s2["last"]), self.fq.eq(s2["q"]), self.facc.eq(new_acc),
-                     self.fcnt.eq(s2["cnt"])]  # fmt: skip
+        m.d.sync += [self.fin.eq(tags["cand"] & tags["last"]), self.fq.eq(tags["q"]), self.facc.eq(new_acc),
+                     self.fcnt.eq(tags["cnt"])]  # fmt: skip
         # L3: products against the lane best and against the candidate ahead (y, in L4).
         y = {k: Signal(v.shape(), name=f"{name}_y{k}") for k, v in
              (("ok", self.fin), ("q", self.fq), ("acc", self.facc), ("cnt", self.fcnt))}  # fmt: skip
@@ -240,6 +300,9 @@ class SearchCore(Elaboratable):
         d, g = roms.design, geometry(roms)
         if params.strategy == "speed" and g["G"] <= BASE_LATENCY:
             raise ValueError(f"grid points {g['G']}: the speed core needs > {BASE_LATENCY} (a wider shift range)")
+        if g["G"] < 2 * params.fronts + 1:
+            most = (g["G"] - 1) // 2
+            raise ValueError(f"lanes {params.lanes}: sample lanes must be at most (grid points - 1) / 2 = {most}")
         self.g = g
         lanes = params.lanes
         self.start = Signal()
@@ -261,7 +324,7 @@ class SearchCore(Elaboratable):
              "q": Signal(range(g["Q"] + 1), name=f"cand_q{k}"),
              "acc": Signal(code_shape(d["acc"]), name=f"cand_acc{k}"),
              "cnt": Signal(self.best_cnt.shape(), name=f"cand_cnt{k}")}
-            for k in range(lanes)
+            for k in range(params.rotation_lanes)
         ]  # fmt: skip
 
     def ports(self) -> list[Signal]:
@@ -346,34 +409,43 @@ class SearchCore(Elaboratable):
 
     def _speed(self, m: Module) -> None:
         roms, g, L = self.roms, self.g, self.params.lanes
+        by_sample = self.params.split == "samples"
+        RL, F = self.params.rotation_lanes, self.params.fronts
+        NI = math.ceil(g["S"] / F)  # sample groups per rotation
         ops = search_ops(roms)
-        lanes = [_Lane(m, roms, f"lane{k}", self._flag) for k in range(L)]
+        lanes = [_Lane(m, roms, f"lane{k}", self._flag, F) for k in range(RL)]
         cos, sin = _rom(roms.rot_cos), _rom(roms.rot_sin)
         offs, shifts = _rom(roms.offsets), _rom(roms.shifts)
-        base_r = Signal(range(g["R"] + L + 1))
-        i = Signal(range(g["S"] + 1))
-        bidx = Signal(range(g["S"] + 2))  # the sample whose base point is being computed
+        base_r = Signal(range(g["R"] + RL + 1))
+        i = Signal(range(NI + 1))
+        bidx = Signal(range(NI + 2))  # the sample (group) whose base points are being computed
         j = Signal(range(g["G"] + 1))
-        count = Signal(range(max(speed_drain(roms), 2 * L, BASE_LATENCY + 1) + 2))
+        count = Signal(range(max(speed_drain(roms, F), 2 * RL, BASE_LATENCY + 1) + 2))
         issue, latch, rot_done = Signal(), Signal(), Signal()
         # Free-running per-lane rotation and base-point pipelines; their inputs hold still while used.
-        regs, nxt = [], []
+        regs, nxt, rots = [], [], []
         for k in range(L):
-            r = base_r + k
-            rom = {"cos": Signal(cos[r].shape(), name=f"cos{k}"), "sin": Signal(sin[r].shape(), name=f"sin{k}")}
-            m.d.sync += [rom["cos"].eq(cos[r]), rom["sin"].eq(sin[r])]
-            env = {**rom, "nu": self.nu, "nv": self.nv}
-            rg, nx = {}, {}
-            for op in ops.rotation:
-                rg[op.dst], ovf = _pipe_op(m, op, env, f"{op.dst}{k}")
-                self._flag(op.signal, rot_done & (r < g["R"]) & ovf)
-            off = Signal(offs[bidx].shape(), name=f"off{k}")
-            m.d.sync += off.eq(offs[bidx])
+            r = base_r + (0 if by_sample else k)
+            if k < RL:
+                rom = {"cos": Signal(cos[r].shape(), name=f"cos{k}"), "sin": Signal(sin[r].shape(), name=f"sin{k}")}
+                m.d.sync += [rom["cos"].eq(cos[r]), rom["sin"].eq(sin[r])]
+                env = {**rom, "nu": self.nu, "nv": self.nv}
+                rg, nx = {}, {}
+                for op in ops.rotation:
+                    rg[op.dst], ovf = _pipe_op(m, op, env, f"{op.dst}{k}")
+                    self._flag(op.signal, rot_done & (r < g["R"]) & ovf)
+                rots.append(rg)
+            else:
+                rg, nx = dict(rots[0]), {}
+            sidx = bidx * L + k if by_sample else bidx
+            exists = (r < g["R"]) & (sidx < g["S"]) if by_sample else r < g["R"]
+            off = Signal(offs[sidx].shape(), name=f"off{k}")
+            m.d.sync += off.eq(offs[sidx])
             env = {"offset": off, "cu": self.cu, "cv": self.cv, **rg}
             for op in ops.base:
                 nx[op.dst], ovf = _pipe_op(m, op, env, f"n{op.dst}{k}")
                 rg[op.dst] = Signal(code_shape(op.fmt), name=f"{op.dst}{k}")
-                self._flag(op.signal, latch & (r < g["R"]) & ovf)
+                self._flag(op.signal, latch & exists & ovf)
                 with m.If(latch):
                     m.d.sync += rg[op.dst].eq(nx[op.dst])
             regs.append(rg)
@@ -401,7 +473,7 @@ class SearchCore(Elaboratable):
                 m.d.sync += j.eq(j + 1)
                 with m.If(j == g["G"] - 1):
                     m.d.sync += j.eq(0)
-                    with m.If(i == g["S"] - 1):
+                    with m.If(i == NI - 1):
                         m.d.sync += count.eq(0)
                         m.next = "DRAIN"
                     with m.Else():
@@ -410,19 +482,19 @@ class SearchCore(Elaboratable):
             with m.State("DRAIN"):
                 m.d.comb += self.busy.eq(1)
                 m.d.sync += count.eq(count + 1)
-                with m.If(count == speed_drain(roms) - 1):
+                with m.If(count == speed_drain(roms, F) - 1):
                     m.d.sync += count.eq(0)
                     m.next = "MERGE"
             with m.State("MERGE"):
                 m.d.comb += self.busy.eq(1)
                 self._merge(m, lanes, count, base_r)
                 m.d.sync += count.eq(count + 1)
-                with m.If(count == 2 * L - 1):
+                with m.If(count == 2 * RL - 1):
                     m.d.sync += count.eq(0)
-                    with m.If(base_r + L >= g["R"]):
+                    with m.If(base_r + RL >= g["R"]):
                         m.next = "DONE"
                     with m.Else():
-                        m.d.sync += base_r.eq(base_r + L)
+                        m.d.sync += base_r.eq(base_r + RL)
                         m.next = "ROT"
             with m.State("DONE"):
                 m.d.comb += self.busy.eq(1)
@@ -431,10 +503,11 @@ class SearchCore(Elaboratable):
         # The per-lane point pipeline: a register stage for the shift ROM and the line's base point,
         # then OP_STAGES per dependency stage of search_ops, then the address register.
         for k in range(L):
-            active = base_r + k < g["R"]
-            env = {"valid": issue, "j": j, "first": i == 0, "last": i == g["S"] - 1, "shift": shifts[j], **regs[k]}
+            env = {"valid": issue, "j": j, "first": i == 0, "last": i == NI - 1, "shift": shifts[j], **regs[k]}
+            if by_sample:  # whether this lane's sample of the group exists travels with the point
+                env["act"] = i * L + k < g["S"]
             env = {n: _delay(m, v, 1, f"{n}{k}_rom") for n, v in env.items()}
-            keep = {"valid", "j", "first", "last", "ok", *ops.address_from}
+            keep = {"valid", "j", "first", "last", "ok", *ops.address_from, *(["act"] if by_sample else [])}
             for s, stage in enumerate(ops.point):
                 later = set(keep)
                 for st in ops.point[s + 1 :]:
@@ -448,15 +521,27 @@ class SearchCore(Elaboratable):
                         new[n] = _delay(m, v, OP_STAGES, f"{n}{k}_s{s}")
                 if s == 0:
                     new["ok"] = self._box(new)
+                active = new["act"] if by_sample else base_r + k < g["R"]
                 for op in stage:
                     gate = new["valid"] & active & (new["ok"] if s > 0 else 1)
                     self._flag(op.signal, gate & ovfs[op.dst])
                 env = new
+            active = env["act"] if by_sample else base_r + k < g["R"]
             addr, inside = self._address(env, env["ok"], env["valid"] & active)
             a = {"addr": addr, "valid": env["valid"], "j": env["j"], "first": env["first"], "last": env["last"],
                  "inside": inside}  # fmt: skip
+            if by_sample:
+                a["inside"], a["act"] = inside & active, active
             a = {n: _delay(m, v, 1, f"a{n}{k}") for n, v in a.items()}
             m.d.comb += self.pix_addr[k].eq(a["addr"])
+            if by_sample:
+                ln = lanes[0]
+                if k == 0:
+                    m.d.sync += [ln.valid.eq(a["valid"]), ln.j.eq(a["j"]), ln.first.eq(a["first"]),
+                                 ln.last.eq(a["last"])]  # fmt: skip
+                m.d.sync += [ln.insides[k].eq(a["inside"]), ln.actives[k].eq(a["act"])]
+                m.d.comb += ln.pixels[k].eq(self.pix_data[k])
+                continue
             ln = lanes[k]
             m.d.sync += [ln.valid.eq(a["valid"]), ln.j.eq(a["j"]), ln.first.eq(a["first"]), ln.last.eq(a["last"]),
                          ln.inside.eq(a["inside"]), ln.active.eq(active)]  # fmt: skip

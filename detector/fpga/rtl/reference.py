@@ -2,8 +2,9 @@
 
 ``fast.run_kernel`` keeps its accumulators to itself; :func:`candidate_sums` repeats its search loop
 with the same compiled primitives (``fast._rq``, ``fast._add``, ``fast._distort``) and returns every
-candidate's accumulated difference and pair count, and the search's overflow counts per signal. The tests check that its winner is the one
-``FastPath.run`` returns, so the two loops cannot drift apart unnoticed.
+candidate's accumulated difference and pair count, and the search's overflow counts per signal.
+The tests check that its winner is the one ``FastPath.run`` returns, so the two loops cannot drift
+apart unnoticed.
 """
 
 from __future__ import annotations

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -52,7 +53,7 @@ def simulate(roms: Roms, params: CoreParams, img: np.ndarray, prior: tuple[int, 
     """Simulate one frame; ``prior`` is the emulation's centre (coord codes) and normal (normal codes)."""
     if img.ndim != 2 or img.shape != (roms.camera.height, roms.camera.width):
         raise ValueError(f"image {img.shape} does not match the camera")
-    core = SearchCore(roms, CoreParams(params.strategy, params.lanes, debug=True))
+    core = SearchCore(roms, dataclasses.replace(params, debug=True))
     g = geometry(roms)
     acc = np.zeros((g["R"], g["Q"]), np.int64)
     cnt = np.zeros_like(acc)

@@ -11,6 +11,7 @@ own memories.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import os
@@ -57,7 +58,7 @@ def rtlil(roms: Roms, params: CoreParams) -> str:
     """The core as Yosys RTLIL text (no debug ports)."""
     from amaranth.back import rtlil as back
 
-    core = SearchCore(roms, CoreParams(params.strategy, params.lanes, debug=False))
+    core = SearchCore(roms, dataclasses.replace(params, debug=False))
     return back.convert(core, ports=core.ports(), name=TOP)
 
 

@@ -14,7 +14,8 @@ from detector.fpga.rtl.reference import candidate_sums
 from detector.fpga.rtl.sim import simulate
 from detector.fpga.rtl.table1 import small_frames
 
-PARAMS = [CoreParams("speed", 1), CoreParams("speed", 2), CoreParams("speed", 3), CoreParams("area")]
+SAMPLE_LANES = [CoreParams("speed", 2, split="samples"), CoreParams("speed", 3, split="samples")]
+PARAMS = [CoreParams("speed", 1), CoreParams("speed", 2), CoreParams("speed", 3), *SAMPLE_LANES, CoreParams("area")]
 
 
 @pytest.mark.parametrize("distort", [False, True], ids=["nodist", "dist"])
@@ -24,7 +25,7 @@ def test_reference_sums_pick_the_fast_paths_winner(distort):
         assert res.valid and sums.best == (res.rotation, res.shift, res.acc, res.count)
 
 
-@pytest.mark.parametrize("params", PARAMS, ids=lambda p: f"{p.strategy}{p.lanes}")
+@pytest.mark.parametrize("params", PARAMS, ids=lambda p: f"{p.strategy}{p.lanes}{p.split[0] if p.lanes > 1 else ''}")
 @pytest.mark.parametrize("distort", [False, True], ids=["nodist", "dist"])
 def test_simulation_equals_emulation_bit_for_bit(distort, params):
     valid = 0
@@ -58,7 +59,11 @@ def _narrow(roms):
     return build_roms(dataclasses.replace(d, formats=f), roms.camera, Mount(), roms.spec)
 
 
-@pytest.mark.parametrize("params", [CoreParams("speed", 2), CoreParams("area")], ids=["speed2", "area"])
+@pytest.mark.parametrize(
+    "params",
+    [CoreParams("speed", 2), CoreParams("speed", 3, split="samples"), CoreParams("area")],
+    ids=["speed2r", "speed3s", "area"],
+)
 @pytest.mark.parametrize("distort", [False, True], ids=["nodist", "dist"])
 def test_overflow_counters_equal_the_emulations_counts(distort, params):
     roms, img, prior, _ = small_frames(distort, n=1)[0]
@@ -75,7 +80,8 @@ def test_overflow_counters_equal_the_emulations_counts(distort, params):
 
 
 def test_cycle_formula_at_another_size():
-    """R = 3 rotations with 2 lanes (an idle lane in the last pass), 4 samples."""
+    """R = 3 rotations with 2 lanes (an idle lane in the last pass), 4 samples (3 sample lanes: an
+    idle lane in the second group)."""
     import dataclasses
 
     from detector.fpga.roms import build_roms
@@ -85,7 +91,7 @@ def test_cycle_formula_at_another_size():
     spec = dataclasses.replace(roms.spec, samples=4, deg_range=1.0, shift_range_px=15.0)
     roms = build_roms(roms.design, roms.camera, Mount(), spec)
     ref = candidate_sums(roms, img, prior)
-    for params in (CoreParams("speed", 2), CoreParams("area")):
+    for params in (CoreParams("speed", 2), CoreParams("speed", 3, split="samples"), CoreParams("area")):
         sim = simulate(roms, params, img, prior)
         assert sim.cycles == cycles_per_frame(roms, params)
         np.testing.assert_array_equal(sim.acc, ref.acc)
@@ -129,3 +135,13 @@ def test_simulation_equals_emulation_on_rendered_frames(tmp_path):
         assert res.valid and ref.best == (res.rotation, res.shift, res.acc, res.count)
         compared += 1
     assert compared == 2
+
+
+def test_lane_parameters_are_checked():
+    roms = small_frames(False, n=1)[0][0]  # 7 grid points: at most 3 sample lanes
+    with pytest.raises(ValueError, match="split"):
+        CoreParams("speed", 2, split="pixels")
+    with pytest.raises(ValueError, match="at most"):
+        from detector.fpga.rtl.core import SearchCore
+
+        SearchCore(roms, CoreParams("speed", 4, split="samples"))
