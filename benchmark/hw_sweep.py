@@ -4,7 +4,7 @@ A hardware sweep file (a ``[designs]`` table and a ``[[searches]]`` list; ``resu
 names one sequence as a fixed-point sweep does, the designs (a base format file and per design the
 word lengths of :data:`benchmark.fxp_sweep.GROUPS` changed from it) and the search sizes (samples,
 rotation step, shift step). Every design x search runs ``gradient-sampling-fxp`` on the sequence and
-is scored; its core (``strategy``, ``lanes``) gives cycles per frame from the exact cycle formula,
+is scored; its core (``strategy``, ``lanes``, ``split``) gives cycles per frame from the exact cycle formula,
 latency at the clock (ECP5 P&R if cached, else the paper's Table 1 clock, said in ``clock_source``)
 and LUT/FF/DSP/BRAM from Yosys xcup synthesis, each distinct netlist synthesized once and cached in
 ``results/hardware/`` (committed, so a fresh clone re-synthesizes nothing). The Pareto front
@@ -58,6 +58,7 @@ class HardwareSweep(_Model):
     params: dict[str, Any] = {}  # other search parameters, the same for every configuration
     strategy: Literal["speed", "area"] = "speed"
     lanes: Annotated[int, Field(ge=1, le=8)] = 1
+    split: Literal["rotations", "samples"] = "rotations"  # what the speed core's lanes run side by side
     # ecp5: each core's clock from nextpnr on the ECP5-85k (synthesized and routed once, cached);
     # paper: the paper's Table 1 clock for the core's strategy and distortion (an ECP5 result if cached)
     clock: Literal["ecp5", "paper"] = "ecp5"
@@ -137,7 +138,7 @@ def run_configuration(seq, images, sweep: HardwareSweep, design_name: str, searc
     table, _ = detect_all(seq, det, images)
     s = score(seq, table)
     cam = seq.camera_names[0]  # the rig's cameras share one netlist (the mount is not in the core)
-    core = CoreParams(sweep.strategy, sweep.lanes)
+    core = CoreParams(sweep.strategy, sweep.lanes, split=sweep.split)
     cost = hardware_cost(det.roms(seq.calibration(cam)), core, synthesize_missing=True, cache_dir=synth.TABLE1_DIR,
                          route_missing=sweep.clock == "ecp5")  # fmt: skip
     return {"config": f"{design_name} {search.label}", "design": design_name, **search.model_dump(),

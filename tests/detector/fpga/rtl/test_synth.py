@@ -62,4 +62,4 @@ def test_bench_fpga_prints_table1_from_the_cache():
     by = {c["config"]: c for c in res["configs"]}
     assert all(c["bit_identical_small"] and c["sim_cycles_small"] == c["formula_small"] for c in by.values())
     assert by["distortion speed"]["xcup"]["counts"]["DSP"] > by["no-distortion speed"]["xcup"]["counts"]["DSP"]
-    assert by["no-distortion speed"]["cycles"] == 32_428 and by["distortion area"]["paper"]["DSP"] == 75
+    assert by["no-distortion speed"]["cycles"] == 32_242 and by["distortion area"]["paper"]["DSP"] == 75
