@@ -355,7 +355,7 @@ def bench_fpga(
     nextpnr, time per frame, and LUT/FF/DSP/BRAM from Yosys synth_xilinx for UltraScale+ (cached
     under results/hardware/)."""
     from detector.fpga.rtl import synth
-    from detector.fpga.rtl.core import cycles_per_frame
+    from detector.fpga.rtl.core import SPLITS, CoreParams, cycles_per_frame
     from detector.fpga.rtl.reference import candidate_sums
     from detector.fpga.rtl.sim import simulate
     from detector.fpga.rtl.table1 import CONFIGS, PAPER, frame_ms, paper_roms, small_frames
@@ -365,11 +365,14 @@ def bench_fpga(
         roms_s, img, prior, _ = small_frames(c.distort, n=1)[0]
         sim = simulate(roms_s, c.params, img, prior)
         ref = candidate_sums(roms_s, img, prior)
-        exact = bool((sim.acc == ref.acc).all() and (sim.count == ref.count).all() and sim.best == ref.best)
+        exact = bool((sim.acc == ref.acc).all() and (sim.count == ref.count).all() and sim.best == ref.best
+                     and sim.overflows == {k: ref.overflows[k] for k in sim.overflows})  # fmt: skip
         roms = paper_roms(c.distort)
         col = {"config": c.label, "strategy": c.params.strategy, "lanes": c.params.lanes, "distortion": c.distort,
                "sim_cycles_small": sim.cycles, "formula_small": cycles_per_frame(roms_s, c.params),
                "bit_identical_small": exact, "cycles": cycles_per_frame(roms, c.params)}  # fmt: skip
+        if c.params.strategy == "speed":  # the same datapath with 4 lanes over rotations or sample points
+            col["cycles_4_lanes"] = {sp: cycles_per_frame(roms, CoreParams("speed", 4, split=sp)) for sp in SPLITS}
         for what in ("xcup", "ecp5"):
             res = synth.cached(roms, c.params, what)
             if res is None and synth_missing:
@@ -407,6 +410,10 @@ def bench_fpga(
     for c in cols:
         t.add_column(c["config"], justify="right")
     t.add_row("cycles per frame (sim-checked formula)", *(fmt(c["cycles"]) for c in cols))
+    t.add_row(
+        "4 lanes: over rotations / over samples",
+        *("/".join(fmt(v) for v in c["cycles_4_lanes"].values()) if "cycles_4_lanes" in c else "-" for c in cols),
+    )
     t.add_row(
         "small search: sim = emulation, sim = formula",
         *(f"{c['bit_identical_small']}, {c['sim_cycles_small'] == c['formula_small']}" for c in cols),
