@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,6 +23,7 @@ class SimResult:
     acc: np.ndarray  # (R, Q) every candidate's final sum (acc codes), from the debug stream
     count: np.ndarray  # (R, Q) pair counts
     seen: np.ndarray  # (R, Q) bool: the candidate was reported (each exactly once)
+    overflows: dict[str, int]  # the core's overflow counters at ``done``, per signal
 
 
 class _Top(Elaboratable):
@@ -51,7 +53,7 @@ def simulate(roms: Roms, params: CoreParams, img: np.ndarray, prior: tuple[int, 
     """Simulate one frame; ``prior`` is the emulation's centre (coord codes) and normal (normal codes)."""
     if img.ndim != 2 or img.shape != (roms.camera.height, roms.camera.width):
         raise ValueError(f"image {img.shape} does not match the camera")
-    core = SearchCore(roms, CoreParams(params.strategy, params.lanes, debug=True))
+    core = SearchCore(roms, dataclasses.replace(params, debug=True))
     g = geometry(roms)
     acc = np.zeros((g["R"], g["Q"]), np.int64)
     cnt = np.zeros_like(acc)
@@ -81,9 +83,10 @@ def simulate(roms: Roms, params: CoreParams, img: np.ndarray, prior: tuple[int, 
             if cycles > max_cycles:
                 raise RuntimeError(f"the core did not finish in {max_cycles} cycles")
         out["cycles"] = cycles
+        out["overflows"] = {sig: int(ctx.get(ctr)) for sig, ctr in core.ovf.items()}
         if ctx.get(core.best_has):
             out["best"] = (ctx.get(core.best_r), ctx.get(core.best_q), ctx.get(core.best_acc), ctx.get(core.best_cnt))
 
     sim.add_testbench(bench)
     sim.run()
-    return SimResult(out["cycles"], out.get("best"), acc, cnt, seen)
+    return SimResult(out["cycles"], out.get("best"), acc, cnt, seen, out["overflows"])
