@@ -180,25 +180,37 @@ def grid_points(sweep: FixedPointSweep, base: Design) -> list[tuple[str, dict[st
     return points
 
 
-def prepare_sequence(sweep: FixedPointSweep, data: Path, progress: Progress | None) -> Sequence:
+def prepare_sequence(
+    sweep: FixedPointSweep,
+    data: Path,
+    progress: Progress | None,
+    workers: int = 1,
+    scheduler: str | None = None,
+    wait: bool = False,
+) -> Sequence:
     """The sweep's sequence: found or made under ``data/sequences/`` as a parameter sweep does;
-    with ``images = "rendered"`` missing images are rendered, with ``"analytic"`` only labels written."""
+    with ``images = "rendered"`` missing images are rendered (on a Dask cluster with ``scheduler``
+    or ``workers`` > 1), with ``"analytic"`` only labels written; under the sequence's lock (``wait``)."""
+    from render.cluster import open_client
     from render.create import create_or_open
     from render.dataset import pending
+    from scenes.locking import sequence_lock
     from scenes.sequence import read_sequence
 
     entry = sweep.sequence
     root = sequence_dir(data, entry)
-    if not entry.imported:
-        root.mkdir(parents=True, exist_ok=True)
+    if entry.imported:
+        return read_sequence(root)
+    with sequence_lock(root, wait, f"sweep {sweep.name}"):
         if sweep.images == "rendered":
-            generate_sequence(entry, root, 1, progress)
+            with open_client(workers, scheduler) as client:
+                generate_sequence(entry, root, workers, progress, client)
         else:
             # Labels as ``generate --labels-only`` writes them; a later rendered run fills in the images.
             create_or_open(root, entry.spec(), None, None)
-    seq = read_sequence(root)
-    if sweep.images == "rendered" and not entry.imported and pending(root):
-        raise HorizonBenchError(f"{root}: images are still missing after rendering")
+        seq = read_sequence(root)
+        if sweep.images == "rendered" and pending(root):
+            raise HorizonBenchError(f"{root}: images are still missing after rendering")
     return seq
 
 
@@ -275,19 +287,24 @@ def run_configuration(seq, images, design: Design, sweep: FixedPointSweep, float
 
 
 def run_fixed_point_sweep(
-    path: str | Path, progress: Progress | None = None, data: Path = DEFAULT_DATA, out_dir: Path = DEFAULT_OUT
+    path: str | Path,
+    progress: Progress | None = None,
+    data: Path = DEFAULT_DATA,
+    out_dir: Path = DEFAULT_OUT,
+    **cluster: Any,
 ) -> Path:
     """Run the fixed-point sweep file at ``path`` (sequences under ``data``); writes ``out_dir/NAME.csv``
-    and ``out_dir/NAME.png`` and returns the CSV's path."""
+    and ``out_dir/NAME.png`` and returns the CSV's path. ``cluster``: ``workers``, ``scheduler`` and
+    ``wait`` of :func:`prepare_sequence` (the designs run here, on the images in memory)."""
     from benchmark.hw_sweep import is_hardware_sweep, run_hardware_sweep
     from benchmark.plots.fxp_sweep import plot_sweep
     from detector.base import make_detector
 
     if is_hardware_sweep(path):
-        return run_hardware_sweep(path, progress, data, out_dir)
+        return run_hardware_sweep(path, progress, data, out_dir, **cluster)
     sweep = load_fixed_point_sweep(path)
     base = load_design(sweep.formats)
-    seq = prepare_sequence(sweep, data, progress)
+    seq = prepare_sequence(sweep, data, progress, **cluster)
     images = frame_images(seq, sweep.images == "analytic")
     float_table, float_dets = detect_all(seq, make_detector("gradient-sampling", sweep.params), images)
     ref = score(seq, float_table)

@@ -149,8 +149,11 @@ def run_configuration(seq, images, sweep: HardwareSweep, design_name: str, searc
             "clock_source": cost["clock_source"], "netlist": cost["key"]}  # fmt: skip
 
 
-def run_hardware_sweep(path: str | Path, progress=None, data: Path = DEFAULT_DATA, out_dir: Path = DEFAULT_OUT) -> Path:
+def run_hardware_sweep(
+    path: str | Path, progress=None, data: Path = DEFAULT_DATA, out_dir: Path = DEFAULT_OUT, **cluster
+) -> Path:
     """Run the hardware sweep at ``path``; writes ``out_dir/NAME.csv`` and ``NAME.png``, returns the CSV's path.
+    ``cluster``: ``workers``, ``scheduler`` and ``wait`` for rendering its sequence (``prepare_sequence``).
 
     Synthesis missing from ``results/hardware/`` runs here (seconds to a minute per netlist; run a cold
     sweep under ``nice``)."""
@@ -158,7 +161,7 @@ def run_hardware_sweep(path: str | Path, progress=None, data: Path = DEFAULT_DAT
     from benchmark.plots.hw_sweep import plot_hardware
 
     sweep = load_hardware_sweep(path)
-    seq = prepare_sequence(sweep, data, progress)
+    seq = prepare_sequence(sweep, data, progress, **cluster)
     images = frame_images(seq, sweep.images == "analytic")
     configs = [(d, s) for d in sweep.designs for s in sweep.searches]
     rows = []

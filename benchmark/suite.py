@@ -125,8 +125,15 @@ def sequence_dir(data: Path, entry: SequenceEntry) -> Path:
     return data / "sequences" / entry.key
 
 
-def generate_sequence(entry: SequenceEntry, root: Path, workers: int, progress: Callable[[str, int, int], None] | None):
-    """Labels, then every missing image, for one suite sequence (resumable)."""
+def generate_sequence(
+    entry: SequenceEntry,
+    root: Path,
+    workers: int,
+    progress: Callable[[str, int, int], None] | None,
+    client: Any = None,
+):
+    """Labels, then every missing image, for one suite sequence (resumable); ``client``: a Dask
+    client to render on (``render.cluster``), else ``workers`` local processes."""
     from importlib.metadata import version
 
     from render.base import renderer_info
@@ -147,7 +154,7 @@ def generate_sequence(entry: SequenceEntry, root: Path, workers: int, progress: 
             if progress:
                 progress(f"render {root.name}", done[0], total)
 
-        render_pending(root, job, progress=tick, todo=todo)
+        render_pending(root, job, progress=tick, todo=todo, client=client)
     return version("horizon-bench")
 
 
@@ -157,10 +164,20 @@ def run_suite(
     workers: int = 1,
     progress: Callable[[str, int, int], None] | None = None,
     wait: bool = False,
+    scheduler: str | None = None,
 ) -> dict[str, dict[str, dict]]:
     """Render, detect and score everything in ``suite``; returns scores[sequence][detector].
 
-    Each sequence directory is locked while its work runs (``wait``: wait for another holder)."""
+    Each sequence directory is locked while its work runs (``wait``: wait for another holder).
+    With ``scheduler`` (a Dask scheduler's address) or ``workers`` > 1, rendering and detection
+    run as Dask tasks on that cluster; scoring stays here (it is cheap and reads the truth)."""
+    from render.cluster import open_client
+
+    with open_client(workers, scheduler) as client:
+        return _run_suite(suite, data, workers, progress, wait, client)
+
+
+def _run_suite(suite: Suite, data: Path, workers: int, progress, wait: bool, client) -> dict[str, dict[str, dict]]:
     from benchmark.scoring import score_one
     from detector.base import make_detector
     from detector.runner import run_on_sequence
@@ -174,7 +191,7 @@ def run_suite(
             read_sequence(root)  # an imported sequence is there already, or this says it is not
         with sequence_lock(root, wait, f"run {entry.key}"):
             if not entry.imported:
-                generate_sequence(entry, root, workers, progress)
+                generate_sequence(entry, root, workers, progress, client)
             seq = read_sequence(root)
             results[entry.key] = {}
             for d in suite.detectors:
@@ -187,6 +204,6 @@ def run_suite(
                     if progress:
                         progress(label, done[0], total)
 
-                run_on_sequence(seq, det, d.label, progress=tick)
+                run_on_sequence(seq, det, d.label, progress=tick, client=client)
                 results[entry.key][d.label] = score_one(seq, d.label)
     return results

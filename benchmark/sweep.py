@@ -20,6 +20,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from benchmark.figures import png_bytes
 from benchmark.suite import DEFAULT_DATA, SequenceEntry, generate_sequence, sequence_dir
+from detector.base import make_detector
 from scenes.files import atomic_write_bytes, atomic_write_text
 from scenes.spec import AhrsTierName, load_toml_model
 
@@ -56,35 +57,24 @@ def pareto_front(cost: np.ndarray, error: np.ndarray) -> np.ndarray:
 
 
 def run_sweep(
-    sweep: Sweep, data: Path = DEFAULT_DATA, out_dir: Path = Path("results/sweeps"), progress=None
+    sweep: Sweep,
+    data: Path = DEFAULT_DATA,
+    out_dir: Path = Path("results/sweeps"),
+    progress=None,
+    workers: int = 1,
+    scheduler: str | None = None,
+    wait: bool = False,
 ) -> pd.DataFrame:
-    from benchmark.scoring import score_one
-    from detector.base import make_detector
-    from detector.runner import run_on_sequence
-    from scenes.sequence import read_sequence
+    """Run every grid point on every tier's sequence (rendered first where missing); writes
+    ``out_dir/NAME.csv`` and ``NAME.png``. Each sequence is locked while its work runs (``wait``:
+    wait for another holder); ``scheduler`` or ``workers`` > 1 render and detect on a Dask cluster."""
+    from render.cluster import open_client
 
     points = grid_points(sweep.grid)
     for p in points:
         make_detector(sweep.detector, p)  # refuse a bad grid before rendering anything
-    rows = []
-    for tier in sweep.ahrs:
-        entry = SequenceEntry(**{**sweep.sequence, "ahrs": tier})
-        root = sequence_dir(data, entry)
-        root.mkdir(parents=True, exist_ok=True)
-        generate_sequence(entry, root, 1, progress)
-        seq = read_sequence(root)
-        for k, params in enumerate(points):
-            tag = hashlib.sha256(json.dumps(params, sort_keys=True).encode()).hexdigest()[:10]
-            name = f"sweep-{tag}"
-            run_on_sequence(seq, make_detector(sweep.detector, params), name)
-            s = score_one(seq, name)
-            det = pd.read_parquet(seq.root / "detections" / f"{name}.parquet")
-            rows.append({"ahrs": tier, **params, "roll_mae_deg": s["roll_mae_deg"], "pitch_mae_deg": s["pitch_mae_deg"],
-                         "mask_error_pct": s["mask_error_pct"], "auc_hlw": s["auc_hlw"],
-                         "valid_frames": s["valid_frames"], "frames": s["frames"],
-                         "ms_per_frame": 1000.0 * float(np.median(det.runtime_s))})  # fmt: skip
-            if progress:
-                progress(f"sweep {tier}", k + 1, len(points))
+    with open_client(workers, scheduler) as client:
+        rows = [row for tier in sweep.ahrs for row in _run_tier(sweep, tier, points, data, progress, wait, client)]
     table = pd.DataFrame(rows)
     table["error_deg"] = 0.5 * (table.roll_mae_deg + table.pitch_mae_deg)
     table["pareto"] = False
@@ -95,6 +85,34 @@ def run_sweep(
     atomic_write_text(out_dir / f"{sweep.name}.csv", table.to_csv(index=False, float_format="%.6g"))
     atomic_write_bytes(out_dir / f"{sweep.name}.png", plot_front(table, sweep.name, sweep.detector))
     return table
+
+
+def _run_tier(sweep: Sweep, tier: str, points: list[dict], data: Path, progress, wait: bool, client) -> list[dict]:
+    """The sweep's rows on the sequence of AHRS tier ``tier``, under that sequence's lock."""
+    from benchmark.scoring import score_one
+    from detector.runner import run_on_sequence
+    from scenes.locking import sequence_lock
+    from scenes.sequence import read_sequence
+
+    entry = SequenceEntry(**{**sweep.sequence, "ahrs": tier})
+    root = sequence_dir(data, entry)
+    rows = []
+    with sequence_lock(root, wait, f"sweep {sweep.name}"):
+        generate_sequence(entry, root, 1, progress, client)
+        seq = read_sequence(root)
+        for k, params in enumerate(points):
+            tag = hashlib.sha256(json.dumps(params, sort_keys=True).encode()).hexdigest()[:10]
+            name = f"sweep-{tag}"
+            run_on_sequence(seq, make_detector(sweep.detector, params), name, client=client)
+            s = score_one(seq, name)
+            det = pd.read_parquet(seq.root / "detections" / f"{name}.parquet")
+            rows.append({"ahrs": tier, **params, "roll_mae_deg": s["roll_mae_deg"], "pitch_mae_deg": s["pitch_mae_deg"],
+                         "mask_error_pct": s["mask_error_pct"], "auc_hlw": s["auc_hlw"],
+                         "valid_frames": s["valid_frames"], "frames": s["frames"],
+                         "ms_per_frame": 1000.0 * float(np.median(det.runtime_s))})  # fmt: skip
+            if progress:
+                progress(f"sweep {tier}", k + 1, len(points))
+    return rows
 
 
 # The columns run_sweep writes besides the grid's parameters.

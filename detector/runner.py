@@ -11,6 +11,7 @@ parameters continues from there, and recomputes only the rows whose image change
 from __future__ import annotations
 
 import hashlib
+import itertools
 import json
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -157,8 +158,12 @@ def run_on_sequence(
     name: str | None = None,
     progress: Callable[[int], None] | None = None,
     flush_every: int = 50,
+    client=None,
 ) -> RunResult:
     """Detect on every frame and camera with an image; returns where it wrote.
+
+    ``client``: a Dask client whose workers detect, ``CHUNK_ROWS`` rows per task, from image
+    bytes this process reads and checks (``detector.remote``); the table is the same.
 
     A row of an earlier run (finished or interrupted) is reused only when the detector, its
     parameters, the project version, the cameras and priors and the SHA-256 of the row's image
@@ -189,9 +194,11 @@ def run_on_sequence(
     skipped = len(reusable)
     if progress and skipped:
         progress(skipped)
-    prepared: set[str] = set()
     rows: list[dict] = []
-    for row in frames.itertuples(index=False):
+    if client is not None:
+        rows = _run_on_cluster(client, seq, detector, frames, reusable, checksums, partial, progress, flush_every)
+    prepared: set[str] = set()
+    for row in frames.itertuples(index=False) if client is None else ():
         key = (int(row.frame), str(row.camera))
         if key in reusable:
             rows.append(reusable[key])
@@ -228,6 +235,60 @@ def run_on_sequence(
         cost = describe({c: seq.calibration(c) for c in sorted(set(frames["camera"].astype(str)))}, meta_path)
         write_json(meta_path, {**(_read_meta(meta_path) or {}), "hardware": cost})
     return RunResult(final, len(table), skipped, False, missing)
+
+
+CHUNK_ROWS = 32  # rows per detection task
+IN_FLIGHT_PER_WORKER = 2  # tasks queued per worker: bounds the image bytes held here at once
+
+
+def _run_on_cluster(client, seq, detector, frames, reusable, checksums, partial, progress, flush_every) -> list[dict]:
+    """The rows of the detection table, the missing ones computed as Dask tasks on ``client``."""
+    from distributed import as_completed
+
+    from detector.remote import ROW_COLUMNS, detect_chunk_task
+
+    rows: list[dict] = []
+    todo = []
+    for row in frames.itertuples(index=False):
+        key = (int(row.frame), str(row.camera))
+        if key in reusable:
+            rows.append(reusable[key])
+        elif pd.isna(row.image):
+            rows.append(detection_row(row, Detection(valid=False)))
+        else:
+            todo.append({c: getattr(row, c) for c in ROW_COLUMNS} | {"frame": key[0], "camera": key[1]})
+    if progress and rows:
+        progress(len(rows) - len(reusable))
+    cals = {c: seq.calibration(c) for c in sorted({r["camera"] for r in todo})}
+    params = detector.params.model_dump(mode="json")
+    parts = [todo[i : i + CHUNK_ROWS] for i in range(0, len(todo), CHUNK_ROWS)]
+
+    def submit(part: list[dict]):
+        images = []
+        for r in part:
+            data = (seq.root / r["image"]).read_bytes()
+            digest = checksums[(r["frame"], r["camera"])]
+            if hashlib.sha256(data).hexdigest() != digest:
+                raise HorizonBenchError(f"{seq.root / r['image']}: changed while the detection ran; run it again")
+            images.append((digest, data))
+        needed = {c: cals[c] for c in {r["camera"] for r in part}}
+        return client.submit(detect_chunk_task, detector.name, params, needed, part, images, pure=False)
+
+    limit = max(1, IN_FLIGHT_PER_WORKER * max(1, len(client.scheduler_info().get("workers", {}))))
+    queue = iter(parts)
+    running = as_completed([submit(p) for p in itertools.islice(queue, limit)])
+    for fut in running:
+        got = fut.result()
+        before = len(rows)
+        rows.extend(got)
+        if progress:
+            progress(len(got))
+        if len(rows) // flush_every > before // flush_every:
+            write_table(partial, pd.DataFrame(rows))
+        nxt = next(queue, None)
+        if nxt is not None:
+            running.add(submit(nxt))
+    return rows
 
 
 def _text(value) -> str | None:

@@ -15,6 +15,7 @@ from importlib.metadata import version
 from pathlib import Path
 from typing import Any
 
+from render.journal import replay
 from render.settings import SETTINGS_KEY, check_resume
 from scenes.errors import HorizonBenchError
 from scenes.sequence import (
@@ -75,6 +76,8 @@ def create_or_open(
                 f"{out}: holds a different sequence; choose another --out, or pass --restart to replace it"
             )
         frames = _read_frames(out)
+        if replay(out):  # an interrupted render's journal: its images count below
+            frames = _read_frames(out)
         if settings is not None and check_resume(out, meta, frames, settings):
             meta["renderer"] = renderer_info
             meta[SETTINGS_KEY] = settings

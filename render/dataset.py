@@ -1,12 +1,16 @@
 """The resumable dataset writer: renders what a sequence directory still lacks.
 
 Work is cut into chunks of frames; each chunk renders in a fresh ``render.worker`` process
-(bpy's memory grows over long runs), sequentially or, with ``workers > 1``, scheduled over a
-local Dask cluster. The worker protocol is ``render.protocol``: a job file in, one record per
-finished item out through a results file; the renderer's own console output goes to
-``SEQ/logs/render-<first frame>.log``, whose last lines a failure shows. Every finished image is
-recorded in frames.parquet (path and SHA-256) as it arrives, so an interrupted run resumes:
-items whose files exist and match their checksums are skipped.
+(bpy's memory grows over long runs). With one worker (the default) the chunks run here, one after
+another, straight into the sequence directory. With ``--workers N`` (a local Dask cluster) or
+``--scheduler ADDRESS`` (an existing one) each chunk is a Dask task that renders in a private
+temporary directory on its worker and returns its files as bytes with their checksums
+(``render.remote``); this process checks them and writes them in. The worker protocol is
+``render.protocol``: a job file in, one record per finished item out through a results file; the
+renderer's own console output goes to ``SEQ/logs/render-<first frame>.log``, whose last lines a
+failure shows. Every finished item is recorded in the journal (``render.journal``) as it arrives
+and frames.parquet is rebuilt from it, so an interrupted run resumes: items whose files exist and
+match their checksums are skipped.
 """
 
 from __future__ import annotations
@@ -24,15 +28,15 @@ from pathlib import Path
 
 import pandas as pd
 
-from render import visibility
 from render.base import REGISTRY
+from render.cluster import open_client
+from render.journal import Journal, replay, with_result_columns
 from render.protocol import Job, RecordReader
 from scenes.errors import HorizonBenchError
-from scenes.sequence import read_sequence, write_table
+from scenes.sequence import read_sequence
 
 RENDERERS = tuple(REGISTRY)
 WORKER = "render.worker"
-RESULT_COLUMNS = ("image", "mask", "image_sha256", "mask_sha256")
 WORK_DIR = ".work"  # per-run scratch files inside the sequence directory
 LOG_DIR = "logs"  # the renderers' console output, one file per chunk
 LOG_TAIL_LINES = 12
@@ -47,6 +51,7 @@ class RenderJob:
     exr: bool = False
     quality: dict | None = None
     share: bool = True  # link identical images from sibling sequences (``render.share``) first
+    scheduler: str | None = None  # a Dask scheduler's address (``render.cluster``)
 
 
 def _file_ok(root: Path, rel, digest) -> bool:
@@ -57,7 +62,9 @@ def _file_ok(root: Path, rel, digest) -> bool:
 
 
 def pending(root: Path) -> list[tuple[int, str]]:
-    """(frame, camera) items whose image or mask is missing or does not match its checksum."""
+    """(frame, camera) items whose image or mask is missing or does not match its checksum
+    (the journal of an interrupted run is folded into frames.parquet first)."""
+    replay(root)
     seq = read_sequence(root)
     f = seq.frames
     todo = []
@@ -154,46 +161,33 @@ def run_chunk_streaming(root: str, items: list, job: dict) -> Iterator[dict]:
         results.unlink(missing_ok=True)
 
 
-def run_chunk(root: str, items: list, job: dict) -> list[dict]:
-    """:func:`run_chunk_streaming`, collected (for Dask workers)."""
-    return list(run_chunk_streaming(root, items, job))
+def _chunk_rows(frames: pd.DataFrame, items: list[tuple[int, str]]) -> pd.DataFrame:
+    """The frame rows of ``items`` (what a remote task needs of frames.parquet)."""
+    keys = set(items)
+    sel = [(int(f), str(c)) in keys for f, c in zip(frames.frame, frames.camera, strict=True)]
+    return frames[sel].reset_index(drop=True)
 
 
-class _Recorder:
-    """Writes results into frames.parquet as they arrive (atomically each time)."""
+def _render_on_cluster(client, root: Path, parts: list, spec: dict, record: Callable[[list[dict]], None]) -> int:
+    """Render ``parts`` as Dask tasks on ``client``'s cluster; every returned item is checked,
+    written and recorded here as its chunk arrives (``render.remote``)."""
+    from distributed import as_completed
 
-    def __init__(self, root: Path) -> None:
-        self.root = root
-        self.frames = read_sequence(root).frames.copy()
-        for col in (*RESULT_COLUMNS, "exr"):
-            if col not in self.frames:
-                self.frames[col] = pd.Series([None] * len(self.frames), dtype="string")
-            else:
-                self.frames[col] = self.frames[col].astype("string")
-        for col in visibility.COLUMNS:
-            if col not in self.frames:
-                self.frames[col] = pd.Series(
-                    [pd.NA if col == "horizon_seen" else float("nan")] * len(self.frames),
-                    dtype="boolean" if col == "horizon_seen" else "float64",
-                )
-        if "sky_fraction_analytic" not in self.frames:
-            self.frames["sky_fraction_analytic"] = self.frames["sky_fraction"]
-        self.index = {
-            (int(f), str(c)): i for i, (f, c) in enumerate(zip(self.frames.frame, self.frames.camera, strict=True))
-        }
+    from render.remote import render_chunk_task, store_item, store_log
 
-    def record(self, results: list[dict]) -> None:
-        for r in results:
-            i = self.index[(int(r["frame"]), str(r["camera"]))]
-            for col in (*RESULT_COLUMNS, "exr"):
-                if col in r:
-                    self.frames.loc[i, col] = r[col]
-            # Per-pixel truth from the renderer: the share of rays that hit nothing.
-            self.frames.loc[i, "sky_fraction"] = r["sky_fraction"]
-            for col in visibility.COLUMNS:
-                if col in r:
-                    self.frames.loc[i, col] = r[col]
-        write_table(self.root / "frames.parquet", self.frames)
+    seq = read_sequence(root)
+    futures = [
+        client.submit(render_chunk_task, seq.meta, _chunk_rows(seq.frames, part), part, spec, pure=False)
+        for part in parts
+    ]
+    done = 0
+    for fut in as_completed(futures):
+        payload = fut.result()
+        rows = [store_item(root, item) for item in payload["items"]]
+        store_log(root, payload["log"], LOG_DIR)
+        record(rows)
+        done += len(rows)
+    return done
 
 
 def render_pending(
@@ -201,9 +195,15 @@ def render_pending(
     job: RenderJob,
     progress: Callable[[int], None] | None = None,
     todo: list[tuple[int, str]] | None = None,
+    client=None,
 ) -> int:
     """Render every pending item of the sequence at ``root`` (``todo``: from :func:`pending`, if
-    the caller has it already; checksumming every file is the slow part of a resume)."""
+    the caller has it already; checksumming every file is the slow part of a resume).
+
+    ``client``: a Dask client to render on (else one is opened for ``job.scheduler`` or
+    ``job.workers`` > 1, or the chunks run here one after another). Every finished item goes to
+    the journal (``render.journal``) as it arrives; frames.parquet is rebuilt from it at the end.
+    """
     if job.renderer not in REGISTRY:
         raise HorizonBenchError(f"--renderer {job.renderer!r} is not available; choose one of {', '.join(RENDERERS)}")
     todo = pending(root) if todo is None else todo
@@ -211,46 +211,44 @@ def render_pending(
         return 0
     # Job files left by a killed run (the caller holds the sequence's lock, so none is in use).
     shutil.rmtree(root / WORK_DIR, ignore_errors=True)
-    recorder = _Recorder(root)
-    shared = 0
-    if job.share:
-        from render.share import share_from_siblings
+    journal = Journal(root)
+    done = 0
 
-        rows = share_from_siblings(root, recorder.frames, todo)
-        if rows:
-            recorder.record(rows)
-            shared = len(rows)
-            if progress:
-                progress(shared)
-            got = {(int(r["frame"]), str(r["camera"])) for r in rows}
-            todo = [t for t in todo if t not in got]
-            if not todo:
-                return shared
-    parts = chunks(todo, job.chunk_frames)
-    threads = 0 if job.workers == 1 else max(1, (os.cpu_count() or 1) // job.workers)
-    spec = {"renderer": job.renderer, "quality": job.quality or {}, "exr": job.exr, "threads": threads}
-    done = shared
-    if job.workers == 1:
-        for part in parts:
-            for result in run_chunk_streaming(str(root), part, spec):
-                recorder.record([result])
-                done += 1
-                if progress:
-                    progress(1)
-        return done
-    from dask.distributed import Client, LocalCluster, as_completed
+    def record(rows: list[dict]) -> None:
+        nonlocal done
+        journal.append(rows)
+        done += len(rows)
+        if progress:
+            progress(len(rows))
 
-    with (
-        LocalCluster(n_workers=job.workers, threads_per_worker=1, processes=True, dashboard_address=None) as cluster,
-        Client(cluster) as client,
-    ):
-        futures = [client.submit(run_chunk, str(root), part, spec, pure=False) for part in parts]
-        for fut in as_completed(futures):
-            results = fut.result()
-            recorder.record(results)
-            done += len(results)
-            if progress:
-                progress(len(results))
+    try:
+        if job.share:
+            from render.share import share_from_siblings
+
+            rows = share_from_siblings(root, with_result_columns(read_sequence(root).frames), todo)
+            if rows:
+                record(rows)
+                got = {(int(r["frame"]), str(r["camera"])) for r in rows}
+                todo = [t for t in todo if t not in got]
+        if todo:
+            parts = chunks(todo, job.chunk_frames)
+            quality = {"renderer": job.renderer, "quality": job.quality or {}, "exr": job.exr}
+            if client is None and job.scheduler is None and job.workers == 1:
+                for part in parts:
+                    for result in run_chunk_streaming(str(root), part, {**quality, "threads": 0}):
+                        record([result])
+            else:
+                # A local cluster splits this machine's cores; a remote worker decides on its own.
+                threads = None if job.scheduler else max(1, (os.cpu_count() or 1) // max(1, job.workers))
+                spec = {**quality, "threads": threads}
+                if client is not None:
+                    _render_on_cluster(client, root, parts, spec, record)
+                else:
+                    with open_client(job.workers, job.scheduler) as own:
+                        _render_on_cluster(own, root, parts, spec, record)
+    finally:
+        journal.close()
+        replay(root)
     return done
 
 

@@ -26,23 +26,33 @@ def write_png(path: str | Path, image: np.ndarray) -> Path:
     return atomic_write_bytes(path, buf.tobytes())
 
 
-def _read(path: Path, flags: int, size: tuple[int, int] | None, what: str) -> np.ndarray:
-    img = cv2.imread(str(path), flags)
+def _checked(img: np.ndarray | None, where: str | Path, size: tuple[int, int] | None, what: str) -> np.ndarray:
     if img is None:
-        raise HorizonBenchError(f"{path}: missing or unreadable {what}")
+        raise HorizonBenchError(f"{where}: missing or unreadable {what}")
     if size is not None and (img.shape[1], img.shape[0]) != tuple(size):
         raise HorizonBenchError(
-            f"{path}: {what} is {img.shape[1]}x{img.shape[0]} pixels; the sequence's camera is {size[0]}x{size[1]}"
+            f"{where}: {what} is {img.shape[1]}x{img.shape[0]} pixels; the sequence's camera is {size[0]}x{size[1]}"
         )
     return img
 
 
+def _read(path: Path, flags: int, size: tuple[int, int] | None, what: str) -> np.ndarray:
+    return _checked(cv2.imread(str(path), flags), path, size, what)
+
+
+def _grey(img: np.ndarray) -> np.ndarray:
+    return cv2.cvtColor(img[..., :3], cv2.COLOR_BGR2GRAY) if img.ndim == 3 else img
+
+
 def read_image(path: str | Path, size: tuple[int, int] | None = None) -> np.ndarray:
     """An image as stored (uint8 or uint16, colour turned to grey), checked against ``size`` (W, H)."""
-    img = _read(Path(path), cv2.IMREAD_UNCHANGED, size, "image")
-    if img.ndim == 3:
-        img = cv2.cvtColor(img[..., :3], cv2.COLOR_BGR2GRAY)
-    return img
+    return _grey(_read(Path(path), cv2.IMREAD_UNCHANGED, size, "image"))
+
+
+def decode_image(data: bytes, where: str, size: tuple[int, int] | None = None) -> np.ndarray:
+    """:func:`read_image` of a file's bytes (sent to another machine); ``where`` names it in errors."""
+    img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_UNCHANGED) if data else None
+    return _grey(_checked(img, where, size, "image"))
 
 
 def read_mask(path: str | Path, size: tuple[int, int] | None = None) -> np.ndarray:

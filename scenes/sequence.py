@@ -132,9 +132,11 @@ def read_sequence(root: str | Path) -> Sequence:
 
 
 # What a sequence directory holds that a fresh start replaces (the lock file stays: it is held).
+JOURNAL_NAME = "frames.journal.jsonl"  # a render's finished items, not yet in frames.parquet (render.journal)
 SEQUENCE_CONTENT = (
     "sequence.json",
     "frames.parquet",
+    JOURNAL_NAME,
     "images",
     "masks",
     "exr",

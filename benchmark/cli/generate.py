@@ -9,6 +9,7 @@ import typer
 from rich.console import Console
 
 from benchmark.cli.progress import progress_bar
+from render.cluster import SCHEDULER_ENV, scheduler_address
 from render.create import create_or_open
 from render.dataset import RenderJob, pending, render_pending
 from render.settings import render_settings
@@ -36,7 +37,13 @@ def generate(
     seed: int | None = typer.Option(None, "--seed", min=0, help="Override the spec's seed."),
     labels_only: bool = typer.Option(False, "--labels-only", help="Write sequence.json and frames.parquet, no images."),
     renderer: Renderer = typer.Option(Renderer.blender, "--renderer", help="Which renderer draws the images."),
-    workers: int = typer.Option(1, "--workers", min=1, max=64, help="Render processes in parallel (Dask)."),
+    workers: int = typer.Option(1, "--workers", min=1, max=64, help="Render processes in parallel (local Dask)."),
+    scheduler: str | None = typer.Option(
+        None,
+        "--scheduler",
+        envvar=SCHEDULER_ENV,
+        help="Render on the Dask cluster of this scheduler (tcp://HOST:PORT).",
+    ),
     samples: int = typer.Option(4, "--samples", min=1, max=4096, help="Path-tracing samples per pixel."),
     denoise: bool = typer.Option(False, "--denoise/--no-denoise", help="Denoise renders (OpenImageDenoise)."),
     chunk_frames: int = typer.Option(40, "--chunk-frames", min=1, help="Frames per worker process (bounds memory)."),
@@ -89,7 +96,8 @@ def generate(
         if not todo:
             con.print(f"{out}: every image is rendered and matches its checksum; nothing to do")
             return
-        job = RenderJob(renderer.value, workers, chunk_frames, exr, {"samples": samples, "denoise": denoise})
+        job = RenderJob(renderer.value, workers, chunk_frames, exr, {"samples": samples, "denoise": denoise},
+                        scheduler=scheduler_address(scheduler))  # fmt: skip
         with progress_bar("images") as bar:
             task = bar.add_task(f"render ({renderer.value})", total=len(todo))
             n = render_pending(out, job, progress=lambda k: bar.advance(task, k), todo=todo)

@@ -10,8 +10,13 @@ from rich.console import Console
 from benchmark.cli.generate import report_visibility
 from benchmark.cli.progress import progress_bar
 from benchmark.suite import DEFAULT_DATA, load_suite, run_suite, sequence_dir
+from render.cluster import SCHEDULER_ENV, scheduler_address
 
 DEFAULT_SUITE = Path("results/suites/demo.toml")
+WORKERS = typer.Option(1, "--workers", min=1, max=64, help="Processes in parallel (a local Dask cluster).")
+SCHEDULER = typer.Option(
+    None, "--scheduler", envvar=SCHEDULER_ENV, help="Render and detect on the Dask cluster of this scheduler."
+)
 
 
 def _progress(bar):
@@ -28,13 +33,14 @@ def _progress(bar):
 def run(
     suite: Path = typer.Argument(DEFAULT_SUITE, help="A suite TOML file (results/suites/)."),
     data: Path = typer.Option(DEFAULT_DATA, "--data", help="Where the suite's sequence directories live."),
-    workers: int = typer.Option(1, "--workers", min=1, max=64, help="Render processes in parallel (Dask)."),
+    workers: int = WORKERS,
+    scheduler: str | None = SCHEDULER,
     wait: bool = typer.Option(False, "--wait", help="Wait for other runs on a sequence instead of refusing."),
 ) -> None:
     """Render what is missing, detect and score: resumable, and nothing unchanged is recomputed."""
     s, _ = load_suite(suite)
     with progress_bar("items") as bar:
-        results = run_suite(s, data, workers, _progress(bar), wait=wait)
+        results = run_suite(s, data, workers, _progress(bar), wait=wait, scheduler=scheduler_address(scheduler))
     con = Console()
     for entry in s.sequences:
         if not entry.imported:
@@ -70,6 +76,9 @@ def sweep(
     sweep_file: Path = typer.Argument(..., help="A sweep TOML file (results/sweeps/)."),
     data: Path = typer.Option(DEFAULT_DATA, "--data", help="Where the sweep's sequence directories live."),
     out: Path = typer.Option(Path("results/sweeps"), "--out", help="Folder for NAME.csv and NAME.png."),
+    workers: int = WORKERS,
+    scheduler: str | None = SCHEDULER,
+    wait: bool = typer.Option(False, "--wait", help="Wait for other runs on a sequence instead of refusing."),
 ) -> None:
     """Run a parameter grid on one sequence per AHRS tier; table and error-time plot with the Pareto front.
 
@@ -79,15 +88,16 @@ def sweep(
     from benchmark.fxp_sweep import is_fixed_point_sweep, run_fixed_point_sweep
     from benchmark.sweep import load_sweep, run_sweep
 
+    cluster = {"workers": workers, "scheduler": scheduler_address(scheduler), "wait": wait}
     if is_fixed_point_sweep(sweep_file):
         with progress_bar("runs") as bar:
-            csv = run_fixed_point_sweep(sweep_file, _progress(bar), data, out)
+            csv = run_fixed_point_sweep(sweep_file, _progress(bar), data, out, **cluster)
         Console().print(f"{csv} and {csv.with_suffix('.png')} written")
         return
 
     sw = load_sweep(sweep_file)
     with progress_bar("runs") as bar:
-        table = run_sweep(sw, data, out, _progress(bar))
+        table = run_sweep(sw, data, out, _progress(bar), **cluster)
     front = table[table.pareto].sort_values(["ahrs", "ms_per_frame"])
     Console().print(front.to_string(index=False))
     Console().print(f"{out / (sw.name + '.csv')} and {out / (sw.name + '.png')} written ({len(table)} runs)")
