@@ -36,6 +36,8 @@ class SequenceEntry(_Model):
     renderer: Literal["blender", "mitsuba", "analytic"] = "blender"
     ahrs: AhrsTierName | None = None
     samples: Annotated[int, Field(ge=1, le=4096)] = 4
+    # Frames per render task (a worker process, or a Dask task): bounds memory, never the pixels.
+    chunk_frames: Annotated[int, Field(ge=1, le=100_000)] = 40
 
     @model_validator(mode="after")
     def _preset_or_path(self) -> SequenceEntry:
@@ -145,7 +147,7 @@ def generate_sequence(
     create_or_open(root, entry.spec(), info, render_settings(info, entry.samples, False, False))
     todo = pending(root)
     if todo:
-        job = RenderJob(entry.renderer, workers, 40, False, {"samples": entry.samples})
+        job = RenderJob(entry.renderer, workers, entry.chunk_frames, False, {"samples": entry.samples})
         total = len(todo)
         done = [0]
 

@@ -1,0 +1,177 @@
+"""Issue #13: runs on an existing Dask cluster of real processes (a scheduler and two workers on
+localhost) equal, file by file, a single-process run, even when a worker is killed partway."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from render.journal import read_journal
+from scenes.sequence import JOURNAL_NAME
+
+ROOT = Path(__file__).resolve().parents[2]
+DASK = [sys.executable, "-m", "distributed.cli.dask_scheduler"]
+WORKER = [sys.executable, "-m", "distributed.cli.dask_worker"]
+HB = [sys.executable, "-m", "benchmark.cli"]
+TINY = ["paper-plains", "--frames", "8", "--resolution", "64x48", "--renderer", "analytic", "--chunk-frames", "1"]
+
+
+def _env(**extra: str) -> dict[str, str]:
+    env = {k: v for k, v in os.environ.items() if k != "HORIZON_BENCH_SCHEDULER"}
+    return {**env, "PYTHONPATH": str(ROOT), "COLUMNS": "200", **extra}
+
+
+def _sha(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _files(seq: Path) -> dict[str, str]:
+    """SHA-256 of every image, mask and frame table of a sequence, by relative path."""
+    out = {"frames.parquet": _sha(seq / "frames.parquet")}
+    for sub in ("images", "masks"):
+        out |= {p.relative_to(seq).as_posix(): _sha(p) for p in sorted((seq / sub).rglob("*.png"))}
+    return out
+
+
+class Cluster:
+    """``dask scheduler`` and ``dask worker`` subprocesses on random free localhost ports."""
+
+    def __init__(self, tmp: Path, workers: int = 2) -> None:
+        self.tmp = tmp
+        tmp.mkdir(exist_ok=True)
+        self.procs: list[subprocess.Popen] = []
+        self.workers: dict[str, subprocess.Popen] = {}
+        info = tmp / "scheduler.json"
+        log = open(tmp / "scheduler.log", "w")  # noqa: SIM115 - closed with the process group
+        self.procs.append(subprocess.Popen([*DASK, "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                                            "--scheduler-file", str(info)], stdout=log, stderr=log,
+                                           start_new_session=True, env=_env()))  # fmt: skip
+        deadline = time.monotonic() + 120
+        while not info.is_file() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        self.address = json.loads(info.read_text())["address"]
+        # Workers see only a temporary folder of their own: nothing is shared with the client's files.
+        for i in range(workers):
+            scratch = tmp / f"worker{i}"
+            scratch.mkdir()
+            wlog = open(tmp / f"worker{i}.log", "w")  # noqa: SIM115
+            self.procs.append(subprocess.Popen([*WORKER, self.address, "--nthreads", "1", "--no-nanny",
+                                                "--no-dashboard", "--name", f"w{i}", "--local-directory",
+                                                str(scratch)], stdout=wlog, stderr=wlog, cwd=scratch,
+                                               start_new_session=True, env=_env(TMPDIR=str(scratch))))  # fmt: skip
+            self.workers[f"w{i}"] = self.procs[-1]
+        self.wait_for_workers(workers)
+
+    def client(self):
+        from distributed import Client
+
+        return Client(self.address, timeout="60s")
+
+    def wait_for_workers(self, n: int) -> None:
+        with self.client() as c:
+            c.wait_for_workers(n, timeout=120)
+
+    def close(self) -> None:
+        for p in self.procs:
+            if p.poll() is None:
+                os.killpg(p.pid, signal.SIGKILL)
+            p.wait()
+
+
+@pytest.fixture
+def cluster(tmp_path):
+    c = Cluster(tmp_path / "cluster")
+    try:
+        yield c
+    finally:
+        c.close()
+
+
+def _run(*args, env=None, timeout=600) -> subprocess.CompletedProcess:
+    return subprocess.run([*HB, *map(str, args)], capture_output=True, text=True, env=env or _env(), timeout=timeout)
+
+
+def _first_dir(parent: Path, proc: subprocess.Popen) -> Path:
+    while proc.poll() is None:
+        found = sorted(parent.glob("*")) if parent.is_dir() else []
+        if found:
+            return found[0]
+        time.sleep(0.05)
+    raise AssertionError(f"the run ended before it made a sequence in {parent}")
+
+
+def _kill_a_busy_worker(cluster: Cluster, seq: Path, proc: subprocess.Popen) -> str:
+    """Once the first item is recorded, SIGKILL (with its render process) a worker holding a task."""
+    deadline = time.monotonic() + 300
+    with cluster.client() as c:
+        while time.monotonic() < deadline and proc.poll() is None:
+            if len(read_journal(seq)) >= 1:
+                processing = c.processing()
+                busy = [w for w, keys in processing.items() if keys]
+                if busy:
+                    name = c.scheduler_info()["workers"][busy[0]]["name"]
+                    os.killpg(cluster.workers[name].pid, signal.SIGKILL)
+                    return name
+            time.sleep(0.05)
+    raise AssertionError("the run finished before a worker could be killed")
+
+
+def test_generate_on_a_cluster_named_by_the_environment_equals_one_process(cluster, tmp_path):
+    one, many = tmp_path / "one", tmp_path / "many"
+    assert _run("generate", *TINY, "--out", one).returncode == 0
+    r = _run("generate", *TINY, "--out", many, env=_env(HORIZON_BENCH_SCHEDULER=cluster.address))
+    assert r.returncode == 0, r.stderr
+    assert _files(one) == _files(many)
+    assert len(_files(many)) == 1 + 2 * 16
+    assert not (many / JOURNAL_NAME).exists()
+    # The workers rendered in their own temporary folders and left nothing behind there.
+    assert not list((tmp_path / "cluster").glob("worker*/horizon-bench-chunk-*"))
+    assert sorted(p.name for p in (many / "logs").iterdir()) == sorted(p.name for p in (one / "logs").iterdir())
+
+
+def test_a_suite_on_a_cluster_survives_a_killed_worker_and_equals_one_process(cluster, tmp_path):
+    def suite(root: Path) -> Path:
+        root.mkdir()
+        p = root / "suite.toml"
+        p.write_text(
+            'name = "t"\n[[sequences]]\npreset = "paper-plains"\nframes = 12\nresolution = "64x48"\n'
+            'renderer = "analytic"\nsamples = 1\nchunk_frames = 2\n'
+            '[[detectors]]\ndetector = "gradient-sampling"\n[[detectors]]\ndetector = "ahrs-only"\n'
+        )
+        return p
+
+    a, b = suite(tmp_path / "a"), suite(tmp_path / "b")
+    assert _run("run", a, "--data", tmp_path / "a/data").returncode == 0
+    proc = subprocess.Popen([*HB, "run", str(b), "--data", str(tmp_path / "b/data"), "--scheduler", cluster.address],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env())  # fmt: skip
+    seq_b = _first_dir(tmp_path / "b/data/sequences", proc)
+    killed = _kill_a_busy_worker(cluster, seq_b, proc)
+    out, err = proc.communicate(timeout=600)
+    assert proc.returncode == 0, err
+    (seq_a,) = (tmp_path / "a/data/sequences").glob("*")
+    assert seq_a.name == seq_b.name
+    assert _files(seq_a) == _files(seq_b)
+    with cluster.client() as c:  # the killed worker is gone; the other one finished its tasks
+        names = [w["name"] for w in c.scheduler_info()["workers"].values()]
+    assert killed not in names and len(names) == 1
+    assert cluster.workers[killed].wait(timeout=60) == -signal.SIGKILL
+    for name in ("gradient-sampling", "ahrs-only"):
+        assert _sha(seq_a / f"scores/{name}.parquet") == _sha(seq_b / f"scores/{name}.parquet")
+        da, db = (pd.read_parquet(s / f"detections/{name}.parquet").drop(columns="runtime_s") for s in (seq_a, seq_b))
+        pd.testing.assert_frame_equal(da, db)
+
+
+def test_an_unreachable_scheduler_is_one_line(tmp_path):
+    r = _run("generate", *TINY, "--out", tmp_path / "x", "--scheduler", "tcp://127.0.0.1:9", timeout=300)
+    assert r.returncode == 2
+    assert r.stderr.strip().startswith("error: --scheduler tcp://127.0.0.1:9: no Dask scheduler answers there")
+    assert len(r.stderr.strip().splitlines()) == 1
