@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import io
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
@@ -110,6 +110,39 @@ def read_json_object(path: Path, remedy: str = "") -> dict[str, Any]:
     return data
 
 
+# Fields of sequence.json that must be JSON objects (tables) where present.
+TABLE_FIELDS = ("spec", "renderer", "world", "render_settings")
+MOUNT_KEYS = tuple(f.name for f in fields(Mount))
+
+
+def _kind(value: Any) -> str:
+    return {list: "a list", str: "a string", bool: "a boolean", type(None): "null"}.get(
+        type(value), f"a {type(value).__name__}"
+    )
+
+
+def _check_tables(path: Path, meta: dict[str, Any]) -> None:
+    """Refuse, in one line naming the field, a sequence.json field that must be a table and is not."""
+    for key in TABLE_FIELDS:
+        if key in meta and not isinstance(meta[key], dict):
+            raise SequenceError(f"{path}: '{key}' must be a table (JSON object), got {_kind(meta[key])}")
+    for name, entry in meta["cameras"].items():
+        for key in ("mount", "mount_true"):
+            if key not in entry:
+                continue
+            m = entry[key]
+            if not isinstance(m, dict):
+                raise SequenceError(
+                    f"{path}: cameras.{name}.{key} must be a table of {', '.join(MOUNT_KEYS)} (deg), got {_kind(m)}"
+                )
+            unknown = sorted(set(m) - set(MOUNT_KEYS))
+            if unknown:
+                raise SequenceError(
+                    f"{path}: cameras.{name}.{key} has unknown key(s) {', '.join(unknown)};"
+                    f" allowed: {', '.join(MOUNT_KEYS)}"
+                )
+
+
 def read_sequence(root: str | Path) -> Sequence:
     """Read ``root/sequence.json`` and ``root/frames.parquet``, checking schema and columns."""
     r = Path(root)
@@ -122,6 +155,7 @@ def read_sequence(root: str | Path) -> Sequence:
     cams = meta.get("cameras")
     if not isinstance(cams, dict) or not cams or not all(isinstance(c, dict) for c in cams.values()):
         raise SequenceError(f"{meta_path}: 'cameras' must be a non-empty object of camera entries, got {cams!r:.80}")
+    _check_tables(meta_path, meta)
     if not frames_path.is_file():
         raise SequenceError(f"{r}: frames.parquet is missing")
     frames = read_table(frames_path)

@@ -193,6 +193,51 @@ def test_broken_sequences_are_one_line(seq, what):
     assert r.returncode == 2 and r.stderr.startswith("error: ") and "Traceback" not in r.stderr
 
 
+@pytest.mark.parametrize(
+    ("field", "value", "message"),
+    [
+        ("mount", [1, 2, 3], "cameras.cam0.mount must be a table of yaw_deg, pitch_deg, roll_deg (deg), got a list"),
+        ("mount", "forward", "cameras.cam0.mount must be a table of yaw_deg, pitch_deg, roll_deg (deg), got a string"),
+        ("mount_true", [0], "cameras.cam0.mount_true must be a table"),
+        ("mount", {"yaw": 1.0}, "cameras.cam0.mount has unknown key(s) yaw; allowed: yaw_deg, pitch_deg, roll_deg"),
+        ("world", [1], "'world' must be a table (JSON object), got a list"),
+        ("spec", "paper-plains", "'spec' must be a table (JSON object), got a string"),
+        ("render_settings", [4], "'render_settings' must be a table (JSON object), got a list"),
+    ],
+)
+def test_sequence_fields_that_must_be_tables_are_one_line(seq, field, value, message):
+    meta = json.loads((seq / "sequence.json").read_text())
+    if field.startswith("mount"):
+        meta["cameras"]["cam0"][field] = value
+    else:
+        meta[field] = value
+    (seq / "sequence.json").write_text(json.dumps(meta))
+    with pytest.raises(SequenceError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        read_sequence(seq)
+    for args in (["detect", seq], ["check", seq]):
+        r = cli(*args)
+        assert r.returncode == 2 and r.stderr.startswith("error: ") and message in r.stderr, r.stderr
+        assert len(r.stderr.strip().splitlines()) == 1
+
+
+def test_sweep_takes_the_sequence_lock(tmp_path):
+    """A sweep on a sequence another run holds is refused naming the holder, before any work."""
+    from benchmark.suite import SequenceEntry, sequence_dir
+
+    entry = {"preset": "paper-plains", "frames": 2, "resolution": "64x48", "renderer": "analytic", "samples": 1}
+    sweep = tmp_path / "s.toml"
+    sweep.write_text(
+        'name = "s"\nahrs = ["paper-like"]\ndetector = "gradient-sampling"\n[sequence]\n'
+        + "".join(f"{k} = {json.dumps(v)}\n" for k, v in entry.items())
+        + "[grid]\nsamples = [10]\n"
+    )
+    root = sequence_dir(tmp_path / "data", SequenceEntry(**entry, ahrs="paper-like"))
+    with sequence_lock(root, what="test"):
+        r = cli("sweep", sweep, "--data", tmp_path / "data", "--out", tmp_path / "out")
+    assert r.returncode == 2 and f"pid {os.getpid()}" in r.stderr and "in use by another run" in r.stderr, r.stderr
+    assert not (root / "sequence.json").exists() and not (tmp_path / "out").exists()
+
+
 @pytest.mark.parametrize("what", ["file", "corrupt-json", "corrupt-frames", "under-a-file"])
 def test_generate_onto_broken_places_is_one_line(tmp_path, what):
     out = tmp_path / "out"
