@@ -16,6 +16,7 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from render import visibility
@@ -57,12 +58,21 @@ class Journal:
 
     def append(self, results: Iterable[dict[str, Any]]) -> None:
         for r in results:
-            self._fh.write(json.dumps(r, allow_nan=True, sort_keys=True) + "\n")
+            self._fh.write(json.dumps(r, allow_nan=True, sort_keys=True, default=_plain) + "\n")
         self._fh.flush()
         os.fsync(self._fh.fileno())
 
     def close(self) -> None:
         self._fh.close()
+
+
+def _plain(value: Any) -> Any:
+    """A table's scalar as JSON can hold it (rows shared from a sibling's table carry numpy and pandas values)."""
+    if value is pd.NA or value is pd.NaT:
+        return None
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"a journal record cannot hold {type(value).__name__}")
 
 
 def with_result_columns(frames: pd.DataFrame) -> pd.DataFrame:
