@@ -176,3 +176,21 @@ def test_an_unreachable_scheduler_is_one_line(tmp_path):
     last = r.stderr.strip().splitlines()[-1]
     assert last.startswith("error: --scheduler tcp://127.0.0.1:9: no Dask scheduler answers there")
     assert "Traceback" not in r.stderr
+
+
+def test_a_sweep_on_a_cluster_equals_one_process(cluster, tmp_path):
+    sweep = tmp_path / "s.toml"
+    sweep.write_text(
+        'name = "s"\nahrs = ["paper-like", "typical"]\ndetector = "gradient-sampling"\n'
+        '[sequence]\npreset = "paper-plains"\nframes = 4\nresolution = "64x48"\nrenderer = "analytic"\n'
+        "samples = 1\nchunk_frames = 1\n[grid]\nsamples = [10, 20]\n"
+    )
+    for where, extra in (("one", []), ("many", ["--scheduler", cluster.address])):
+        r = _run("sweep", sweep, "--data", tmp_path / where / "data", "--out", tmp_path / where / "out", *extra)
+        assert r.returncode == 0, r.stderr
+    a, b = (pd.read_csv(tmp_path / w / "out/s.csv") for w in ("one", "many"))
+    # Timings (and the front drawn over them) differ between runs; the errors must not.
+    cols = ["ahrs", "samples", "roll_mae_deg", "pitch_mae_deg", "mask_error_pct", "auc_hlw", "valid_frames"]
+    pd.testing.assert_frame_equal(a[cols], b[cols])
+    for seq in sorted((tmp_path / "one/data/sequences").iterdir()):
+        assert _files(seq) == _files(tmp_path / "many/data/sequences" / seq.name)
