@@ -238,8 +238,10 @@ def render_pending(
                     for result in run_chunk_streaming(str(root), part, {**quality, "threads": 0}):
                         record([result])
             else:
-                # A local cluster splits this machine's cores; a remote worker decides on its own.
-                threads = None if job.scheduler else max(1, (os.cpu_count() or 1) // max(1, job.workers))
+                # A local cluster (workers > 1) splits this machine's cores; a remote worker (a
+                # scheduler's, or a client given with one worker asked for) decides on its own.
+                local = job.scheduler is None and job.workers > 1
+                threads = max(1, (os.cpu_count() or 1) // job.workers) if local else None
                 spec = {**quality, "threads": threads}
                 if client is not None:
                     _render_on_cluster(client, root, parts, spec, record)
