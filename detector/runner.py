@@ -285,6 +285,7 @@ def _run_on_cluster(client, seq, detector, frames, reusable, checksums, partial,
             progress(len(got))
         if len(rows) // flush_every > before // flush_every:
             write_table(partial, pd.DataFrame(rows))
+        fut.release()
         nxt = next(queue, None)
         if nxt is not None:
             running.add(submit(nxt))

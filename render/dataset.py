@@ -176,17 +176,20 @@ def _render_on_cluster(client, root: Path, parts: list, spec: dict, record: Call
     from render.remote import render_chunk_task, store_item, store_log
 
     seq = read_sequence(root)
-    futures = [
-        client.submit(render_chunk_task, seq.meta, _chunk_rows(seq.frames, part), part, spec, pure=False)
-        for part in parts
-    ]
+    running = as_completed(
+        [client.submit(render_chunk_task, seq.meta, _chunk_rows(seq.frames, part), part, spec, pure=False)
+         for part in parts]
+    )  # fmt: skip
     done = 0
-    for fut in as_completed(futures):
+    for fut in running:
         payload = fut.result()
         rows = [store_item(root, item) for item in payload["items"]]
         store_log(root, payload["log"], LOG_DIR)
         record(rows)
         done += len(rows)
+        # Written and journalled: let the cluster drop the chunk's bytes now, not at the end.
+        fut.release()
+        del payload
     return done
 
 
