@@ -12,6 +12,7 @@ from benchmark.cli.progress import progress_bar
 from benchmark.figures import frame_figure
 from detector.base import available, make_detector
 from detector.runner import run_on_sequence
+from render.journal import replay
 from scenes.images import write_png
 from scenes.locking import sequence_lock
 from scenes.names import check_name
@@ -32,6 +33,7 @@ def detect(
     read_sequence(seq)  # a clear refusal before a lock file is made in what is not a sequence
     con = Console(stderr=True)
     with sequence_lock(seq, wait, "detect"):
+        replay(seq)  # the images a killed render finished count (render.journal)
         s = read_sequence(seq)
         with progress_bar("images") as bar:
             task = bar.add_task(detector, total=len(s.frames))

@@ -63,7 +63,14 @@ def test_killed_after_n_items_the_journal_holds_them_and_the_rerun_equals_a_whol
     assert got >= after
     # The table was not rewritten per image: the finished items are in the journal alone.
     assert pd.read_parquet(out / "frames.parquet").get("image_sha256") is None
-    assert len(pending(out)) == 12 - got  # the journal folded in on resume
+    # detect folds the journal in first: every image the killed run finished is detected on.
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    r = subprocess.run([sys.executable, "-m", "benchmark.cli", "detect", str(out), "--detector", "ahrs-only"],
+                       capture_output=True, text=True, env=env, timeout=300)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert int(pd.read_parquet(out / "detections/ahrs-only.parquet").valid.sum()) == got
+    assert not journal_path(out).exists()
+    assert len(pending(out)) == 12 - got
     assert _cli(*ARGS, "--out", str(out)).wait(timeout=300) == 0
     assert _digest(out) == _digest(whole)
 
