@@ -194,3 +194,13 @@ def test_a_sweep_on_a_cluster_equals_one_process(cluster, tmp_path):
     pd.testing.assert_frame_equal(a[cols], b[cols])
     for seq in sorted((tmp_path / "one/data/sequences").iterdir()):
         assert _files(seq) == _files(tmp_path / "many/data/sequences" / seq.name)
+
+
+def test_blender_on_a_cluster_equals_one_process(cluster, tmp_path):
+    """bpy renders in the worker's private folder; the bytes that come back are a local run's."""
+    args = ["sea", "--frames", "1", "--resolution", "48x36", "--samples", "1"]
+    one, many = tmp_path / "one", tmp_path / "many"
+    assert _run("generate", *args, "--out", one).returncode == 0
+    r = _run("generate", *args, "--out", many, "--scheduler", cluster.address)
+    assert r.returncode == 0, r.stderr
+    assert _files(one) == _files(many) and len(_files(many)) == 1 + 2 * 2
