@@ -123,3 +123,9 @@ def buildings_mesh(spec: SequenceSpec) -> tuple[np.ndarray, np.ndarray] | None:
         verts.append(v)
         faces.append(b + np.array([[0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7], [4, 5, 6, 7]]))
     return np.concatenate(verts), np.concatenate(faces)
+
+
+def quads_to_triangles(quads: np.ndarray) -> np.ndarray:
+    """Triangles (2F, 3) of quads (F, 4), each split along its first diagonal, winding kept."""
+    q = np.asarray(quads)
+    return np.concatenate([q[:, [0, 1, 2]], q[:, [0, 2, 3]]]).astype(np.uint32)

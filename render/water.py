@@ -1,4 +1,4 @@
-"""Open water's optics, one definition for every renderer."""
+"""Open water's optics and waves, one definition for every renderer."""
 
 from __future__ import annotations
 
@@ -6,6 +6,9 @@ import math
 
 WATER_IOR = 1.333
 WATER_COLOR = (0.02, 0.045, 0.06)
+# Octaves of the wave height's noise, each twice the frequency at half the amplitude (Blender's
+# noise ``Detail`` counts the octaves after the first).
+WAVE_OCTAVES = 9
 
 
 def wind_mps(sea_state: int) -> float:
@@ -21,3 +24,13 @@ def slope_alpha(sea_state: int) -> float:
 def water_roughness(sea_state: int) -> float:
     """The principled BSDF's roughness (Blender's and Mitsuba's): the square root of GGX alpha."""
     return math.sqrt(slope_alpha(sea_state))
+
+
+def wave_frequency_per_m(sea_state: int) -> float:
+    """The waves' base spatial frequency (cycles per metre of the height noise): longer waves in more wind."""
+    return 0.08 / (1.0 + 0.5 * sea_state)
+
+
+def wave_bump_strength(sea_state: int) -> float:
+    """How far the wave normals are mixed into the flat surface's (0 flat, 1 the full bump)."""
+    return min(0.5, 0.02 + 0.04 * sea_state)

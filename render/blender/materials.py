@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 from render.blender.nodes import link
-from render.water import WATER_COLOR, WATER_IOR, water_roughness
+from render.buildings import BUILDING_COLOR, BUILDING_ROUGHNESS
+from render.water import WATER_COLOR, WATER_IOR, WAVE_OCTAVES, water_roughness, wave_bump_strength, wave_frequency_per_m
 from scenes.seeding import rng
 from scenes.spec import SequenceSpec
-
-BUILDING_COLOR = (0.35, 0.34, 0.33, 1.0)  # light concrete: sunlit faces stay below clipping
 
 
 def ground_material(bpy, spec: SequenceSpec, name: str, kind: str, path_image):
@@ -128,11 +127,11 @@ def water(nt, spec: SequenceSpec):
     state = spec.terrain.sea_state
     geo = nt.nodes.new("ShaderNodeNewGeometry")
     waves = nt.nodes.new("ShaderNodeTexNoise")
-    waves.inputs["Scale"].default_value = 0.08 / (1.0 + 0.5 * state)
-    waves.inputs["Detail"].default_value = 8.0
+    waves.inputs["Scale"].default_value = wave_frequency_per_m(state)
+    waves.inputs["Detail"].default_value = float(WAVE_OCTAVES - 1)
     link(nt, geo.outputs["Position"], waves.inputs["Vector"])
     bump = nt.nodes.new("ShaderNodeBump")
-    bump.inputs["Strength"].default_value = min(0.5, 0.02 + 0.04 * state)
+    bump.inputs["Strength"].default_value = wave_bump_strength(state)
     link(nt, waves.outputs["Fac"], bump.inputs["Height"])
     bsdf = nt.nodes.new("ShaderNodeBsdfPrincipled")
     bsdf.inputs["Base Color"].default_value = (*WATER_COLOR, 1.0)
@@ -142,10 +141,16 @@ def water(nt, spec: SequenceSpec):
     return bsdf.outputs["BSDF"]
 
 
-def building_material(bpy):
+def building_material(bpy, spec: SequenceSpec, path_image):
+    """Concrete (``render.buildings``) with the same aerial perspective as the ground."""
     mat = bpy.data.materials.new("buildings")
     mat.use_nodes = True
-    bsdf = mat.node_tree.nodes.get("Principled BSDF")
-    bsdf.inputs["Base Color"].default_value = BUILDING_COLOR
-    bsdf.inputs["Roughness"].default_value = 0.6
+    nt = mat.node_tree
+    for n in list(nt.nodes):
+        nt.nodes.remove(n)
+    out = nt.nodes.new("ShaderNodeOutputMaterial")
+    bsdf = nt.nodes.new("ShaderNodeBsdfPrincipled")
+    bsdf.inputs["Base Color"].default_value = (*BUILDING_COLOR, 1.0)
+    bsdf.inputs["Roughness"].default_value = BUILDING_ROUGHNESS
+    link(nt, haze(nt, spec, bsdf.outputs["BSDF"], path_image), out.inputs["Surface"])
     return mat

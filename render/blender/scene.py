@@ -23,7 +23,8 @@ from render.blender.meshes import mesh_object, set_vertices
 from render.blender.quality import Quality, apply
 from render.blender.readback import SKY_DEPTH, read_rgb_depth, render_still
 from render.blender.sky import build_world
-from render.ground_mesh import RELIEF_GAP_M, buildings_centre, buildings_mesh, earth_mesh, relief_mesh
+from render.buildings import buildings_drop_m
+from render.ground_mesh import RELIEF_GAP_M, buildings_mesh, earth_mesh, relief_mesh
 from render.warp import Overscan
 from scenes.attitude import Mount
 from scenes.seeding import sub_seed
@@ -71,7 +72,8 @@ class BlenderScene:
         mesh = buildings_mesh(self.spec)
         if mesh is None:
             return None
-        return mesh_object(self.bpy, self.scene, "buildings", mesh[0], [mesh[1]], building_material(self.bpy))
+        mat = building_material(self.bpy, self.spec, self._path_image)
+        return mesh_object(self.bpy, self.scene, "buildings", mesh[0], [mesh[1]], mat)
 
     # -- per frame -------------------------------------------------------------------------------
     def set_pose(self, position_ned: np.ndarray, world_from_body: np.ndarray, mount: Mount) -> None:
@@ -91,8 +93,7 @@ class BlenderScene:
             hills[:, 2] = hills[:, 2] * scale - earth.drop_m(dist)
             set_vertices(self.relief, hills)
         if self.buildings is not None:
-            d = float(np.hypot(*(np.asarray(buildings_centre(self.spec)) - pos_b[:2])))
-            self.buildings.location.z = -float(earth.drop_m(d))
+            self.buildings.location.z = -buildings_drop_m(self.spec, earth, pos_b[:2])
 
     def set_camera(self, over: Overscan) -> None:
         set_intrinsics(self.scene, self.camera, over)

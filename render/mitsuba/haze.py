@@ -31,15 +31,17 @@ class HazeIntegrator(mi.SamplingIntegrator):
         self.inv_visibility = 1.0 / float(visibility_m)
 
     def sample(self, scene, sampler, ray, medium=None, active=True):
-        si = scene.ray_intersect(ray, active)
+        # Only the hit distance: a preliminary intersection skips the surface interaction's
+        # normals, texture coordinates and frames, which the inner integrator computes anyway.
+        hit = scene.ray_intersect_preliminary(ray, True, active)
         L, valid, aovs = self.inner.sample(scene, sampler, ray, medium, active)
         # sky_band: azimuth atan2(y, x) = 2 pi (0.5 - u) in the z-up world.
         u = 0.5 - dr.atan2(ray.d.y, ray.d.x) * dr.inv_two_pi
         p = self.path.eval(mi.Point1f(u))
         path = mi.Color3f(p[0], p[1], p[2])
-        t = dr.exp(-si.t * self.inv_visibility)
+        t = dr.exp(-hit.t * self.inv_visibility)
         hazed = L * t + path * (1.0 - t)
-        return dr.select(si.is_valid(), hazed, L), valid, aovs
+        return dr.select(hit.is_valid(), hazed, L), valid, aovs
 
     def aov_names(self):
         return []

@@ -5,10 +5,11 @@ once into an environment map (``render.blender.envmap``: the physical sky with
 ``render.sky_band``'s correction and the clouds); haze is mixed per sample on camera rays
 (``render.mitsuba.haze``); the earth is a camera-centred spherical cap or a huge flat disc
 (``render.ground_mesh``), with hills from ``scenes.terrain`` scaled per frame to stay under the
-horizon's sightline and dropped with the earth's curvature, and the land's albedo a seeded texture
-tile (``render.field_texture``). The camera renders the pinhole overscan of ``render.warp``; the
-sky mask and depth come from a separate pass of one unjittered sample at each pixel centre, so
-no label is averaged across the horizon.
+horizon's sightline and dropped with the earth's curvature, the urban edge's buildings
+(``render.buildings``), the land's albedo a seeded texture tile (``render.field_texture``) and the
+sea's waves a seeded normal-map tile (``render.wave_texture``). The camera renders the pinhole
+overscan of ``render.warp``; the sky mask and depth come from a separate pass of one unjittered
+sample at each pixel centre, so no label is averaged across the horizon.
 """
 
 from __future__ import annotations
@@ -19,11 +20,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from render.blender.camera import BLENDER_FROM_NED
+from render.buildings import BUILDING_COLOR, BUILDING_ROUGHNESS, buildings_drop_m
 from render.field_texture import field_albedo, tile_size_m
-from render.ground_mesh import RELIEF_GAP_M, earth_mesh, relief_mesh
+from render.ground_mesh import RELIEF_GAP_M, buildings_mesh, earth_mesh, quads_to_triangles, relief_mesh
 from render.mitsuba import choose_variant, require_mitsuba
 from render.warp import Overscan
 from render.water import WATER_COLOR, WATER_IOR, water_roughness
+from render.wave_texture import wave_normals, wave_tile_m
 from scenes.attitude import Mount
 from scenes.seeding import sub_seed
 from scenes.spec import SequenceSpec
@@ -69,6 +72,14 @@ class MitsubaScene:
         if relief is not None:
             self._relief_base = relief[0]
             shapes["relief"] = self._mesh("relief", relief[0], relief[1], bsdf)
+        buildings = buildings_mesh(spec)
+        self._buildings_base = None
+        if buildings is not None:
+            self._buildings_base = buildings[0]
+            concrete = mi.load_dict({"type": "principled", "base_color": {"type": "rgb", "value": list(BUILDING_COLOR)},
+                                     "roughness": BUILDING_ROUGHNESS})  # fmt: skip
+            shapes["buildings"] = self._mesh("buildings", buildings[0], quads_to_triangles(buildings[1]), concrete,
+                                             texcoords=False)  # fmt: skip
         env = {"type": "envmap", "bitmap": mi.Bitmap(np.ascontiguousarray(sky["radiance"][..., :3], np.float32)),
                "to_world": mi.ScalarTransform4f(ENVMAP_TO_WORLD)}  # fmt: skip
         self.scene = mi.load_dict({"type": "scene", "sky": env, **shapes})
@@ -82,23 +93,31 @@ class MitsubaScene:
     def _ground_bsdf(self):
         mi, t = self.mi, self.spec.terrain
         if t.kind == "sea":
-            return mi.load_dict({"type": "principled", "base_color": {"type": "rgb", "value": list(WATER_COLOR)},
-                                 "roughness": water_roughness(t.sea_state), "eta": WATER_IOR})  # fmt: skip
+            water = {"type": "principled", "base_color": {"type": "rgb", "value": list(WATER_COLOR)},
+                     "roughness": water_roughness(t.sea_state), "eta": WATER_IOR}  # fmt: skip
+            # The wave tile repeats a whole number of times per texture tile (the mesh's uv unit).
+            repeats = self.tile_m / wave_tile_m(t.sea_state, self.tile_m)
+            waves = wave_normals(t.sea_state, self.spec.seed, self.tile_m / repeats)
+            return mi.load_dict({"type": "normalmap", "bsdf": water, "normalmap": {
+                "type": "bitmap", "bitmap": mi.Bitmap(waves), "raw": True, "filter_type": "bilinear",
+                "wrap_mode": "repeat", "to_uv": mi.ScalarTransform4f().scale([repeats, repeats, 1.0])}})  # fmt: skip
         albedo = field_albedo(t, self.spec.seed)
         return mi.load_dict({"type": "diffuse", "reflectance": {
             "type": "bitmap", "bitmap": mi.Bitmap(albedo), "raw": True, "filter_type": "bilinear",
             "wrap_mode": "repeat"}})  # fmt: skip
 
-    def _mesh(self, name: str, verts: np.ndarray, faces: np.ndarray, bsdf):
+    def _mesh(self, name: str, verts: np.ndarray, faces: np.ndarray, bsdf, texcoords: bool = True):
         mi = self.mi
         props = mi.Properties()
         props["bsdf"] = bsdf
+        # Smooth vertex normals, as Blender's meshes (render.blender.meshes) have.
         mesh = mi.Mesh(name, len(verts), len(faces), props=props, has_vertex_normals=True,
-                       has_vertex_texcoords=True)  # fmt: skip
+                       has_vertex_texcoords=texcoords)  # fmt: skip
         p = mi.traverse(mesh)
         p["vertex_positions"] = mi.Float(np.ascontiguousarray(verts, np.float32).ravel())
         p["faces"] = mi.UInt32(np.ascontiguousarray(faces, np.uint32).ravel())
-        p["vertex_texcoords"] = mi.Float(np.zeros(2 * len(verts), np.float32))
+        if texcoords:
+            p["vertex_texcoords"] = mi.Float(np.zeros(2 * len(verts), np.float32))
         p.update()
         return mesh
 
@@ -151,6 +170,9 @@ class MitsubaScene:
             scale = horizon_safe_scale(dist, float(pos[2]), earth, self.spec.terrain.relief_height_m)
             hills[:, 2] = hills[:, 2] * scale - earth.drop_m(dist)
             self._set_vertices("relief", hills, origin)
+        if self._buildings_base is not None:
+            blocks = self._buildings_base - np.array([0.0, 0.0, buildings_drop_m(self.spec, earth, pos[:2])])
+            self.params["buildings.vertex_positions"] = self.mi.Float(np.ascontiguousarray(blocks, np.float32).ravel())
         self._set_vertices("earth", verts, origin)
         self.params.update()
 

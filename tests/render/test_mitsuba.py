@@ -1,6 +1,7 @@
 """Mitsuba against Blender on the same spec and seed (small images): the same sky mask up to the
-boundary, flat and spherical earth, with and without distortion; both show a clear horizon at
-its label; Mitsuba's images are reproducible."""
+boundary, flat and spherical earth, with and without distortion; on clear presets both show their
+horizon at its label and the gradient-sampling search finds the same horizon on both; Mitsuba's
+images are reproducible."""
 
 import json
 import math
@@ -12,9 +13,13 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
+from detector.base import FrameInput, make_detector
+from detector.runner import read_image
+from render import visibility
 from render.dataset import RenderJob, render_pending
 from render.mitsuba.sky import sky_path
 from scenes.attitude import Attitude, camera_down
+from scenes.calibration import Calibration
 from scenes.horizon import true_horizon
 from scenes.labels import make_labels, sequence_meta
 from scenes.sequence import read_sequence, write_json, write_table
@@ -63,12 +68,47 @@ def test_mitsuba_and_blender_masks_differ_only_along_the_boundary(tmp_path, eart
         assert dist.mean() <= 0.5, (row.camera, dist.mean())
 
 
-def test_both_renderers_show_a_clear_horizon_at_its_label(tmp_path):
-    spec = with_overrides(load_spec("paper-plains"), frames=1, resolution=(128, 96))
-    for renderer in ("blender", "mitsuba"):
-        for row in _sequence(tmp_path / renderer, spec, renderer, 4).frames.itertuples():
+def _clear_spec(preset: str, earth: str):
+    """A clear preset at 160x120, one frame, on a flat or spherical earth, with two cameras: the
+    preset's distorted lens and the same lens without distortion."""
+    data = with_overrides(load_spec(preset), frames=1, resolution=(160, 120)).model_dump(mode="python")
+    cam = data["rig"]["cameras"][0]
+    data["rig"]["cameras"] = [cam, {**cam, "name": "pinhole", "k1": 0.0, "k2": 0.0}]
+    data["world"]["earth"] = earth
+    return parse_spec(data)
+
+
+# The search at the paper's rotations, on the true attitude and mount, with 1 px shifts and a 1 px
+# gap: its centre candidate is the label, and an edge displaced by half a pixel in either picture
+# moves the answer by a step (0.4 deg of pitch, 1 deg of roll at 160x120). The paper's 5 px steps
+# would not do: there every candidate within a step of a clean edge scores the same within the
+# pixel noise, and the noise, different in any two renders, picks one of them.
+DECISIVE_SEARCH = {"shift_step_px": 1.0, "shift_range_px": 20.0}
+
+
+@pytest.mark.parametrize("earth", ["flat", "spherical"])
+@pytest.mark.parametrize("preset", ["paper-plains", "sea"])
+def test_both_renderers_show_the_horizon_and_give_the_same_detection(tmp_path, preset, earth):
+    spec = _clear_spec(preset, earth)
+    assert spec.rig.cameras[0].k1 != 0.0
+    seqs = {r: _sequence(tmp_path / r, spec, r, 4) for r in ("blender", "mitsuba")}
+    detector = make_detector("gradient-sampling", DECISIVE_SEARCH)
+    found = {}
+    for renderer, seq in seqs.items():
+        # The picture check (render.visibility), held to its clear-air bound on the flat earth too.
+        assert visibility.summary(seq, seq.frames)["failures"] == [], renderer
+        for row in seq.frames.itertuples():
             assert row.horizon_seen, (renderer, row.camera)
-            assert abs(row.edge_offset_px) <= 0.5, (renderer, row.camera, row.edge_offset_px)
+            assert abs(row.edge_offset_px) <= visibility.CLEAR_AIR_MAX_OFFSET_PX, (renderer, row.edge_offset_px)
+            cal = Calibration(seq.calibration(row.camera).camera, seq.true_mount(row.camera), row.camera)
+            truth = FrameInput(cal, row.yaw_deg, row.pitch_deg, row.roll_deg)
+            det = detector.detect(read_image(seq, row.image, row.camera), truth)
+            assert det.valid, (renderer, row.camera, det.extra)
+            found[renderer, row.camera] = det
+    for cam in spec.rig.cameras:
+        b, m = found["blender", cam.name], found["mitsuba", cam.name]
+        assert abs(b.roll_deg - m.roll_deg) <= 0.1, (cam.name, b.roll_deg, m.roll_deg)
+        assert abs(b.pitch_deg - m.pitch_deg) <= 0.1, (cam.name, b.pitch_deg, m.pitch_deg)
 
 
 def test_mitsuba_images_are_reproducible(tmp_path):
@@ -77,3 +117,26 @@ def test_mitsuba_images_are_reproducible(tmp_path):
     b = _sequence(tmp_path / "b", spec, "mitsuba", 2).frames
     assert list(a.image_sha256) == list(b.image_sha256)
     assert list(a.mask_sha256) == list(b.mask_sha256)
+
+
+def test_mitsuba_draws_the_urban_edge_buildings():
+    from render.mitsuba.scene import MitsubaScene
+    from render.sky_band import COLUMNS
+    from render.warp import overscan_for
+    from scenes.attitude import world_from_body
+
+    sky = {"radiance": np.ones((32, 64, 3), np.float32), "path_radiance": np.ones((COLUMNS, 3), np.float32)}
+    depth = {}
+    for density in (0.0, 0.35):
+        data = with_overrides(load_spec("urban-edge"), frames=1, resolution=(96, 72)).model_dump(mode="python")
+        data["terrain"]["building_density"] = density
+        spec = parse_spec(data)
+        row = make_labels(spec).frames.iloc[0]
+        scene = MitsubaScene(spec, sky)
+        r_wb = world_from_body(*(math.radians(row[c]) for c in ("yaw_deg", "pitch_deg", "roll_deg")))
+        scene.set_pose(np.array([row.north_m, row.east_m, -row.altitude_m]), r_wb, spec.rig.cameras[0].mount.model())
+        depth[density] = scene.render(overscan_for(spec.rig.cameras[0].camera()), (0, "cam0"))[1]
+    ground = depth[0.0] > 0
+    nearer = ground & (depth[0.35] < 0.99 * depth[0.0])
+    # The band of buildings ahead hides the ground behind it in a good share of the picture.
+    assert nearer.mean() > 0.02, nearer.mean()
