@@ -9,6 +9,8 @@ Every draw comes from a generator seeded by the sequence seed, the frame and the
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from scenes.camera import Camera
@@ -18,10 +20,14 @@ from scenes.spec import SensorSpec
 LUMA = np.array([0.2126, 0.7152, 0.0722])
 
 
+@functools.lru_cache(maxsize=8)
 def vignetting(camera: Camera, strength: float) -> np.ndarray:
-    """Relative illumination per pixel: ``(1 - strength) + strength cos^4(angle off axis)``."""
+    """Relative illumination per pixel: ``(1 - strength) + strength cos^4(angle off axis)``
+    (read-only; kept per camera, since unprojecting every pixel costs a tenth of a second at 1280x960)."""
     cos = camera.pixel_rays()[..., 2]
-    return (1.0 - strength) + strength * cos**4
+    out = (1.0 - strength) + strength * cos**4
+    out.flags.writeable = False
+    return out
 
 
 def expose(
