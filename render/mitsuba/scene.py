@@ -4,7 +4,8 @@ World axes x east, y north, z up (as in the Blender scene). The sky is the Blend
 once into an environment map (``render.blender.envmap``: the physical sky with
 ``render.sky_band``'s correction and the clouds); haze is mixed per sample on camera rays
 (``render.mitsuba.haze``); the earth is a camera-centred spherical cap or a huge flat disc
-(``render.ground_mesh``), with hills from ``scenes.terrain`` scaled per frame to stay under the
+(``render.ground_mesh``; built once and moved as an instance, so that the BVH rebuilt per frame
+holds only what changes shape), with hills from ``scenes.terrain`` scaled per frame to stay under the
 horizon's sightline and dropped with the earth's curvature, the urban edge's buildings
 (``render.buildings``), the land's albedo a seeded texture tile (``render.field_texture``) and the
 sea's waves a seeded normal-map tile (``render.wave_texture``). The camera renders the pinhole
@@ -63,15 +64,20 @@ class MitsubaScene:
         if threads:
             dr.set_thread_count(threads)
         self.spec, self.quality = spec, quality
+        self._albedo = None
         self.tile_m = tile_size_m(spec.terrain)
-        bsdf = self._ground_bsdf()
         self._earth_base, faces = earth_mesh(spec)
         relief = relief_mesh(spec)
-        shapes = {"earth": self._mesh("earth", self._earth_base, faces, bsdf)}
+        # The earth only moves with the camera: it is built once inside a shape group and moved as
+        # an instance, so each frame's BVH rebuild covers the hills and buildings alone (new
+        # texture coordinates need no rebuild).
+        shapes = {"earth_group": {"type": "shapegroup", "earth_mesh": self._mesh("earth", self._earth_base, faces,
+                                                                                   self._ground_bsdf())},
+                  "earth": {"type": "instance", "shapegroup": {"type": "ref", "id": "earth_group"}}}  # fmt: skip
         self._relief_base = None
         if relief is not None:
             self._relief_base = relief[0]
-            shapes["relief"] = self._mesh("relief", relief[0], relief[1], bsdf)
+            shapes["relief"] = self._mesh("relief", relief[0], relief[1], self._ground_bsdf())
         buildings = buildings_mesh(spec)
         self._buildings_base = None
         if buildings is not None:
@@ -91,6 +97,7 @@ class MitsubaScene:
 
     # -- building --------------------------------------------------------------------------------
     def _ground_bsdf(self):
+        """The ground's BSDF; its texture's uv unit is a field tile (``render.field_texture``)."""
         mi, t = self.mi, self.spec.terrain
         if t.kind == "sea":
             water = {"type": "principled", "base_color": {"type": "rgb", "value": list(WATER_COLOR)},
@@ -100,10 +107,11 @@ class MitsubaScene:
             waves = wave_normals(t.sea_state, self.spec.seed, self.tile_m / repeats)
             return mi.load_dict({"type": "normalmap", "bsdf": water, "normalmap": {
                 "type": "bitmap", "bitmap": mi.Bitmap(waves), "raw": True, "filter_type": "bilinear",
-                "wrap_mode": "repeat", "to_uv": mi.ScalarTransform4f().scale([repeats, repeats, 1.0])}})  # fmt: skip
-        albedo = field_albedo(t, self.spec.seed)
+                "wrap_mode": "repeat", "to_uv": mi.ScalarTransform3f().scale([repeats, repeats])}})  # fmt: skip
+        if self._albedo is None:
+            self._albedo = mi.Bitmap(field_albedo(t, self.spec.seed))
         return mi.load_dict({"type": "diffuse", "reflectance": {
-            "type": "bitmap", "bitmap": mi.Bitmap(albedo), "raw": True, "filter_type": "bilinear",
+            "type": "bitmap", "bitmap": self._albedo, "raw": True, "filter_type": "bilinear",
             "wrap_mode": "repeat"}})  # fmt: skip
 
     def _mesh(self, name: str, verts: np.ndarray, faces: np.ndarray, bsdf, texcoords: bool = True):
@@ -121,13 +129,16 @@ class MitsubaScene:
         p.update()
         return mesh
 
+    def _set_texcoords(self, key: str, world_xy: np.ndarray, origin_xy: np.ndarray) -> None:
+        """Texture coordinates in tiles from a tile corner near the camera (small numbers where
+        the texture is seen up close, so float32 keeps its detail)."""
+        uv = (world_xy - origin_xy) / self.tile_m
+        self.params[key] = self.mi.Float(np.ascontiguousarray(uv, np.float32).ravel())
+
     def _set_vertices(self, name: str, verts: np.ndarray, origin_xy: np.ndarray) -> None:
-        """Positions, and texture coordinates in tiles from a tile corner near the camera (small
-        numbers where the texture is seen up close, so float32 keeps its detail)."""
-        mi = self.mi
-        self.params[f"{name}.vertex_positions"] = mi.Float(np.ascontiguousarray(verts, np.float32).ravel())
-        uv = (verts[:, :2] - origin_xy) / self.tile_m
-        self.params[f"{name}.vertex_texcoords"] = mi.Float(np.ascontiguousarray(uv, np.float32).ravel())
+        """Positions and texture coordinates of a mesh at the scene's top level."""
+        self.params[f"{name}.vertex_positions"] = self.mi.Float(np.ascontiguousarray(verts, np.float32).ravel())
+        self._set_texcoords(f"{name}.vertex_texcoords", verts[:, :2], origin_xy)
 
     def _sensor_pair(self, over: Overscan):
         """Two pinhole sensors of the overscan: the image (jittered samples) and the labels (one
@@ -162,9 +173,9 @@ class MitsubaScene:
         self._to_world = m
         origin = self.tile_m * np.floor(pos[:2] / self.tile_m)
         earth = self.spec.world.model()
-        verts = self._earth_base + np.array([pos[0], pos[1], 0.0])
+        gap = 0.0
         if self._relief_base is not None:
-            verts[:, 2] -= RELIEF_GAP_M
+            gap = RELIEF_GAP_M
             hills = self._relief_base.copy()
             dist = np.hypot(hills[:, 0] - pos[0], hills[:, 1] - pos[1])
             scale = horizon_safe_scale(dist, float(pos[2]), earth, self.spec.terrain.relief_height_m)
@@ -173,7 +184,8 @@ class MitsubaScene:
         if self._buildings_base is not None:
             blocks = self._buildings_base - np.array([0.0, 0.0, buildings_drop_m(self.spec, earth, pos[:2])])
             self.params["buildings.vertex_positions"] = self.mi.Float(np.ascontiguousarray(blocks, np.float32).ravel())
-        self._set_vertices("earth", verts, origin)
+        self.params["earth.to_world"] = self.mi.ScalarTransform4f().translate([float(pos[0]), float(pos[1]), -gap])
+        self._set_texcoords("earth_group.earth_mesh.vertex_texcoords", self._earth_base[:, :2] + pos[:2], origin)
         self.params.update()
 
     def render(self, over: Overscan, seed_key: tuple) -> tuple[np.ndarray, np.ndarray]:
