@@ -4,11 +4,13 @@ World axes x east, y north, z up (as in the Blender scene). The sky is the Blend
 once into an environment map (``render.blender.envmap``: the physical sky with
 ``render.sky_band``'s correction and the clouds); haze is mixed per sample on camera rays
 (``render.mitsuba.haze``); the earth is a camera-centred spherical cap or a huge flat disc
-(``render.ground_mesh``), with hills from ``scenes.terrain`` scaled per frame to stay under the
-horizon's sightline and dropped with the earth's curvature, and the land's albedo a seeded texture
-tile (``render.field_texture``). The camera renders the pinhole overscan of ``render.warp``; the
-sky mask and depth come from a separate pass of one unjittered sample at each pixel centre, so
-no label is averaged across the horizon.
+(``render.ground_mesh``; built once and moved as an instance, so that the BVH rebuilt per frame
+holds only what changes shape), with hills from ``scenes.terrain`` scaled per frame to stay under the
+horizon's sightline and dropped with the earth's curvature, the urban edge's buildings
+(``render.buildings``), the land's albedo a seeded texture tile (``render.field_texture``) and the
+sea's waves a seeded normal-map tile (``render.wave_texture``). The camera renders the pinhole
+overscan of ``render.warp``; the sky mask and depth come from a separate pass of one unjittered
+sample at each pixel centre, so no label is averaged across the horizon.
 """
 
 from __future__ import annotations
@@ -19,11 +21,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from render.blender.camera import BLENDER_FROM_NED
+from render.buildings import BUILDING_COLOR, BUILDING_ROUGHNESS, buildings_drop_m
 from render.field_texture import field_albedo, tile_size_m
-from render.ground_mesh import RELIEF_GAP_M, earth_mesh, relief_mesh
+from render.ground_mesh import RELIEF_GAP_M, buildings_mesh, earth_mesh, quads_to_triangles, relief_mesh
 from render.mitsuba import choose_variant, require_mitsuba
 from render.warp import Overscan
 from render.water import WATER_COLOR, WATER_IOR, water_roughness
+from render.wave_texture import wave_normals, wave_tile_m
 from scenes.attitude import Mount
 from scenes.seeding import sub_seed
 from scenes.spec import SequenceSpec
@@ -60,15 +64,28 @@ class MitsubaScene:
         if threads:
             dr.set_thread_count(threads)
         self.spec, self.quality = spec, quality
+        self._albedo = None
         self.tile_m = tile_size_m(spec.terrain)
-        bsdf = self._ground_bsdf()
         self._earth_base, faces = earth_mesh(spec)
         relief = relief_mesh(spec)
-        shapes = {"earth": self._mesh("earth", self._earth_base, faces, bsdf)}
+        # The earth only moves with the camera: it is built once inside a shape group and moved as
+        # an instance, so each frame's BVH rebuild covers the hills and buildings alone (new
+        # texture coordinates need no rebuild).
+        shapes = {"earth_group": {"type": "shapegroup", "earth_mesh": self._mesh("earth", self._earth_base, faces,
+                                                                                   self._ground_bsdf())},
+                  "earth": {"type": "instance", "shapegroup": {"type": "ref", "id": "earth_group"}}}  # fmt: skip
         self._relief_base = None
         if relief is not None:
             self._relief_base = relief[0]
-            shapes["relief"] = self._mesh("relief", relief[0], relief[1], bsdf)
+            shapes["relief"] = self._mesh("relief", relief[0], relief[1], self._ground_bsdf())
+        buildings = buildings_mesh(spec)
+        self._buildings_base = None
+        if buildings is not None:
+            self._buildings_base = buildings[0]
+            concrete = mi.load_dict({"type": "principled", "base_color": {"type": "rgb", "value": list(BUILDING_COLOR)},
+                                     "roughness": BUILDING_ROUGHNESS})  # fmt: skip
+            shapes["buildings"] = self._mesh("buildings", buildings[0], quads_to_triangles(buildings[1]), concrete,
+                                             texcoords=False)  # fmt: skip
         env = {"type": "envmap", "bitmap": mi.Bitmap(np.ascontiguousarray(sky["radiance"][..., :3], np.float32)),
                "to_world": mi.ScalarTransform4f(ENVMAP_TO_WORLD)}  # fmt: skip
         self.scene = mi.load_dict({"type": "scene", "sky": env, **shapes})
@@ -80,35 +97,48 @@ class MitsubaScene:
 
     # -- building --------------------------------------------------------------------------------
     def _ground_bsdf(self):
+        """The ground's BSDF; its texture's uv unit is a field tile (``render.field_texture``)."""
         mi, t = self.mi, self.spec.terrain
         if t.kind == "sea":
-            return mi.load_dict({"type": "principled", "base_color": {"type": "rgb", "value": list(WATER_COLOR)},
-                                 "roughness": water_roughness(t.sea_state), "eta": WATER_IOR})  # fmt: skip
-        albedo = field_albedo(t, self.spec.seed)
+            water = {"type": "principled", "base_color": {"type": "rgb", "value": list(WATER_COLOR)},
+                     "roughness": water_roughness(t.sea_state), "eta": WATER_IOR}  # fmt: skip
+            # The wave tile repeats a whole number of times per texture tile (the mesh's uv unit).
+            repeats = self.tile_m / wave_tile_m(t.sea_state, self.tile_m)
+            waves = wave_normals(t.sea_state, self.spec.seed, self.tile_m / repeats)
+            return mi.load_dict({"type": "normalmap", "bsdf": water, "normalmap": {
+                "type": "bitmap", "bitmap": mi.Bitmap(waves), "raw": True, "filter_type": "bilinear",
+                "wrap_mode": "repeat", "to_uv": mi.ScalarTransform3f().scale([repeats, repeats])}})  # fmt: skip
+        if self._albedo is None:
+            self._albedo = mi.Bitmap(field_albedo(t, self.spec.seed))
         return mi.load_dict({"type": "diffuse", "reflectance": {
-            "type": "bitmap", "bitmap": mi.Bitmap(albedo), "raw": True, "filter_type": "bilinear",
+            "type": "bitmap", "bitmap": self._albedo, "raw": True, "filter_type": "bilinear",
             "wrap_mode": "repeat"}})  # fmt: skip
 
-    def _mesh(self, name: str, verts: np.ndarray, faces: np.ndarray, bsdf):
+    def _mesh(self, name: str, verts: np.ndarray, faces: np.ndarray, bsdf, texcoords: bool = True):
         mi = self.mi
         props = mi.Properties()
         props["bsdf"] = bsdf
+        # Smooth vertex normals, as Blender's meshes (render.blender.meshes) have.
         mesh = mi.Mesh(name, len(verts), len(faces), props=props, has_vertex_normals=True,
-                       has_vertex_texcoords=True)  # fmt: skip
+                       has_vertex_texcoords=texcoords)  # fmt: skip
         p = mi.traverse(mesh)
         p["vertex_positions"] = mi.Float(np.ascontiguousarray(verts, np.float32).ravel())
         p["faces"] = mi.UInt32(np.ascontiguousarray(faces, np.uint32).ravel())
-        p["vertex_texcoords"] = mi.Float(np.zeros(2 * len(verts), np.float32))
+        if texcoords:
+            p["vertex_texcoords"] = mi.Float(np.zeros(2 * len(verts), np.float32))
         p.update()
         return mesh
 
+    def _set_texcoords(self, key: str, world_xy: np.ndarray, origin_xy: np.ndarray) -> None:
+        """Texture coordinates in tiles from a tile corner near the camera (small numbers where
+        the texture is seen up close, so float32 keeps its detail)."""
+        uv = (world_xy - origin_xy) / self.tile_m
+        self.params[key] = self.mi.Float(np.ascontiguousarray(uv, np.float32).ravel())
+
     def _set_vertices(self, name: str, verts: np.ndarray, origin_xy: np.ndarray) -> None:
-        """Positions, and texture coordinates in tiles from a tile corner near the camera (small
-        numbers where the texture is seen up close, so float32 keeps its detail)."""
-        mi = self.mi
-        self.params[f"{name}.vertex_positions"] = mi.Float(np.ascontiguousarray(verts, np.float32).ravel())
-        uv = (verts[:, :2] - origin_xy) / self.tile_m
-        self.params[f"{name}.vertex_texcoords"] = mi.Float(np.ascontiguousarray(uv, np.float32).ravel())
+        """Positions and texture coordinates of a mesh at the scene's top level."""
+        self.params[f"{name}.vertex_positions"] = self.mi.Float(np.ascontiguousarray(verts, np.float32).ravel())
+        self._set_texcoords(f"{name}.vertex_texcoords", verts[:, :2], origin_xy)
 
     def _sensor_pair(self, over: Overscan):
         """Two pinhole sensors of the overscan: the image (jittered samples) and the labels (one
@@ -143,15 +173,19 @@ class MitsubaScene:
         self._to_world = m
         origin = self.tile_m * np.floor(pos[:2] / self.tile_m)
         earth = self.spec.world.model()
-        verts = self._earth_base + np.array([pos[0], pos[1], 0.0])
+        gap = 0.0
         if self._relief_base is not None:
-            verts[:, 2] -= RELIEF_GAP_M
+            gap = RELIEF_GAP_M
             hills = self._relief_base.copy()
             dist = np.hypot(hills[:, 0] - pos[0], hills[:, 1] - pos[1])
             scale = horizon_safe_scale(dist, float(pos[2]), earth, self.spec.terrain.relief_height_m)
             hills[:, 2] = hills[:, 2] * scale - earth.drop_m(dist)
             self._set_vertices("relief", hills, origin)
-        self._set_vertices("earth", verts, origin)
+        if self._buildings_base is not None:
+            blocks = self._buildings_base - np.array([0.0, 0.0, buildings_drop_m(self.spec, earth, pos[:2])])
+            self.params["buildings.vertex_positions"] = self.mi.Float(np.ascontiguousarray(blocks, np.float32).ravel())
+        self.params["earth.to_world"] = self.mi.ScalarTransform4f().translate([float(pos[0]), float(pos[1]), -gap])
+        self._set_texcoords("earth_group.earth_mesh.vertex_texcoords", self._earth_base[:, :2] + pos[:2], origin)
         self.params.update()
 
     def render(self, over: Overscan, seed_key: tuple) -> tuple[np.ndarray, np.ndarray]:
