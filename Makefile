@@ -22,15 +22,17 @@ $(BIN)/python:
 	$(BIN)/python -m pip install --quiet --upgrade "pip>=24"
 
 # The Blender renderer (bpy, about 800 MB) is part of the install: the tests render small images.
-$(STAMP): pyproject.toml constraints.txt | $(BIN)/python
+$(STAMP): pyproject.toml setup.py constraints.txt | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[dev,blender]'
+	@# numba's on-disk caches name the module they were compiled in: drop those of an older install.
+	@find scenes render detector benchmark -name '*.nb[ci]' -delete
 	@$(MAKE) --no-print-directory llvm
 	@touch $@
 
 # Mitsuba's fast llvm_ad_rgb variant needs LLVM 16 or newer (with 14/15 it aborts): Debian's
 # libllvm19, installed when missing; without root or apt-get, say how (Mitsuba then falls back to
 # its slower scalar_rgb variant, so this is not an error).
-LLVM_OK := $(BIN)/python -c 'import sys; from render.mitsuba import llvm_version as v, MIN_LLVM as m; \
+LLVM_OK := $(BIN)/python -c 'import sys; from horizon_bench.render.mitsuba import llvm_version as v, MIN_LLVM as m; \
 	sys.exit(not (v() or (0,))[0] >= m)'
 .PHONY: llvm
 llvm:

@@ -11,8 +11,7 @@ import math
 
 import numpy as np
 import pandas as pd
-
-from scenes.lines import wrap_deg
+from horizon_bench.scenes.lines import wrap_deg
 
 
 def _jitter(rows: pd.DataFrame, col: str) -> float:

@@ -7,21 +7,20 @@ import io
 import json
 
 import cv2
+import horizon_bench.benchmark.plots  # noqa: F401  (Agg backend)
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
-
-import benchmark.plots  # noqa: F401  (Agg backend)
-from detector.base import FrameInput, make_detector
-from detector.prior import ahrs_prior
-from detector.runner import read_image
-from scenes.attitude import Attitude, camera_down
-from scenes.errors import HorizonBenchError
-from scenes.horizon import true_horizon
-from scenes.horizon_curve import DistortedLine
-from scenes.lines import HorizonLine
-from scenes.sequence import Sequence
-from scenes.tables import detections_path, read_detections
+from horizon_bench.detector.base import FrameInput, make_detector
+from horizon_bench.detector.prior import ahrs_prior
+from horizon_bench.detector.runner import read_image
+from horizon_bench.scenes.attitude import Attitude, camera_down
+from horizon_bench.scenes.errors import HorizonBenchError
+from horizon_bench.scenes.horizon import true_horizon
+from horizon_bench.scenes.horizon_curve import DistortedLine
+from horizon_bench.scenes.lines import HorizonLine
+from horizon_bench.scenes.sequence import Sequence
+from horizon_bench.scenes.tables import detections_path, read_detections
 
 COLORS = {"truth": (255, 128, 0), "ahrs": (0, 0, 255), "detected": (255, 255, 0)}  # BGR: blue, red, cyan
 

@@ -12,8 +12,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
-
-from detector.base import Detection, FrameInput, make_detector
+from horizon_bench.detector.base import Detection, FrameInput, make_detector
 
 
 @dataclass
@@ -64,10 +63,10 @@ def tally(a: Detection, b: Detection, p, out: Agreement) -> None:
 
 def compare_sequence(root: Path, formats: str = "generous", params: dict | None = None) -> Agreement:
     """Agreement over every frame and camera of a sequence (analytic images if it has none)."""
-    from benchmark.synthetic import horizon_image
-    from detector.runner import read_image
-    from scenes.attitude import Attitude
-    from scenes.sequence import read_sequence
+    from horizon_bench.benchmark.synthetic import horizon_image
+    from horizon_bench.detector.runner import read_image
+    from horizon_bench.scenes.attitude import Attitude
+    from horizon_bench.scenes.sequence import read_sequence
 
     seq = read_sequence(root)
     params = params or {}

@@ -25,15 +25,14 @@ from typing import Annotated, Any, Literal
 
 import numpy as np
 import pandas as pd
+from horizon_bench.benchmark.fxp_compare import Agreement, tally
+from horizon_bench.benchmark.suite import DEFAULT_DATA, SequenceEntry, generate_sequence, sequence_dir
+from horizon_bench.detector.fpga.formats import MAX_WORD, Design, design_from_dict, load_design, validated_design_name
+from horizon_bench.scenes.errors import HorizonBenchError, InvalidParameterError
+from horizon_bench.scenes.files import atomic_write_bytes, atomic_write_text
+from horizon_bench.scenes.sequence import Sequence
+from horizon_bench.scenes.spec import load_toml_model
 from pydantic import BaseModel, ConfigDict, Field, field_validator
-
-from benchmark.fxp_compare import Agreement, tally
-from benchmark.suite import DEFAULT_DATA, SequenceEntry, generate_sequence, sequence_dir
-from detector.fpga.formats import MAX_WORD, Design, design_from_dict, load_design, validated_design_name
-from scenes.errors import HorizonBenchError, InvalidParameterError
-from scenes.files import atomic_write_bytes, atomic_write_text
-from scenes.sequence import Sequence
-from scenes.spec import load_toml_model
 
 # The signal groups a sweep varies, and the format-file signals each one sets to its word length.
 GROUPS: dict[str, tuple[str, ...]] = {
@@ -92,7 +91,7 @@ def is_fixed_point_sweep(path: str | Path) -> bool:
 
 def load_fixed_point_sweep(path: str | Path) -> FixedPointSweep:
     """Read and check a fixed-point sweep file; every error names the file and the field."""
-    from detector.base import make_detector
+    from horizon_bench.detector.base import make_detector
 
     p = Path(path)
     sweep = load_toml_model(p, FixedPointSweep, "fixed-point sweep")[0]
@@ -191,11 +190,11 @@ def prepare_sequence(
     """The sweep's sequence: found or made under ``data/sequences/`` as a parameter sweep does;
     with ``images = "rendered"`` missing images are rendered (on a Dask cluster with ``scheduler``
     or ``workers`` > 1), with ``"analytic"`` only labels written; under the sequence's lock (``wait``)."""
-    from render.cluster import open_client
-    from render.create import create_or_open
-    from render.dataset import pending
-    from scenes.locking import sequence_lock
-    from scenes.sequence import read_sequence
+    from horizon_bench.render.cluster import open_client
+    from horizon_bench.render.create import create_or_open
+    from horizon_bench.render.dataset import pending
+    from horizon_bench.scenes.locking import sequence_lock
+    from horizon_bench.scenes.sequence import read_sequence
 
     entry = sweep.sequence
     root = sequence_dir(data, entry)
@@ -217,9 +216,9 @@ def prepare_sequence(
 def frame_images(seq: Sequence, analytic: bool) -> list[np.ndarray | None]:
     """Every frame's image, in ``seq.frames`` order: the file, or the analytic image from the truth
     (``analytic``); None where neither is (a frame without an image scores as a miss)."""
-    from benchmark.synthetic import horizon_image
-    from detector.runner import read_image
-    from scenes.attitude import Attitude
+    from horizon_bench.benchmark.synthetic import horizon_image
+    from horizon_bench.detector.runner import read_image
+    from horizon_bench.scenes.attitude import Attitude
 
     out: list[np.ndarray | None] = []
     for row in seq.frames.itertuples(index=False):
@@ -235,8 +234,8 @@ def frame_images(seq: Sequence, analytic: bool) -> list[np.ndarray | None]:
 
 def detect_all(seq: Sequence, detector, images: list[np.ndarray | None]) -> tuple[pd.DataFrame, list]:
     """The detections table (the runner's rows) and the detections themselves, for every frame."""
-    from detector.base import Detection, FrameInput
-    from detector.runner import detection_row
+    from horizon_bench.detector.base import Detection, FrameInput
+    from horizon_bench.detector.runner import detection_row
 
     rows, dets = [], []
     prepared: set[str] = set()
@@ -256,7 +255,7 @@ def detect_all(seq: Sequence, detector, images: list[np.ndarray | None]) -> tupl
 
 def score(seq: Sequence, table: pd.DataFrame) -> dict:
     """The project's summary scores of one detections table (roll/pitch MAE in degrees, ...)."""
-    from benchmark.metrics import score_detections, summarize
+    from horizon_bench.benchmark.metrics import score_detections, summarize
 
     return summarize(score_detections(seq, table))
 
@@ -269,7 +268,7 @@ def keeps_float(row: dict | pd.Series, ref: dict, tolerance_deg: float) -> bool:
 
 def run_configuration(seq, images, design: Design, sweep: FixedPointSweep, float_dets, ref: dict) -> dict:
     """Detect with ``design``, score and compare with the float detections; one row of the table."""
-    from detector.base import make_detector
+    from horizon_bench.detector.base import make_detector
 
     det = make_detector("gradient-sampling-fxp", {**sweep.params, "formats": sweep.formats})
     det.design = design  # the varied design lives in memory only; the parameters name its base file
@@ -296,9 +295,9 @@ def run_fixed_point_sweep(
     """Run the fixed-point sweep file at ``path`` (sequences under ``data``); writes ``out_dir/NAME.csv``
     and ``out_dir/NAME.png`` and returns the CSV's path. ``cluster``: ``workers``, ``scheduler`` and
     ``wait`` of :func:`prepare_sequence` (the designs run here, on the images in memory)."""
-    from benchmark.hw_sweep import is_hardware_sweep, run_hardware_sweep
-    from benchmark.plots.fxp_sweep import plot_sweep
-    from detector.base import make_detector
+    from horizon_bench.benchmark.hw_sweep import is_hardware_sweep, run_hardware_sweep
+    from horizon_bench.benchmark.plots.fxp_sweep import plot_sweep
+    from horizon_bench.detector.base import make_detector
 
     if is_hardware_sweep(path):
         return run_hardware_sweep(path, progress, data, out_dir, **cluster)

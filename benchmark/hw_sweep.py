@@ -21,12 +21,11 @@ from typing import Annotated, Any, Literal
 
 import numpy as np
 import pandas as pd
+from horizon_bench.benchmark.suite import DEFAULT_DATA, SequenceEntry
+from horizon_bench.scenes.errors import HorizonBenchError
+from horizon_bench.scenes.files import atomic_write_bytes, atomic_write_text
+from horizon_bench.scenes.spec import load_toml_model
 from pydantic import BaseModel, ConfigDict, Field, field_validator
-
-from benchmark.suite import DEFAULT_DATA, SequenceEntry
-from scenes.errors import HorizonBenchError
-from scenes.files import atomic_write_bytes, atomic_write_text
-from scenes.spec import load_toml_model
 
 DEFAULT_OUT = Path("results/sweeps")
 MAX_CONFIGS = 24  # each is a detection run and (once) a synthesis of up to a minute
@@ -68,7 +67,7 @@ class HardwareSweep(_Model):
     @field_validator("designs")
     @classmethod
     def _designs(cls, v: dict[str, dict[str, int]]) -> dict[str, dict[str, int]]:
-        from benchmark.fxp_sweep import GROUPS
+        from horizon_bench.benchmark.fxp_sweep import GROUPS
 
         if not v:
             raise ValueError("give at least one design")
@@ -89,9 +88,9 @@ def is_hardware_sweep(path: str | Path) -> bool:
 
 def load_hardware_sweep(path: str | Path) -> HardwareSweep:
     """Read and check a hardware sweep file (designs buildable, at most :data:`MAX_CONFIGS` runs)."""
-    from benchmark.fxp_sweep import vary
-    from detector.base import make_detector
-    from detector.fpga.formats import load_design
+    from horizon_bench.benchmark.fxp_sweep import vary
+    from horizon_bench.detector.base import make_detector
+    from horizon_bench.detector.fpga.formats import load_design
 
     p = Path(path)
     sweep = load_toml_model(p, HardwareSweep, "hardware sweep")[0]
@@ -126,12 +125,12 @@ def pareto_front(table: pd.DataFrame, objectives: tuple[str, ...] = OBJECTIVES) 
 
 def run_configuration(seq, images, sweep: HardwareSweep, design_name: str, search: Search) -> dict:
     """Detect and score one design x search; its core's cycles, latency and synthesis counts."""
-    from benchmark.fxp_sweep import detect_all, score, vary
-    from detector.base import make_detector
-    from detector.fpga.formats import load_design
-    from detector.fpga.rtl import synth
-    from detector.fpga.rtl.core import CoreParams
-    from detector.fpga.rtl.cost import hardware_cost
+    from horizon_bench.benchmark.fxp_sweep import detect_all, score, vary
+    from horizon_bench.detector.base import make_detector
+    from horizon_bench.detector.fpga.formats import load_design
+    from horizon_bench.detector.fpga.rtl import synth
+    from horizon_bench.detector.fpga.rtl.core import CoreParams
+    from horizon_bench.detector.fpga.rtl.cost import hardware_cost
 
     det = make_detector("gradient-sampling-fxp", {**sweep.params, **search.model_dump(), "formats": sweep.formats})
     det.design = vary(load_design(sweep.formats), sweep.designs[design_name], design_name)
@@ -158,8 +157,8 @@ def run_hardware_sweep(
 
     Synthesis missing from ``results/hardware/`` runs here (seconds to a minute per netlist; run a cold
     sweep under ``nice``)."""
-    from benchmark.fxp_sweep import frame_images, prepare_sequence
-    from benchmark.plots.hw_sweep import plot_hardware
+    from horizon_bench.benchmark.fxp_sweep import frame_images, prepare_sequence
+    from horizon_bench.benchmark.plots.hw_sweep import plot_hardware
 
     sweep = load_hardware_sweep(path)
     seq = prepare_sequence(sweep, data, progress, **cluster)
@@ -244,7 +243,7 @@ def hardware_section(csv_path: Path, level: int = 2) -> str:
 def display_grid(csv_path: Path) -> pd.DataFrame | None:
     """The table the HTML report shows under a sweep's plot: a parameter sweep's whole grid
     (``benchmark.sweep.grid_table``), else a hardware sweep's configurations, else None."""
-    from benchmark.sweep import grid_table
+    from horizon_bench.benchmark.sweep import grid_table
 
     grid = grid_table(csv_path)
     return grid if grid is not None else hardware_table(csv_path)

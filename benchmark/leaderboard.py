@@ -10,17 +10,16 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-
-from benchmark.figures import error_distributions, frame_figure
-from benchmark.fxp_sweep import fixed_point_section
-from benchmark.hw_sweep import display_grid, hardware_section
-from benchmark.metrics import summarize
-from benchmark.report_html import SequenceSection, SweepSection, render_page
-from benchmark.suite import Suite, sequence_dir
-from benchmark.sweep import grid_table_markdown
-from scenes.files import atomic_write_bytes, atomic_write_text
-from scenes.sequence import read_sequence
-from scenes.tables import detections_path, read_detections, read_scores, scores_path
+from horizon_bench.benchmark.figures import error_distributions, frame_figure
+from horizon_bench.benchmark.fxp_sweep import fixed_point_section
+from horizon_bench.benchmark.hw_sweep import display_grid, hardware_section
+from horizon_bench.benchmark.metrics import summarize
+from horizon_bench.benchmark.report_html import SequenceSection, SweepSection, render_page
+from horizon_bench.benchmark.suite import Suite, sequence_dir
+from horizon_bench.benchmark.sweep import grid_table_markdown
+from horizon_bench.scenes.files import atomic_write_bytes, atomic_write_text
+from horizon_bench.scenes.sequence import read_sequence
+from horizon_bench.scenes.tables import detections_path, read_detections, read_scores, scores_path
 
 PAPER = {"ahrs-only": (4.01, 6.75), "gradient-sampling": (1.73, 1.08)}
 COLUMNS = [
@@ -136,7 +135,7 @@ HEADLINE_NOTES = """How to read it against the paper:
   -0.07..+0.10 deg (`gradient-sampling-fine` in results/presets/; see also the sweep).
 - These frames are clean: a sharp, straight (once undistorted) horizon over fields of far lower
   contrast. There the vision-only `hough`, which refits the horizon's edge pixels by least
-  squares, is the most precise detector, at some 70 times the time per frame of the search. What
+  squares, is the most precise detector, at tens of times the time per frame of the search. What
   the AHRS prior buys is a fixed, tiny cost (20 sample pairs per candidate, no full-image pass),
   and a horizon where the picture offers many edges.
 - The paper's truth was labelled by hand on real footage, ours is exact; the paper names hills and
@@ -145,7 +144,7 @@ HEADLINE_NOTES = """How to read it against the paper:
 
 def picture_check(seq) -> str | None:
     """One sentence on what the pictures show at their labels (``render.visibility``)."""
-    from render import visibility
+    from horizon_bench.render import visibility
 
     if "horizon_contrast" not in seq.frames or seq.frames["horizon_contrast"].isna().all():
         return None

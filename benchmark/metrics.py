@@ -19,14 +19,13 @@ import math
 
 import numpy as np
 import pandas as pd
-
-from benchmark.kernels import mask_mismatch_analytic, mask_mismatch_truth
-from benchmark.published_metrics import auc_published
-from scenes.attitude import world_down_in_camera, world_from_body
-from scenes.camera import Camera
-from scenes.images import read_mask
-from scenes.lines import wrap_deg
-from scenes.sequence import Sequence
+from horizon_bench.benchmark.kernels import mask_mismatch_analytic, mask_mismatch_truth
+from horizon_bench.benchmark.published_metrics import auc_published
+from horizon_bench.scenes.attitude import world_down_in_camera, world_from_body
+from horizon_bench.scenes.camera import Camera
+from horizon_bench.scenes.images import read_mask
+from horizon_bench.scenes.lines import wrap_deg
+from horizon_bench.scenes.sequence import Sequence
 
 MASK_STEP = 4
 SUCCESS_DEG = (0.5, 1.0, 2.0)

@@ -1,6 +1,6 @@
 """Peak memory of a command and of its worker processes, sampled over its whole run:
 
-    python -m benchmark.rss OUT.json -- horizon-bench generate ...
+    python -m horizon_bench.benchmark.rss OUT.json -- horizon-bench generate ...
 
 Every ``INTERVAL_S`` the resident set size (RSS) of the command's process and of each of its
 descendants (the render workers, a Dask cluster's processes) is read with psutil. OUT.json gets
@@ -69,7 +69,7 @@ def _figures(cmd: list[str], returncode: int | None, total: float, parent: list,
 
 def main(argv: list[str]) -> int:
     if len(argv) < 3 or argv[1] != "--":
-        print("usage: python -m benchmark.rss OUT.json -- COMMAND ...", file=sys.stderr)
+        print("usage: python -m horizon_bench.benchmark.rss OUT.json -- COMMAND ...", file=sys.stderr)
         return 2
     out = Path(argv[0])
 

@@ -6,13 +6,12 @@ import json
 from pathlib import Path
 
 import pandas as pd
-
-from benchmark.metrics import score_detections, summarize
-from scenes.errors import HorizonBenchError
-from scenes.files import sha256_file
-from scenes.names import check_name
-from scenes.sequence import Sequence, write_json
-from scenes.tables import detections_path, frames_path, read_detections, scores_path, write_scores
+from horizon_bench.benchmark.metrics import score_detections, summarize
+from horizon_bench.scenes.errors import HorizonBenchError
+from horizon_bench.scenes.files import sha256_file
+from horizon_bench.scenes.names import check_name
+from horizon_bench.scenes.sequence import Sequence, write_json
+from horizon_bench.scenes.tables import detections_path, frames_path, read_detections, scores_path, write_scores
 
 
 def detection_names(seq: Sequence) -> list[str]:
@@ -23,7 +22,7 @@ def detection_names(seq: Sequence) -> list[str]:
 
 def _inputs(seq: Sequence, name: str) -> dict:
     """What a score depends on: the detection tables it reads, frames.parquet and the version."""
-    from detector.runner import _version
+    from horizon_bench.detector.runner import _version
 
     names = detection_names(seq) if "labelled" in seq.frames else [name]  # agreement reads them all
     return {
@@ -90,7 +89,7 @@ def _with_hardware(summary: dict, seq: Sequence, name: str) -> dict:
 
 def score_sequence(root: Path, names: list[str] | None = None) -> dict[str, dict]:
     """Scores of the named detections (default: all) of the sequence at ``root``."""
-    from scenes.sequence import read_sequence
+    from horizon_bench.scenes.sequence import read_sequence
 
     seq = read_sequence(root)
     names = names or detection_names(seq)
@@ -102,8 +101,8 @@ def score_sequence(root: Path, names: list[str] | None = None) -> dict[str, dict
 def _published_and_unlabelled(seq: Sequence, name: str) -> dict:
     """The public benchmarks' scores over the labelled frames, and validity, jitter and agreement
     between detectors over the frames without truth (an imported recording without labels)."""
-    from benchmark.agreement import unlabelled_summary
-    from benchmark.published_metrics import published_scores
+    from horizon_bench.benchmark.agreement import unlabelled_summary
+    from horizon_bench.benchmark.published_metrics import published_scores
 
     def table(n: str) -> pd.DataFrame:
         return read_detections(detections_path(seq.root, n))

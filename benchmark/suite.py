@@ -12,11 +12,17 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
+from horizon_bench.scenes.errors import HorizonBenchError
+from horizon_bench.scenes.names import check_name
+from horizon_bench.scenes.spec import (
+    AhrsTierName,
+    SequenceSpec,
+    load_spec,
+    load_toml_model,
+    parse_resolution,
+    with_overrides,
+)
 from pydantic import BaseModel, ConfigDict, Field, model_validator
-
-from scenes.errors import HorizonBenchError
-from scenes.names import check_name
-from scenes.spec import AhrsTierName, SequenceSpec, load_spec, load_toml_model, parse_resolution, with_overrides
 
 DEFAULT_DATA = Path("data")
 
@@ -106,7 +112,7 @@ def load_suite(path: str | Path) -> tuple[Suite, str]:
     labels = [d.label for d in suite.detectors]
     if len(set(labels)) != len(labels):
         raise HorizonBenchError(f"{p}: detector names must be unique, got {labels}")
-    from detector.base import make_detector
+    from horizon_bench.detector.base import make_detector
 
     # Everything is checked before any work: a bad detector must not wait for hours of rendering.
     for s in suite.sequences:
@@ -138,10 +144,10 @@ def generate_sequence(
     client to render on (``render.cluster``), else ``workers`` local processes."""
     from importlib.metadata import version
 
-    from render.base import renderer_info
-    from render.create import create_or_open
-    from render.dataset import RenderJob, pending, render_pending
-    from render.settings import render_settings
+    from horizon_bench.render.base import renderer_info
+    from horizon_bench.render.create import create_or_open
+    from horizon_bench.render.dataset import RenderJob, pending, render_pending
+    from horizon_bench.render.settings import render_settings
 
     info = renderer_info(entry.renderer)
     create_or_open(root, entry.spec(), info, render_settings(info, entry.samples, False, False))
@@ -173,18 +179,18 @@ def run_suite(
     Each sequence directory is locked while its work runs (``wait``: wait for another holder).
     With ``scheduler`` (a Dask scheduler's address) or ``workers`` > 1, rendering and detection
     run as Dask tasks on that cluster; scoring stays here (it is cheap and reads the truth)."""
-    from render.cluster import open_client
+    from horizon_bench.render.cluster import open_client
 
     with open_client(workers, scheduler) as client:
         return _run_suite(suite, data, workers, progress, wait, client)
 
 
 def _run_suite(suite: Suite, data: Path, workers: int, progress, wait: bool, client) -> dict[str, dict[str, dict]]:
-    from benchmark.scoring import score_one
-    from detector.base import make_detector
-    from detector.runner import run_on_sequence
-    from scenes.locking import sequence_lock
-    from scenes.sequence import read_sequence
+    from horizon_bench.benchmark.scoring import score_one
+    from horizon_bench.detector.base import make_detector
+    from horizon_bench.detector.runner import run_on_sequence
+    from horizon_bench.scenes.locking import sequence_lock
+    from horizon_bench.scenes.sequence import read_sequence
 
     results: dict[str, dict[str, dict]] = {}
     for entry in suite.sequences:

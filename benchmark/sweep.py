@@ -16,14 +16,13 @@ from typing import Any
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
+from horizon_bench.benchmark.figures import png_bytes
+from horizon_bench.benchmark.suite import DEFAULT_DATA, SequenceEntry, generate_sequence, sequence_dir
+from horizon_bench.detector.base import make_detector
+from horizon_bench.scenes.files import atomic_write_bytes, atomic_write_text
+from horizon_bench.scenes.spec import AhrsTierName, load_toml_model
+from horizon_bench.scenes.tables import detections_path, read_detections
 from pydantic import BaseModel, ConfigDict, Field
-
-from benchmark.figures import png_bytes
-from benchmark.suite import DEFAULT_DATA, SequenceEntry, generate_sequence, sequence_dir
-from detector.base import make_detector
-from scenes.files import atomic_write_bytes, atomic_write_text
-from scenes.spec import AhrsTierName, load_toml_model
-from scenes.tables import detections_path, read_detections
 
 
 class Sweep(BaseModel):
@@ -69,7 +68,7 @@ def run_sweep(
     """Run every grid point on every tier's sequence (rendered first where missing); writes
     ``out_dir/NAME.csv`` and ``NAME.png``. Each sequence is locked while its work runs (``wait``:
     wait for another holder); ``scheduler`` or ``workers`` > 1 render and detect on a Dask cluster."""
-    from render.cluster import open_client
+    from horizon_bench.render.cluster import open_client
 
     points = grid_points(sweep.grid)
     for p in points:
@@ -90,10 +89,10 @@ def run_sweep(
 
 def _run_tier(sweep: Sweep, tier: str, points: list[dict], data: Path, progress, wait: bool, client) -> list[dict]:
     """The sweep's rows on the sequence of AHRS tier ``tier``, under that sequence's lock."""
-    from benchmark.scoring import score_one
-    from detector.runner import run_on_sequence
-    from scenes.locking import sequence_lock
-    from scenes.sequence import read_sequence
+    from horizon_bench.benchmark.scoring import score_one
+    from horizon_bench.detector.runner import run_on_sequence
+    from horizon_bench.scenes.locking import sequence_lock
+    from horizon_bench.scenes.sequence import read_sequence
 
     entry = SequenceEntry(**{**sweep.sequence, "ahrs": tier})
     root = sequence_dir(data, entry)

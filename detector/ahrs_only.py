@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-
-from detector.base import Detection, Detector, FrameInput, Params
-from detector.prior import ahrs_prior
+from horizon_bench.detector.base import Detection, Detector, FrameInput, Params
+from horizon_bench.detector.prior import ahrs_prior
 
 
 class AhrsOnly(Detector):

@@ -14,13 +14,12 @@ from importlib.metadata import entry_points
 from typing import Any, ClassVar
 
 import numpy as np
+from horizon_bench.scenes.calibration import Calibration
+from horizon_bench.scenes.errors import HorizonBenchError, InvalidParameterError
+from horizon_bench.scenes.horizon_curve import DistortedLine
+from horizon_bench.scenes.lines import HorizonLine
+from horizon_bench.scenes.spec import format_validation_error
 from pydantic import BaseModel, ConfigDict, ValidationError
-
-from scenes.calibration import Calibration
-from scenes.errors import HorizonBenchError, InvalidParameterError
-from scenes.horizon_curve import DistortedLine
-from scenes.lines import HorizonLine
-from scenes.spec import format_validation_error
 
 ENTRY_POINT_GROUP = "horizon_bench.detectors"
 
@@ -125,12 +124,12 @@ def raw_image(image: np.ndarray) -> tuple[np.ndarray, float]:
 
 # -- the registry --------------------------------------------------------------------------------
 _BUILTIN: dict[str, str] = {
-    "gradient-sampling": "detector.gradient_sampling:GradientSampling",
-    "ahrs-only": "detector.ahrs_only:AhrsOnly",
-    "undistort-then-search": "detector.undistort_search:UndistortThenSearch",
-    "hough": "detector.hough:Hough",
-    "ettinger": "detector.ettinger:Ettinger",
-    "gradient-sampling-fxp": "detector.fpga.detector:GradientSamplingFxp",
+    "gradient-sampling": "horizon_bench.detector.gradient_sampling:GradientSampling",
+    "ahrs-only": "horizon_bench.detector.ahrs_only:AhrsOnly",
+    "undistort-then-search": "horizon_bench.detector.undistort_search:UndistortThenSearch",
+    "hough": "horizon_bench.detector.hough:Hough",
+    "ettinger": "horizon_bench.detector.ettinger:Ettinger",
+    "gradient-sampling-fxp": "horizon_bench.detector.fpga.detector:GradientSamplingFxp",
 }
 
 

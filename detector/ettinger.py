@@ -16,12 +16,11 @@ from typing import Annotated
 
 import cv2
 import numpy as np
+from horizon_bench.detector.base import Detection, Detector, FrameInput, Params, checked_image
+from horizon_bench.detector.prior import to_pixels
+from horizon_bench.scenes.camera import Camera
+from horizon_bench.scenes.lines import HorizonLine
 from pydantic import Field, model_validator
-
-from detector.base import Detection, Detector, FrameInput, Params, checked_image
-from detector.prior import to_pixels
-from scenes.camera import Camera
-from scenes.lines import HorizonLine
 
 # The most roll angles one frame may try (coarse and fine together).
 MAX_ROLLS = 10_000

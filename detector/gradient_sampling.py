@@ -19,12 +19,11 @@ from dataclasses import dataclass
 from typing import Annotated
 
 import numpy as np
+from horizon_bench.detector.base import Detection, Detector, FrameInput, Params, raw_image
+from horizon_bench.detector.kernels import search_kernel
+from horizon_bench.detector.prior import PixelLine, Prior, ahrs_prior, from_pixels
+from horizon_bench.scenes.camera import Camera
 from pydantic import Field, model_validator
-
-from detector.base import Detection, Detector, FrameInput, Params, raw_image
-from detector.kernels import search_kernel
-from detector.prior import PixelLine, Prior, ahrs_prior, from_pixels
-from scenes.camera import Camera
 
 # The most candidate lines one search may try (about 10 s per frame in the compiled kernel).
 MAX_CANDIDATES = 1_000_000

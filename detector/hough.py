@@ -14,11 +14,10 @@ from typing import Annotated
 
 import cv2
 import numpy as np
+from horizon_bench.detector.base import Detection, Detector, FrameInput, Params, checked_image
+from horizon_bench.detector.prior import to_pixels
+from horizon_bench.scenes.lines import fit_line_tls
 from pydantic import Field
-
-from detector.base import Detection, Detector, FrameInput, Params, checked_image
-from detector.prior import to_pixels
-from scenes.lines import fit_line_tls
 
 
 class HoughParams(Params):

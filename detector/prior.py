@@ -12,14 +12,13 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-
-from detector.kernels import line_inside_limits
-from scenes.attitude import Attitude, camera_down
-from scenes.calibration import Calibration
-from scenes.camera import Camera
-from scenes.horizon import flat_horizon_line
-from scenes.horizon_curve import DistortedLine
-from scenes.lines import HorizonLine
+from horizon_bench.detector.kernels import line_inside_limits
+from horizon_bench.scenes.attitude import Attitude, camera_down
+from horizon_bench.scenes.calibration import Calibration
+from horizon_bench.scenes.camera import Camera
+from horizon_bench.scenes.horizon import flat_horizon_line
+from horizon_bench.scenes.horizon_curve import DistortedLine
+from horizon_bench.scenes.lines import HorizonLine
 
 
 @dataclass(frozen=True)

@@ -13,10 +13,10 @@ import hashlib
 from types import SimpleNamespace
 from typing import Any
 
-from detector.base import FrameInput, make_detector
-from scenes.calibration import Calibration
-from scenes.errors import HorizonBenchError
-from scenes.images import decode_image
+from horizon_bench.detector.base import FrameInput, make_detector
+from horizon_bench.scenes.calibration import Calibration
+from horizon_bench.scenes.errors import HorizonBenchError
+from horizon_bench.scenes.images import decode_image
 
 # Frame columns a task needs: the row's identity, its image and the prior.
 ROW_COLUMNS = ("frame", "camera", "image", "ahrs_yaw_deg", "ahrs_pitch_deg", "ahrs_roll_deg")
@@ -30,7 +30,7 @@ def detect_chunk_task(
     images: list[tuple[str, bytes]],
 ) -> list[dict[str, Any]]:
     """Detection rows for ``rows``, whose images come as ``(sha256, bytes)`` in the same order."""
-    from detector.runner import detection_row
+    from horizon_bench.detector.runner import detection_row
 
     det = make_detector(detector, params)
     prepared: set[str] = set()

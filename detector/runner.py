@@ -19,14 +19,13 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-
-from detector.base import Detection, Detector, FrameInput
-from scenes import images
-from scenes.errors import HorizonBenchError
-from scenes.files import sha256_file
-from scenes.names import check_name
-from scenes.sequence import Sequence, write_json
-from scenes.tables import detections_path, read_detections, write_detections
+from horizon_bench.detector.base import Detection, Detector, FrameInput
+from horizon_bench.scenes import images
+from horizon_bench.scenes.errors import HorizonBenchError
+from horizon_bench.scenes.files import sha256_file
+from horizon_bench.scenes.names import check_name
+from horizon_bench.scenes.sequence import Sequence, write_json
+from horizon_bench.scenes.tables import detections_path, read_detections, write_detections
 
 
 @dataclass(frozen=True)
@@ -246,8 +245,7 @@ IN_FLIGHT_PER_WORKER = 2  # tasks queued per worker: bounds the image bytes held
 def _run_on_cluster(client, seq, detector, frames, reusable, checksums, partial, progress, flush_every) -> list[dict]:
     """The rows of the detection table, the missing ones computed as Dask tasks on ``client``."""
     from distributed import as_completed
-
-    from detector.remote import ROW_COLUMNS, detect_chunk_task
+    from horizon_bench.detector.remote import ROW_COLUMNS, detect_chunk_task
 
     rows: list[dict] = []
     todo = []

@@ -10,10 +10,9 @@ from __future__ import annotations
 
 import cv2
 import numpy as np
-
-from scenes.camera import Camera
-from scenes.horizon_curve import DistortedLine
-from scenes.lines import HorizonLine
+from horizon_bench.scenes.camera import Camera
+from horizon_bench.scenes.horizon_curve import DistortedLine
+from horizon_bench.scenes.lines import HorizonLine
 
 SKY, GROUND = 255, 0
 

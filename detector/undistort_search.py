@@ -6,11 +6,10 @@ import functools
 
 import cv2
 import numpy as np
-
-from detector.base import Detection, FrameInput
-from detector.gradient_sampling import GradientSampling, GradientSamplingParams
-from detector.prior import ahrs_prior
-from scenes.camera import Camera
+from horizon_bench.detector.base import Detection, FrameInput
+from horizon_bench.detector.gradient_sampling import GradientSampling, GradientSamplingParams
+from horizon_bench.detector.prior import ahrs_prior
+from horizon_bench.scenes.camera import Camera
 
 
 @functools.lru_cache(maxsize=8)

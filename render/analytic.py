@@ -15,12 +15,11 @@ from typing import Any
 
 import cv2
 import numpy as np
-
-from render.base import Pose, Radiance, Renderer
-from render.warp import Overscan
-from scenes.camera import Camera
-from scenes.seeding import rng
-from scenes.spec import SequenceSpec
+from horizon_bench.render.base import Pose, Radiance, Renderer
+from horizon_bench.render.warp import Overscan
+from horizon_bench.scenes.camera import Camera
+from horizon_bench.scenes.seeding import rng
+from horizon_bench.scenes.spec import SequenceSpec
 
 SKY_LEVEL, CONTRAST, TEXTURE, TEXTURE_SIGMA_PX = 0.78, 0.35, 0.04, 6.0
 
@@ -64,7 +63,7 @@ class AnalyticRenderer(Renderer):
         return {"name": "analytic", "version": version("horizon-bench")}
 
     def render(self, pose: Pose, view: Overscan) -> Radiance:
-        from scenes.attitude import world_down_in_camera
+        from horizon_bench.scenes.attitude import world_down_in_camera
 
         camera = view.camera
         g_cam = world_down_in_camera(pose.world_from_body, pose.mount.body_from_camera())

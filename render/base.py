@@ -16,18 +16,17 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-from render.warp import Overscan, overscan_for
-from scenes.attitude import Mount
-from scenes.camera import Camera
-from scenes.errors import HorizonBenchError
-from scenes.spec import SequenceSpec
+from horizon_bench.render.warp import Overscan, overscan_for
+from horizon_bench.scenes.attitude import Mount
+from horizon_bench.scenes.camera import Camera
+from horizon_bench.scenes.errors import HorizonBenchError
+from horizon_bench.scenes.spec import SequenceSpec
 
 # name -> "module:Class"; modules are imported only when their renderer is used (bpy, mitsuba).
 REGISTRY: dict[str, str] = {
-    "blender": "render.blender.renderer:BlenderRenderer",
-    "mitsuba": "render.mitsuba.renderer:MitsubaRenderer",
-    "analytic": "render.analytic:AnalyticRenderer",
+    "blender": "horizon_bench.render.blender.renderer:BlenderRenderer",
+    "mitsuba": "horizon_bench.render.mitsuba.renderer:MitsubaRenderer",
+    "analytic": "horizon_bench.render.analytic:AnalyticRenderer",
 }
 
 

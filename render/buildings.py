@@ -4,10 +4,9 @@ with the earth's curvature (the geometry itself is ``render.ground_mesh.building
 from __future__ import annotations
 
 import numpy as np
-
-from render.ground_mesh import buildings_centre
-from scenes.horizon import Earth
-from scenes.spec import SequenceSpec
+from horizon_bench.render.ground_mesh import buildings_centre
+from horizon_bench.scenes.horizon import Earth
+from horizon_bench.scenes.spec import SequenceSpec
 
 BUILDING_COLOR = (0.35, 0.34, 0.33)  # light concrete, linear RGB: sunlit faces stay below clipping
 BUILDING_ROUGHNESS = 0.6  # a principled (dielectric, IOR 1.5) surface of this roughness

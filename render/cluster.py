@@ -14,7 +14,7 @@ import os
 from collections.abc import Iterator
 from typing import Any
 
-from scenes.errors import HorizonBenchError
+from horizon_bench.scenes.errors import HorizonBenchError
 
 SCHEDULER_ENV = "HORIZON_BENCH_SCHEDULER"
 CONNECT_TIMEOUT_S = 30

@@ -15,18 +15,18 @@ from importlib.metadata import version
 from pathlib import Path
 from typing import Any
 
-from render.journal import replay
-from render.settings import SETTINGS_KEY, check_resume
-from scenes.errors import HorizonBenchError
-from scenes.sequence import (
+from horizon_bench.render.journal import replay
+from horizon_bench.render.settings import SETTINGS_KEY, check_resume
+from horizon_bench.scenes.errors import HorizonBenchError
+from horizon_bench.scenes.sequence import (
     Sequence,
     clear_sequence,
     read_json_object,
     read_sequence,
     write_json,
 )
-from scenes.spec import SequenceSpec
-from scenes.tables import frames_path, read_frames, write_frames
+from horizon_bench.scenes.spec import SequenceSpec
+from horizon_bench.scenes.tables import frames_path, read_frames, write_frames
 
 LABELS_ONLY = "labels-only"
 
@@ -82,7 +82,7 @@ def create_or_open(
             meta[SETTINGS_KEY] = settings
             write_json(meta_path, meta)
         return read_sequence(out), False
-    from scenes.labels import make_labels, sequence_meta
+    from horizon_bench.scenes.labels import make_labels, sequence_meta
 
     labels = make_labels(spec, progress=progress)
     write_frames(frames_path(out), labels.frames)

@@ -27,16 +27,15 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import pandas as pd
-
-from render.base import REGISTRY
-from render.cluster import open_client
-from render.journal import Journal, replay, with_result_columns
-from render.protocol import Job, RecordReader
-from scenes.errors import HorizonBenchError
-from scenes.sequence import read_sequence
+from horizon_bench.render.base import REGISTRY
+from horizon_bench.render.cluster import open_client
+from horizon_bench.render.journal import Journal, replay, with_result_columns
+from horizon_bench.render.protocol import Job, RecordReader
+from horizon_bench.scenes.errors import HorizonBenchError
+from horizon_bench.scenes.sequence import read_sequence
 
 RENDERERS = tuple(REGISTRY)
-WORKER = "render.worker"
+WORKER = "horizon_bench.render.worker"
 WORK_DIR = ".work"  # per-run scratch files inside the sequence directory
 LOG_DIR = "logs"  # the renderers' console output, one file per chunk
 LOG_TAIL_LINES = 12
@@ -172,8 +171,7 @@ def _render_on_cluster(client, root: Path, parts: list, spec: dict, record: Call
     """Render ``parts`` as Dask tasks on ``client``'s cluster; every returned item is checked,
     written and recorded here as its chunk arrives (``render.remote``)."""
     from distributed import as_completed
-
-    from render.remote import render_chunk_task, store_item, store_log
+    from horizon_bench.render.remote import render_chunk_task, store_item, store_log
 
     seq = read_sequence(root)
     running = as_completed(
@@ -226,7 +224,7 @@ def render_pending(
 
     try:
         if job.share:
-            from render.share import share_from_siblings
+            from horizon_bench.render.share import share_from_siblings
 
             rows = share_from_siblings(root, with_result_columns(read_sequence(root).frames), todo)
             if rows:

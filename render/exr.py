@@ -7,8 +7,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-
-from scenes.files import current_umask
+from horizon_bench.scenes.files import current_umask
 
 
 def read_layers(path: str | Path) -> dict[str, np.ndarray]:

@@ -10,10 +10,9 @@ terrain, tinted green. The tile repeats every ``FIELDS_PER_TILE`` fields in both
 from __future__ import annotations
 
 import numpy as np
+from horizon_bench.scenes.seeding import rng
+from horizon_bench.scenes.spec import TerrainSpec
 from scipy.spatial import cKDTree
-
-from scenes.seeding import rng
-from scenes.spec import TerrainSpec
 
 FIELDS_PER_TILE = 96
 WOODS_PERIOD_FIELDS = 12

@@ -14,10 +14,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-
-from scenes.seeding import rng
-from scenes.spec import SequenceSpec
-from scenes.terrain import height_m
+from horizon_bench.scenes.seeding import rng
+from horizon_bench.scenes.spec import SequenceSpec
+from horizon_bench.scenes.terrain import height_m
 
 FLAT_EARTH_HALF_SIZE_M = 2e8  # its edge lies h / size below the horizon: < 0.05 px for h f < 1e7 px m
 CAP_RINGS, CAP_SEGMENTS = 160, 1024

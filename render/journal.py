@@ -18,10 +18,9 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-
-from render import visibility
-from scenes.sequence import JOURNAL_NAME
-from scenes.tables import frames_path, read_frames, write_frames
+from horizon_bench.render import visibility
+from horizon_bench.scenes.sequence import JOURNAL_NAME
+from horizon_bench.scenes.tables import frames_path, read_frames, write_frames
 
 RESULT_COLUMNS = ("image", "mask", "image_sha256", "mask_sha256")
 

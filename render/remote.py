@@ -21,11 +21,10 @@ from pathlib import Path
 from typing import Any
 
 import pandas as pd
-
-from scenes.errors import HorizonBenchError
-from scenes.files import atomic_write_bytes, atomic_write_text
-from scenes.sequence import write_json
-from scenes.tables import write_frames
+from horizon_bench.scenes.errors import HorizonBenchError
+from horizon_bench.scenes.files import atomic_write_bytes, atomic_write_text
+from horizon_bench.scenes.sequence import write_json
+from horizon_bench.scenes.tables import write_frames
 
 CACHE_DIR = "horizon-bench-cache"  # in the worker's temporary folder: renderer caches by spec hash
 FILE_KEYS = ("image", "mask", "exr")
@@ -48,7 +47,7 @@ def render_chunk_task(meta: dict[str, Any], rows: pd.DataFrame, items: list, job
     """Render ``items`` of the sequence ``meta`` (sequence.json) whose frame ``rows`` are given, in
     a private temporary directory; returns ``{"items": [{"result", "files"}], "log": (name, text)}``,
     ``files`` mapping each path relative to the sequence to ``(sha256, bytes)``."""
-    from render.dataset import log_path, run_chunk_streaming
+    from horizon_bench.render.dataset import log_path, run_chunk_streaming
 
     base = Path(tempfile.gettempdir())
     work = Path(tempfile.mkdtemp(prefix="horizon-bench-chunk-", dir=base))

@@ -6,8 +6,7 @@ from __future__ import annotations
 from typing import Any
 
 import pandas as pd
-
-from scenes.errors import HorizonBenchError
+from horizon_bench.scenes.errors import HorizonBenchError
 
 SETTINGS_KEY = "render_settings"
 

@@ -30,10 +30,9 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 import pandas as pd
-
-from scenes.camera import Camera
-from scenes.horizon import Earth, ground_mask_of_rays, true_horizon
-from scenes.sequence import Sequence
+from horizon_bench.scenes.camera import Camera
+from horizon_bench.scenes.horizon import Earth, ground_mask_of_rays, true_horizon
+from horizon_bench.scenes.sequence import Sequence
 
 SPACING_PX = 2.0
 REACH_PX = 16.0  # how far across the curve the strongest step is looked for
@@ -162,8 +161,8 @@ def horizon_transmittance(earth: Earth, altitude_m: float, visibility_km: float)
 
 def measure_frame(seq: Sequence, row: pd.Series) -> Visibility:
     """:func:`measure` for one row of a sequence's frames table, from its image on disk."""
-    from scenes.attitude import world_down_in_camera, world_from_body
-    from scenes.images import read_image
+    from horizon_bench.scenes.attitude import world_down_in_camera, world_from_body
+    from horizon_bench.scenes.images import read_image
 
     cal = seq.calibration(str(row["camera"]))
     image = read_image(seq.root / str(row["image"]), (cal.camera.width, cal.camera.height))

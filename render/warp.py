@@ -15,8 +15,7 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
-
-from scenes.camera import Camera
+from horizon_bench.scenes.camera import Camera
 
 MARGIN_PX = 2
 

@@ -1,6 +1,6 @@
 """Render a chunk of a sequence with any registered renderer, in this process:
 
-    python -m render.worker JOB.json RESULTS.jsonl
+    python -m horizon_bench.render.worker JOB.json RESULTS.jsonl
 
 ``JOB.json`` is a :class:`render.protocol.Job` (renderer name, sequence, items, quality); for
 every item the renderer (``render.base``) draws the true pose and ``render.frame_output`` writes
@@ -16,13 +16,12 @@ import sys
 from pathlib import Path
 
 import numpy as np
-
-from render.base import Pose, make_renderer
-from render.frame_output import write_frame
-from render.protocol import Job, RecordWriter
-from scenes.attitude import world_down_in_camera, world_from_body
-from scenes.sequence import read_sequence
-from scenes.spec import parse_spec
+from horizon_bench.render.base import Pose, make_renderer
+from horizon_bench.render.frame_output import write_frame
+from horizon_bench.render.protocol import Job, RecordWriter
+from horizon_bench.scenes.attitude import world_down_in_camera, world_from_body
+from horizon_bench.scenes.sequence import read_sequence
+from horizon_bench.scenes.spec import parse_spec
 
 
 def render_chunk(job: Job, results: str | Path) -> None:
@@ -52,7 +51,7 @@ def render_chunk(job: Job, results: str | Path) -> None:
 
 def main(argv: list[str]) -> int:
     if len(argv) != 2:
-        print("usage: python -m render.worker JOB.json RESULTS.jsonl", file=sys.stderr)
+        print("usage: python -m horizon_bench.render.worker JOB.json RESULTS.jsonl", file=sys.stderr)
         return 2
     render_chunk(Job.read(argv[0]), argv[1])
     return 0

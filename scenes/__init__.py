@@ -6,19 +6,19 @@ and OpenCV (the sequence's PNG files, ``scenes.images``).
 Public API: import from here; the submodules hold the implementation.
 """
 
-from scenes.attitude import Attitude, Mount, camera_down, world_down_in_camera, world_from_body
-from scenes.calibration import Calibration, load_calibration, save_calibration
-from scenes.camera import Camera
-from scenes.errors import (
+from horizon_bench.scenes.attitude import Attitude, Mount, camera_down, world_down_in_camera, world_from_body
+from horizon_bench.scenes.calibration import Calibration, load_calibration, save_calibration
+from horizon_bench.scenes.camera import Camera
+from horizon_bench.scenes.errors import (
     CalibrationFileError,
     DistortionFoldError,
     HorizonBenchError,
     InvalidParameterError,
 )
-from scenes.horizon import Earth, HorizonTruth, dip_angle, flat_horizon_line, sky_mask, true_horizon
-from scenes.horizon_curve import DistortedLine
-from scenes.lines import HorizonLine, wrap_deg
-from scenes.rig import Rig, side_by_side_rig
+from horizon_bench.scenes.horizon import Earth, HorizonTruth, dip_angle, flat_horizon_line, sky_mask, true_horizon
+from horizon_bench.scenes.horizon_curve import DistortedLine
+from horizon_bench.scenes.lines import HorizonLine, wrap_deg
+from horizon_bench.scenes.rig import Rig, side_by_side_rig
 
 __all__ = [
     "Attitude",

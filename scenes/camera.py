@@ -18,9 +18,8 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
-
-from scenes import distortion
-from scenes.errors import (
+from horizon_bench.scenes import distortion
+from horizon_bench.scenes.errors import (
     InvalidParameterError,
     require_finite,
     require_positive,

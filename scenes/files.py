@@ -8,7 +8,7 @@ import tempfile
 import threading
 from pathlib import Path
 
-from scenes.errors import HorizonBenchError
+from horizon_bench.scenes.errors import HorizonBenchError
 
 _UMASK_LOCK = threading.Lock()
 

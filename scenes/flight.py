@@ -13,13 +13,12 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from horizon_bench.scenes.attitude import world_from_body
+from horizon_bench.scenes.errors import InvalidParameterError
+from horizon_bench.scenes.lines import wrap_rad
+from horizon_bench.scenes.seeding import rng
+from horizon_bench.scenes.spec import FlightSpec, SegmentSpec
 from scipy import signal
-
-from scenes.attitude import world_from_body
-from scenes.errors import InvalidParameterError
-from scenes.lines import wrap_rad
-from scenes.seeding import rng
-from scenes.spec import FlightSpec, SegmentSpec
 
 GRAVITY_MPS2 = 9.80665
 ALTITUDE_RANGE_M = (30.0, 3000.0)

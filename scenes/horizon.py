@@ -14,11 +14,10 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
-
-from scenes.camera import Camera
-from scenes.errors import InvalidParameterError, require_finite, require_positive, require_range
-from scenes.horizon_curve import DistortedLine
-from scenes.lines import HorizonLine, fit_line_tls
+from horizon_bench.scenes.camera import Camera
+from horizon_bench.scenes.errors import InvalidParameterError, require_finite, require_positive, require_range
+from horizon_bench.scenes.horizon_curve import DistortedLine
+from horizon_bench.scenes.lines import HorizonLine, fit_line_tls
 
 EARTH_RADIUS_M = 6_371_000.0
 EarthKind = Literal["flat", "spherical"]

@@ -18,9 +18,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
-from scenes.camera import Camera
-from scenes.lines import HorizonLine
+from horizon_bench.scenes.camera import Camera
+from horizon_bench.scenes.lines import HorizonLine
 
 
 def distortion_quartic(p0: np.ndarray, direction: np.ndarray, k1: float, k2: float) -> np.ndarray:

@@ -8,9 +8,8 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-
-from scenes.errors import HorizonBenchError
-from scenes.files import atomic_write_bytes
+from horizon_bench.scenes.errors import HorizonBenchError
+from horizon_bench.scenes.files import atomic_write_bytes
 
 
 def write_png(path: str | Path, image: np.ndarray) -> Path:

@@ -12,10 +12,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-
-from scenes.flight import Trajectory
-from scenes.seeding import rng
-from scenes.spec import SensorGradeSpec
+from horizon_bench.scenes.flight import Trajectory
+from horizon_bench.scenes.seeding import rng
+from horizon_bench.scenes.spec import SensorGradeSpec
 
 # The earth's field in NED at mid-European latitudes, microtesla.
 MAGNETIC_FIELD_NED_UT = np.array([20.9, 1.4, 43.8])

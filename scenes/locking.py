@@ -14,7 +14,7 @@ import os
 from collections.abc import Iterator
 from pathlib import Path
 
-from scenes.errors import HorizonBenchError
+from horizon_bench.scenes.errors import HorizonBenchError
 
 LOCK_NAME = ".lock"
 

@@ -14,15 +14,14 @@ from pathlib import Path
 from typing import Any
 
 import pandas as pd
-
-from scenes.attitude import Mount
-from scenes.calibration import Calibration
-from scenes.camera import Camera
-from scenes.errors import SequenceError
-from scenes.files import atomic_write_text
-from scenes.horizon import Earth
-from scenes.rig import Rig
-from scenes.tables import DETECTIONS, FRAMES, read_frames
+from horizon_bench.scenes.attitude import Mount
+from horizon_bench.scenes.calibration import Calibration
+from horizon_bench.scenes.camera import Camera
+from horizon_bench.scenes.errors import SequenceError
+from horizon_bench.scenes.files import atomic_write_text
+from horizon_bench.scenes.horizon import Earth
+from horizon_bench.scenes.rig import Rig
+from horizon_bench.scenes.tables import DETECTIONS, FRAMES, read_frames
 
 SCHEMA = 1
 FRAME_COLUMNS = FRAMES.names

@@ -11,14 +11,13 @@ import tomllib
 from pathlib import Path
 from typing import Annotated, Any, Literal, TypeVar, get_args
 
+from horizon_bench.scenes.attitude import Mount
+from horizon_bench.scenes.calibration import Calibration
+from horizon_bench.scenes.camera import Camera
+from horizon_bench.scenes.errors import HorizonBenchError, InvalidParameterError
+from horizon_bench.scenes.horizon import EARTH_RADIUS_M, Earth
+from horizon_bench.scenes.rig import Rig
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
-
-from scenes.attitude import Mount
-from scenes.calibration import Calibration
-from scenes.camera import Camera
-from scenes.errors import HorizonBenchError, InvalidParameterError
-from scenes.horizon import EARTH_RADIUS_M, Earth
-from scenes.rig import Rig
 
 # The named AHRS tiers (their parameters are in scenes.ahrs_model.TIERS); the one list of them.
 AhrsTierName = Literal["good", "typical", "poor", "paper-like"]
@@ -328,7 +327,7 @@ def with_overrides(
 
 def load_spec(source: str | Path) -> SequenceSpec:
     """A spec from a TOML file path, or from a bundled preset's name."""
-    from scenes.presets import preset_names, preset_path
+    from horizon_bench.scenes.presets import preset_names, preset_path
 
     p = Path(source)
     if p.suffix == "" and not p.exists() and str(source) in preset_names():

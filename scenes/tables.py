@@ -18,9 +18,8 @@ from typing import Literal
 import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
-
-from scenes.errors import SequenceError
-from scenes.files import atomic_write_bytes
+from horizon_bench.scenes.errors import SequenceError
+from horizon_bench.scenes.files import atomic_write_bytes
 
 Kind = Literal["integer", "number", "boolean", "text"]
 

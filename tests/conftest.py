@@ -6,14 +6,13 @@ import math
 from pathlib import Path
 
 import pytest
-
-from benchmark.synthetic import horizon_image
-from scenes.attitude import Attitude
-from scenes.images import write_png
-from scenes.labels import make_labels, sequence_meta
-from scenes.sequence import write_json
-from scenes.spec import load_spec, with_overrides
-from scenes.tables import write_frames
+from horizon_bench.benchmark.synthetic import horizon_image
+from horizon_bench.scenes.attitude import Attitude
+from horizon_bench.scenes.images import write_png
+from horizon_bench.scenes.labels import make_labels, sequence_meta
+from horizon_bench.scenes.sequence import write_json
+from horizon_bench.scenes.spec import load_spec, with_overrides
+from horizon_bench.scenes.tables import write_frames
 
 
 def write_analytic_sequence(out: Path, preset: str = "paper-plains", frames: int = 6, resolution=(640, 480)) -> Path:

@@ -171,7 +171,16 @@ def test_labels_only_sequence_builds_byte_identical_twice(tmp_path, spec):
     for k, hash_seed in enumerate(("1", "2")):  # separate processes, different str hashing
         out = tmp_path / f"build{k}"
         env = {**os.environ, "PYTHONHASHSEED": hash_seed}
-        args = [sys.executable, "-m", "benchmark.cli", "generate", spec, "--labels-only", "--out", str(out)]
+        args = [
+            sys.executable,
+            "-m",
+            "horizon_bench.benchmark.cli",
+            "generate",
+            spec,
+            "--labels-only",
+            "--out",
+            str(out),
+        ]
         args += ["--frames", "6", "--resolution", "64x48"]
         proc = subprocess.run(args, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
         assert proc.returncode == 0, proc.stderr

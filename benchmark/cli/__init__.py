@@ -5,9 +5,8 @@ from __future__ import annotations
 import sys
 
 import typer
-
-from benchmark.cli import bench, camera, check, detect, generate, horizon, import_, run, scene, score
-from scenes.errors import HorizonBenchError
+from horizon_bench.benchmark.cli import bench, camera, check, detect, generate, horizon, import_, run, scene, score
+from horizon_bench.scenes.errors import HorizonBenchError
 
 app = typer.Typer(
     name="horizon-bench",

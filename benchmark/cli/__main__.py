@@ -1,3 +1,3 @@
-from benchmark.cli import main
+from horizon_bench.benchmark.cli import main
 
 main()

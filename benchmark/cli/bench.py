@@ -9,10 +9,9 @@ import time
 import cv2
 import numpy as np
 import typer
+from horizon_bench.benchmark.machine import machine
 from rich.console import Console
 from rich.table import Table
-
-from benchmark.machine import machine
 
 app = typer.Typer(
     help="Measure speed on this machine (figures are ratios measured side by side).", no_args_is_help=True
@@ -29,6 +28,22 @@ def _median_ms(fn, repeats: int) -> float:
     return 1000.0 * statistics.median(times)
 
 
+def _paper_frames() -> tuple:
+    """(camera, images, frames): eight analytic frames of the paper's FPGA camera (AR0231, 1928x1208,
+    behind a 60 deg lens with mild barrel distortion), each with an AHRS prior 4 deg off in pitch and roll."""
+    from horizon_bench.benchmark.synthetic import horizon_image
+    from horizon_bench.detector.base import FrameInput
+    from horizon_bench.detector.fpga.rtl.table1 import PAPER_CAMERA
+    from horizon_bench.scenes.attitude import Attitude
+    from horizon_bench.scenes.calibration import Calibration
+
+    cal = Calibration(PAPER_CAMERA)
+    attitudes = [(0.0, 2.0 + 0.5 * i, -10.0 + 2.5 * i) for i in range(8)]
+    images = [horizon_image(PAPER_CAMERA, Attitude(*a), seed=i) for i, a in enumerate(attitudes)]
+    frames = [FrameInput(cal, y, p + 4.0, r - 4.0) for y, p, r in attitudes]
+    return PAPER_CAMERA, images, frames
+
+
 @app.command("detect")
 def bench_detect(
     repeats: int = typer.Option(300, "--repeats", min=5, help="Timed runs per measurement (the median is reported)."),
@@ -36,20 +51,11 @@ def bench_detect(
 ) -> None:
     """Gradient sampling at the paper's parameters on a 1928x1208 frame, on one core: with native
     distortion, without, and beside it the full-frame cv2.remap that undistortion would need."""
-    from benchmark.synthetic import horizon_image
-    from detector.base import FrameInput, make_detector
-    from detector.undistort_search import undistort_image, undistort_maps
-    from scenes.attitude import Attitude
-    from scenes.calibration import Calibration
-    from scenes.camera import Camera
+    from horizon_bench.detector.base import make_detector
+    from horizon_bench.detector.undistort_search import undistort_image, undistort_maps
 
     cv2.setNumThreads(1)
-    # The paper's FPGA camera (AR0231, 1928x1208) behind a 60 deg lens with mild barrel distortion.
-    cam = Camera.from_fov(1928, 1208, 60.0, -0.08, 0.02)
-    cal = Calibration(cam)
-    attitudes = [(0.0, 2.0 + 0.5 * i, -10.0 + 2.5 * i) for i in range(8)]
-    images = [horizon_image(cam, Attitude(*a), seed=i) for i, a in enumerate(attitudes)]
-    frames = [FrameInput(cal, y, p + 4.0, r - 4.0) for y, p, r in attitudes]
+    cam, images, frames = _paper_frames()
     native = make_detector("gradient-sampling", {"distortion": True})
     plain = make_detector("gradient-sampling", {"distortion": False})
     undistort_maps(cam)
@@ -109,12 +115,12 @@ def bench_render(
     import tempfile
     from pathlib import Path
 
-    from render.base import renderer_class
-    from render.create import create_or_open
-    from render.dataset import RenderJob, render_pending
-    from render.settings import render_settings
-    from scenes.presets import preset_names
-    from scenes.spec import load_spec, parse_resolution, with_overrides
+    from horizon_bench.render.base import renderer_class
+    from horizon_bench.render.create import create_or_open
+    from horizon_bench.render.dataset import RenderJob, render_pending
+    from horizon_bench.render.settings import render_settings
+    from horizon_bench.scenes.presets import preset_names
+    from horizon_bench.scenes.spec import load_spec, parse_resolution, with_overrides
 
     names = [r.strip() for r in renderers.split(",") if r.strip()]
     infos = {r: renderer_class(r).info() for r in names}
@@ -129,7 +135,7 @@ def bench_render(
                 create_or_open(root, one, infos[r], render_settings(infos[r], samples, False, False))
                 extra = {}
                 if r == "mitsuba":
-                    from render.mitsuba.sky import load_sky
+                    from horizon_bench.render.mitsuba.sky import load_sky
 
                     t_bake = time.perf_counter()
                     load_sky(root, one)
@@ -179,16 +185,15 @@ def bench_quality(
     import tempfile
     from pathlib import Path
 
+    import horizon_bench.benchmark.plots  # noqa: F401
     import matplotlib.pyplot as plt
-
-    import benchmark.plots  # noqa: F401
-    from render.base import renderer_info
-    from render.create import create_or_open
-    from render.dataset import RenderJob, render_pending
-    from render.settings import render_settings
-    from scenes.files import atomic_write_bytes
-    from scenes.sequence import read_sequence
-    from scenes.spec import load_spec, parse_resolution, with_overrides
+    from horizon_bench.render.base import renderer_info
+    from horizon_bench.render.create import create_or_open
+    from horizon_bench.render.dataset import RenderJob, render_pending
+    from horizon_bench.render.settings import render_settings
+    from horizon_bench.scenes.files import atomic_write_bytes
+    from horizon_bench.scenes.sequence import read_sequence
+    from horizon_bench.scenes.spec import load_spec, parse_resolution, with_overrides
 
     counts = [int(x) for x in samples.split(",")]
     w, h = parse_resolution(resolution)
@@ -244,12 +249,11 @@ def bench_score(
     from pathlib import Path
 
     import pandas as pd
-
-    from benchmark.metrics import score_detections, summarize
-    from detector.base import FrameInput, make_detector
-    from detector.runner import detection_row
-    from render.create import create_or_open
-    from scenes.spec import load_spec, with_overrides
+    from horizon_bench.benchmark.metrics import score_detections, summarize
+    from horizon_bench.detector.base import FrameInput, make_detector
+    from horizon_bench.detector.runner import detection_row
+    from horizon_bench.render.create import create_or_open
+    from horizon_bench.scenes.spec import load_spec, with_overrides
 
     spec = with_overrides(load_spec("paper-plains"), frames=frames)
     with tempfile.TemporaryDirectory(prefix="hb-bench-score-") as tmp:
@@ -301,18 +305,10 @@ def bench_fxp(
     candidate on sequences (same candidate, a neighbouring one, or another)."""
     from pathlib import Path
 
-    from benchmark.fxp_compare import compare_sequence
-    from benchmark.synthetic import horizon_image
-    from detector.base import FrameInput, make_detector
-    from scenes.attitude import Attitude
-    from scenes.calibration import Calibration
-    from scenes.camera import Camera
+    from horizon_bench.benchmark.fxp_compare import compare_sequence
+    from horizon_bench.detector.base import make_detector
 
-    cam = Camera.from_fov(1928, 1208, 60.0, -0.08, 0.02)
-    cal = Calibration(cam)
-    attitudes = [(0.0, 2.0 + 0.5 * i, -10.0 + 2.5 * i) for i in range(8)]
-    images = [horizon_image(cam, Attitude(*a), seed=i) for i, a in enumerate(attitudes)]
-    frames = [FrameInput(cal, y, p + 4.0, r - 4.0) for y, p, r in attitudes]
+    cam, images, frames = _paper_frames()
     fxp = make_detector("gradient-sampling-fxp", {"formats": formats})
     state = {"i": 0}
 
@@ -355,11 +351,11 @@ def bench_fpga(
     scaled by the core's exact cycle formula, which the simulation checks), the ECP5 85k clock from
     nextpnr, time per frame, and LUT/FF/DSP/BRAM from Yosys synth_xilinx for UltraScale+ (cached
     under results/hardware/)."""
-    from detector.fpga.rtl import synth
-    from detector.fpga.rtl.core import SPLITS, CoreParams, cycles_per_frame
-    from detector.fpga.rtl.reference import candidate_sums
-    from detector.fpga.rtl.sim import simulate
-    from detector.fpga.rtl.table1 import CONFIGS, PAPER, frame_ms, paper_roms, small_frames
+    from horizon_bench.detector.fpga.rtl import synth
+    from horizon_bench.detector.fpga.rtl.core import SPLITS, CoreParams, cycles_per_frame
+    from horizon_bench.detector.fpga.rtl.reference import candidate_sums
+    from horizon_bench.detector.fpga.rtl.sim import simulate
+    from horizon_bench.detector.fpga.rtl.table1 import CONFIGS, PAPER, frame_ms, paper_roms, small_frames
 
     cols, notes = [], []
     for k, c in enumerate(CONFIGS):

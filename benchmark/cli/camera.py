@@ -7,11 +7,10 @@ import math
 from pathlib import Path
 
 import typer
+from horizon_bench.scenes import distortion
+from horizon_bench.scenes.calibration import load_calibration
 from rich.console import Console
 from rich.table import Table
-
-from scenes import distortion
-from scenes.calibration import load_calibration
 
 app = typer.Typer(help="Inspect camera calibrations.", no_args_is_help=True)
 

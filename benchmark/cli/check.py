@@ -8,13 +8,12 @@ from pathlib import Path
 
 import pandas as pd
 import typer
+from horizon_bench.benchmark.cli.progress import progress_bar
+from horizon_bench.render import visibility
+from horizon_bench.scenes.sequence import read_sequence
+from horizon_bench.scenes.tables import frames_path, write_frames
 from rich.console import Console
 from rich.table import Table
-
-from benchmark.cli.progress import progress_bar
-from render import visibility
-from scenes.sequence import read_sequence
-from scenes.tables import frames_path, write_frames
 
 
 def remeasure(seq, bar=None) -> pd.DataFrame:

@@ -5,18 +5,17 @@ from __future__ import annotations
 from pathlib import Path
 
 import typer
+from horizon_bench.benchmark.cli.progress import progress_bar
+from horizon_bench.benchmark.figures import frame_figure
+from horizon_bench.detector.base import available, make_detector
+from horizon_bench.detector.runner import run_on_sequence
+from horizon_bench.render.journal import replay
+from horizon_bench.scenes.images import write_png
+from horizon_bench.scenes.locking import sequence_lock
+from horizon_bench.scenes.names import check_name
+from horizon_bench.scenes.sequence import read_sequence
+from horizon_bench.scenes.tables import read_detections
 from rich.console import Console
-
-from benchmark.cli.progress import progress_bar
-from benchmark.figures import frame_figure
-from detector.base import available, make_detector
-from detector.runner import run_on_sequence
-from render.journal import replay
-from scenes.images import write_png
-from scenes.locking import sequence_lock
-from scenes.names import check_name
-from scenes.sequence import read_sequence
-from scenes.tables import read_detections
 
 
 def detect(

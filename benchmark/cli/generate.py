@@ -6,16 +6,15 @@ from enum import StrEnum
 from pathlib import Path
 
 import typer
+from horizon_bench.benchmark.cli.progress import progress_bar
+from horizon_bench.render.cluster import SCHEDULER_ENV, scheduler_address
+from horizon_bench.render.create import create_or_open
+from horizon_bench.render.dataset import RenderJob, pending, render_pending
+from horizon_bench.render.settings import render_settings
+from horizon_bench.scenes.locking import sequence_lock
+from horizon_bench.scenes.presets import preset_names
+from horizon_bench.scenes.spec import AHRS_TIERS, load_spec, parse_resolution, with_overrides
 from rich.console import Console
-
-from benchmark.cli.progress import progress_bar
-from render.cluster import SCHEDULER_ENV, scheduler_address
-from render.create import create_or_open
-from render.dataset import RenderJob, pending, render_pending
-from render.settings import render_settings
-from scenes.locking import sequence_lock
-from scenes.presets import preset_names
-from scenes.spec import AHRS_TIERS, load_spec, parse_resolution, with_overrides
 
 
 class Renderer(StrEnum):
@@ -107,8 +106,8 @@ def generate(
 
 def report_visibility(out: Path, con: Console) -> None:
     """The picture check after a render: one line, and a loud warning when clear-air frames fail."""
-    from render import visibility
-    from scenes.sequence import read_sequence
+    from horizon_bench.render import visibility
+    from horizon_bench.scenes.sequence import read_sequence
 
     seq = read_sequence(out)
     r = visibility.summary(seq, seq.frames)
@@ -124,6 +123,6 @@ def report_visibility(out: Path, con: Console) -> None:
 
 
 def _renderer_info(renderer: Renderer) -> dict[str, str]:
-    from render.base import renderer_info
+    from horizon_bench.render.base import renderer_info
 
     return renderer_info(renderer.value)

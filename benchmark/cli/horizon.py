@@ -8,12 +8,11 @@ from enum import StrEnum
 from pathlib import Path
 
 import typer
+from horizon_bench.scenes.attitude import Attitude, camera_down
+from horizon_bench.scenes.calibration import load_calibration
+from horizon_bench.scenes.horizon import EARTH_RADIUS_M, Earth, sky_mask, true_horizon
+from horizon_bench.scenes.images import write_png
 from rich.console import Console
-
-from scenes.attitude import Attitude, camera_down
-from scenes.calibration import load_calibration
-from scenes.horizon import EARTH_RADIUS_M, Earth, sky_mask, true_horizon
-from scenes.images import write_png
 
 
 class EarthChoice(StrEnum):

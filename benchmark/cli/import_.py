@@ -6,16 +6,15 @@ from pathlib import Path
 
 import pandas as pd
 import typer
-
-from benchmark.importers.ahrs_log import AhrsColumns
-from benchmark.importers.common import ImportInputError
+from horizon_bench.benchmark.importers.ahrs_log import AhrsColumns
+from horizon_bench.benchmark.importers.common import ImportInputError
 
 app = typer.Typer(help="Import a flight recording or a public horizon dataset as a sequence directory.",
                   no_args_is_help=True)  # fmt: skip
 
 
 def _report(out: Path) -> None:
-    from scenes.sequence import read_sequence
+    from horizon_bench.scenes.sequence import read_sequence
 
     seq = read_sequence(out)
     f: pd.DataFrame = seq.frames
@@ -48,7 +47,7 @@ def flight(
     ahrs_time_unit: str | None = typer.Option(None, "--ahrs-time-unit", help="s, ms or us (default: s)."),
 ) -> None:
     """A flight recording with its AHRS log: frames, interpolated attitude, calibration, optional labels."""
-    from benchmark.importers.flight import CameraSource, import_flight, load_flight_config
+    from horizon_bench.benchmark.importers.flight import CameraSource, import_flight, load_flight_config
 
     columns = AhrsColumns(ahrs_time, ahrs_yaw, ahrs_pitch, ahrs_roll, ahrs_units, ahrs_time_unit)
     if config is not None:
@@ -86,7 +85,7 @@ def hlw(
     limit: int | None = typer.Option(None, "--limit", min=1, help="Import only the first N images."),
 ) -> None:
     """Horizon Lines in the Wild: images with their left and right horizon points."""
-    from benchmark.importers.hlw import import_hlw
+    from horizon_bench.benchmark.importers.hlw import import_hlw
 
     _report(import_hlw(root, out, None if split == "all" else split, hfov_deg, limit))
 
@@ -100,7 +99,7 @@ def kitti_horizon(
     scale: float | None = typer.Option(None, "--scale", help="Image scale of the processing (default 0.5)."),
 ) -> None:
     """KITTI-horizon: per-frame horizon line and camera of one KITTI drive."""
-    from benchmark.importers.kitti_horizon import import_kitti_horizon
+    from horizon_bench.benchmark.importers.kitti_horizon import import_kitti_horizon
 
     _report(import_kitti_horizon(root, date, drive, out, scale))
 
@@ -113,6 +112,6 @@ def smd(
     hfov_deg: float = typer.Option(60.0, "--hfov-deg", help="Nominal horizontal field of view (SMD has no camera)."),
 ) -> None:
     """Singapore Maritime Dataset: a video with its per-frame horizon position and angle."""
-    from benchmark.importers.smd import import_smd
+    from horizon_bench.benchmark.importers.smd import import_smd
 
     _report(import_smd(video, gt, out, hfov_deg))

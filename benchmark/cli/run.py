@@ -5,12 +5,11 @@ from __future__ import annotations
 from pathlib import Path
 
 import typer
+from horizon_bench.benchmark.cli.generate import report_visibility
+from horizon_bench.benchmark.cli.progress import progress_bar
+from horizon_bench.benchmark.suite import DEFAULT_DATA, load_suite, run_suite, sequence_dir
+from horizon_bench.render.cluster import SCHEDULER_ENV, scheduler_address
 from rich.console import Console
-
-from benchmark.cli.generate import report_visibility
-from benchmark.cli.progress import progress_bar
-from benchmark.suite import DEFAULT_DATA, load_suite, run_suite, sequence_dir
-from render.cluster import SCHEDULER_ENV, scheduler_address
 
 DEFAULT_SUITE = Path("results/suites/demo.toml")
 WORKERS = typer.Option(1, "--workers", min=1, max=64, help="Processes in parallel (a local Dask cluster).")
@@ -60,9 +59,9 @@ def leaderboard(
     out: Path = typer.Option(Path("results"), "--out", help="Folder for LEADERBOARD.md, leaderboard.csv and .html."),
 ) -> None:
     """Write results/LEADERBOARD.md, results/leaderboard.csv and a self-contained HTML report."""
-    from benchmark.leaderboard import write_leaderboard
-    from benchmark.machine import machine
-    from scenes.errors import HorizonBenchError
+    from horizon_bench.benchmark.leaderboard import write_leaderboard
+    from horizon_bench.benchmark.machine import machine
+    from horizon_bench.scenes.errors import HorizonBenchError
 
     s, sha = load_suite(suite)
     missing = [e.key for e in s.sequences if not (sequence_dir(data, e) / "scores").is_dir()]
@@ -85,8 +84,8 @@ def sweep(
     A fixed-point sweep (a file with a ``[words]`` table, like results/sweeps/fixed-point.toml) varies
     the word lengths of the fixed-point detector instead and plots error against total bits.
     """
-    from benchmark.fxp_sweep import is_fixed_point_sweep, run_fixed_point_sweep
-    from benchmark.sweep import load_sweep, run_sweep
+    from horizon_bench.benchmark.fxp_sweep import is_fixed_point_sweep, run_fixed_point_sweep
+    from horizon_bench.benchmark.sweep import load_sweep, run_sweep
 
     cluster = {"workers": workers, "scheduler": scheduler_address(scheduler), "wait": wait}
     if is_fixed_point_sweep(sweep_file):

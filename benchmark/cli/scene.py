@@ -6,13 +6,12 @@ from pathlib import Path
 
 import numpy as np
 import typer
+from horizon_bench.scenes import ahrs_model
+from horizon_bench.scenes.labels import make_labels
+from horizon_bench.scenes.presets import preset_names
+from horizon_bench.scenes.spec import SequenceSpec, load_spec
 from rich.console import Console
 from rich.table import Table
-
-from scenes import ahrs_model
-from scenes.labels import make_labels
-from scenes.presets import preset_names
-from scenes.spec import SequenceSpec, load_spec
 
 app = typer.Typer(help="Validate and inspect sequence specs (TOML files or preset names).", no_args_is_help=True)
 SPEC_HELP = f"A spec TOML file, or a preset: {', '.join(preset_names())}."
@@ -70,7 +69,7 @@ def show(
     ),
 ) -> None:
     """Print a summary of a spec and plot its flight: ground track, altitude, true and AHRS roll and pitch."""
-    from benchmark.plots.flight import plot_flight
+    from horizon_bench.benchmark.plots.flight import plot_flight
 
     s = load_spec(spec)
     con = Console()
@@ -92,6 +91,6 @@ def show(
 
 
 def _tiny(s: SequenceSpec) -> SequenceSpec:
-    from scenes.spec import with_overrides
+    from horizon_bench.scenes.spec import with_overrides
 
     return with_overrides(s, resolution=(32, 24))

@@ -7,13 +7,12 @@ import math
 from pathlib import Path
 
 import typer
+from horizon_bench.benchmark.scoring import score_sequence
+from horizon_bench.scenes.locking import sequence_lock
+from horizon_bench.scenes.names import check_name
+from horizon_bench.scenes.sequence import read_sequence
 from rich.console import Console
 from rich.table import Table
-
-from benchmark.scoring import score_sequence
-from scenes.locking import sequence_lock
-from scenes.names import check_name
-from scenes.sequence import read_sequence
 
 
 def fmt(x, digits: int = 2, pct: bool = False) -> str:
@@ -58,6 +57,6 @@ def score(
     Console().print(t)
     for name, s in results.items():
         if isinstance(s.get("hardware"), dict):  # a fixed-point configuration's cost (detector.fpga.rtl.cost)
-            from detector.fpga.rtl.cost import summary_line
+            from horizon_bench.detector.fpga.rtl.cost import summary_line
 
             Console().print(f"{name} hardware: {summary_line(s['hardware'])}", soft_wrap=True)

@@ -20,11 +20,10 @@ from typing import Literal
 
 import numpy as np
 import pandas as pd
+from horizon_bench.benchmark.importers.common import ImportInputError
+from horizon_bench.scenes.attitude import euler_from_matrix, world_from_body
 from pydantic import ConfigDict
 from scipy.spatial.transform import Rotation, Slerp
-
-from benchmark.importers.common import ImportInputError
-from scenes.attitude import euler_from_matrix, world_from_body
 
 GUESSES = {
     "time": ("t_s", "time_s", "t", "time", "timestamp", "timestamp_s", "sec", "seconds", "t_ms", "time_ms",

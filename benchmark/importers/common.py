@@ -24,14 +24,13 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-
-from scenes.calibration import Calibration
-from scenes.errors import HorizonBenchError
-from scenes.horizon import EARTH_RADIUS_M
-from scenes.images import write_png
-from scenes.lines import HorizonLine
-from scenes.sequence import FRAME_COLUMNS, SCHEMA, camera_entry, write_json
-from scenes.tables import frames_path, write_frames
+from horizon_bench.scenes.calibration import Calibration
+from horizon_bench.scenes.errors import HorizonBenchError
+from horizon_bench.scenes.horizon import EARTH_RADIUS_M
+from horizon_bench.scenes.images import write_png
+from horizon_bench.scenes.lines import HorizonLine
+from horizon_bench.scenes.sequence import FRAME_COLUMNS, SCHEMA, camera_entry, write_json
+from horizon_bench.scenes.tables import frames_path, write_frames
 
 TRUTH_KINDS = ("hand-labelled", "dataset", "none")
 
@@ -75,7 +74,7 @@ def frame_row(
     altitude_m: float = math.nan,
 ) -> dict[str, Any]:
     """One row of frames.parquet for an imported image (truth NaN and ``visible`` false without a label)."""
-    from benchmark.metrics import attitude_from_line
+    from horizon_bench.benchmark.metrics import attitude_from_line
 
     yaw, pitch, roll = math.nan, math.nan, math.nan
     if truth is not None:
@@ -109,7 +108,7 @@ def frame_row(
 
 def to_mono(image: np.ndarray) -> np.ndarray:
     """A 2-D uint8 or uint16 image: colour (OpenCV's BGR order) becomes Rec. 709 luminance."""
-    from render.sensor import LUMA
+    from horizon_bench.render.sensor import LUMA
 
     img = np.asarray(image)
     if img.ndim == 3 and img.shape[2] == 4:

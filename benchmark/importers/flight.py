@@ -24,14 +24,25 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from horizon_bench.benchmark.importers.ahrs_log import AhrsColumns, AhrsLog, read_ahrs_log
+from horizon_bench.benchmark.importers.common import (
+    ImportInputError,
+    SequenceWriter,
+    frame_row,
+    line_from_points,
+    sequence_meta,
+)
+from horizon_bench.benchmark.importers.frames import (
+    folder_images,
+    read_image_file,
+    regular_times,
+    times_from_csv,
+    video_frames,
+)
+from horizon_bench.benchmark.importers.labels import PointLabel, match_labels, read_point_labels
+from horizon_bench.scenes.calibration import Calibration, load_calibration
+from horizon_bench.scenes.spec import format_validation_error
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
-
-from benchmark.importers.ahrs_log import AhrsColumns, AhrsLog, read_ahrs_log
-from benchmark.importers.common import ImportInputError, SequenceWriter, frame_row, line_from_points, sequence_meta
-from benchmark.importers.frames import folder_images, read_image_file, regular_times, times_from_csv, video_frames
-from benchmark.importers.labels import PointLabel, match_labels, read_point_labels
-from scenes.calibration import Calibration, load_calibration
-from scenes.spec import format_validation_error
 
 
 class _Model(BaseModel):

@@ -9,8 +9,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pandas as pd
-
-from benchmark.importers.common import ImportInputError
+from horizon_bench.benchmark.importers.common import ImportInputError
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".pgm", ".ppm")
 

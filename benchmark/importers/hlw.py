@@ -15,11 +15,16 @@ from pathlib import Path
 
 import cv2
 import pandas as pd
-
-from benchmark.importers.common import ImportInputError, SequenceWriter, frame_row, line_from_points, sequence_meta
-from benchmark.importers.labels import read_point_labels
-from scenes.calibration import Calibration
-from scenes.camera import Camera
+from horizon_bench.benchmark.importers.common import (
+    ImportInputError,
+    SequenceWriter,
+    frame_row,
+    line_from_points,
+    sequence_meta,
+)
+from horizon_bench.benchmark.importers.labels import read_point_labels
+from horizon_bench.scenes.calibration import Calibration
+from horizon_bench.scenes.camera import Camera
 
 
 def split_names(root: Path, split: str | None, labels: dict) -> list[str]:

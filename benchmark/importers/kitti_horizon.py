@@ -21,11 +21,16 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-
-from benchmark.importers.common import ImportInputError, SequenceWriter, frame_row, line_from_points, sequence_meta
-from scenes.calibration import Calibration
-from scenes.camera import Camera
-from scenes.errors import HorizonBenchError
+from horizon_bench.benchmark.importers.common import (
+    ImportInputError,
+    SequenceWriter,
+    frame_row,
+    line_from_points,
+    sequence_meta,
+)
+from horizon_bench.scenes.calibration import Calibration
+from horizon_bench.scenes.camera import Camera
+from horizon_bench.scenes.errors import HorizonBenchError
 
 FRAME_RATE_HZ = 10.0  # KITTI raw
 DEFAULT_SCALE = 0.5  # process_kitti_horizon_raw.py's default --image_scale

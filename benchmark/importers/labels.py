@@ -20,8 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-
-from benchmark.importers.common import ImportInputError
+from horizon_bench.benchmark.importers.common import ImportInputError
 
 NAME_COLUMNS = ("image", "name", "frame", "file")
 POINT_COLUMNS = (("x1", "y1", "x2", "y2"), ("left_x", "left_y", "right_x", "right_y"))

@@ -17,11 +17,16 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import scipy.io
-
-from benchmark.importers.common import ImportInputError, SequenceWriter, frame_row, line_from_points, sequence_meta
-from benchmark.importers.frames import video_frames
-from scenes.calibration import Calibration
-from scenes.camera import Camera
+from horizon_bench.benchmark.importers.common import (
+    ImportInputError,
+    SequenceWriter,
+    frame_row,
+    line_from_points,
+    sequence_meta,
+)
+from horizon_bench.benchmark.importers.frames import video_frames
+from horizon_bench.scenes.calibration import Calibration
+from horizon_bench.scenes.camera import Camera
 
 FIELDS = ("X", "Y", "Nx", "Ny")
 

@@ -5,11 +5,10 @@ from __future__ import annotations
 import io
 from pathlib import Path
 
+import horizon_bench.benchmark.plots  # noqa: F401  (selects the Agg backend)
 import matplotlib.pyplot as plt
 import pandas as pd
-
-import benchmark.plots  # noqa: F401  (selects the Agg backend)
-from scenes.files import atomic_write_bytes
+from horizon_bench.scenes.files import atomic_write_bytes
 
 
 def plot_flight(frames: pd.DataFrame, title: str, out: str | Path) -> Path:

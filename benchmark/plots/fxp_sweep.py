@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
+import horizon_bench.benchmark.plots  # noqa: F401  (Agg backend)
 import matplotlib.pyplot as plt
 import matplotlib.transforms as mtransforms
 import numpy as np
 import pandas as pd
+from horizon_bench.benchmark.figures import png_bytes
 from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
-
-import benchmark.plots  # noqa: F401  (Agg backend)
-from benchmark.figures import png_bytes
 
 
 def plot_sweep(table: pd.DataFrame, name: str, groups: dict[str, tuple[str, ...]]) -> bytes:

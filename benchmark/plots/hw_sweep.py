@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
+import horizon_bench.benchmark.plots  # noqa: F401  (Agg backend)
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
+from horizon_bench.benchmark.figures import png_bytes
 from matplotlib.ticker import FuncFormatter
-
-import benchmark.plots  # noqa: F401  (Agg backend)
-from benchmark.figures import png_bytes
 
 
 def plot_hardware(table: pd.DataFrame, name: str) -> bytes:

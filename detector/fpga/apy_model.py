@@ -27,10 +27,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from apytypes import APyFixedArray, OverflowMode, QuantizationMode
-
-from detector.fpga.fixed import rsqrt_exponent, seed_index, sine_lookup
-from detector.fpga.formats import SIGNALS, Design
-from detector.fpga.roms import Roms
+from horizon_bench.detector.fpga.fixed import rsqrt_exponent, seed_index, sine_lookup
+from horizon_bench.detector.fpga.formats import SIGNALS, Design
+from horizon_bench.detector.fpga.roms import Roms
 
 _Q = {"TRN": QuantizationMode.TRN, "RND": QuantizationMode.RND}
 _O = {"WRAP": OverflowMode.WRAP, "SAT": OverflowMode.SAT}

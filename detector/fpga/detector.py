@@ -16,18 +16,17 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
+from horizon_bench.detector.base import Detection, Detector, FrameInput, raw_image
+from horizon_bench.detector.fpga import apy_model
+from horizon_bench.detector.fpga.apy_model import FxResult
+from horizon_bench.detector.fpga.fast import FastPath
+from horizon_bench.detector.fpga.formats import SIGNALS, Design, load_design, validated_design_name
+from horizon_bench.detector.fpga.roms import Roms, SearchSpec, build_roms
+from horizon_bench.detector.gradient_sampling import GradientSamplingParams
+from horizon_bench.detector.prior import PixelLine, from_pixels
+from horizon_bench.scenes.calibration import Calibration
+from horizon_bench.scenes.errors import HorizonBenchError
 from pydantic import field_validator
-
-from detector.base import Detection, Detector, FrameInput, raw_image
-from detector.fpga import apy_model
-from detector.fpga.apy_model import FxResult
-from detector.fpga.fast import FastPath
-from detector.fpga.formats import SIGNALS, Design, load_design, validated_design_name
-from detector.fpga.roms import Roms, SearchSpec, build_roms
-from detector.gradient_sampling import GradientSamplingParams
-from detector.prior import PixelLine, from_pixels
-from scenes.calibration import Calibration
-from scenes.errors import HorizonBenchError
 
 
 class GradientSamplingFxpParams(GradientSamplingParams):
@@ -80,7 +79,7 @@ class GradientSamplingFxp(Detector):
         """The ``hardware`` object of a run over cameras ``calibrations``: cycles per frame, clock (MHz),
         time per frame (ms), LUT/FF/DSP/BRAM_18K of the speed core with 1 lane (``detector.fpga.rtl.cost``);
         the counts are None until synthesized, with the command that does it (for ``meta_path``)."""
-        from detector.fpga.rtl.cost import detection_cost
+        from horizon_bench.detector.fpga.rtl.cost import detection_cost
 
         return detection_cost(self, calibrations, meta_path)
 

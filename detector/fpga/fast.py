@@ -9,12 +9,18 @@ are those of ``apy_model``; the tests compare both on every test frame.
 from __future__ import annotations
 
 import numpy as np
+from horizon_bench.detector.fpga.apy_model import FxResult
+from horizon_bench.detector.fpga.fixed import (
+    format_table,
+    from_double,
+    requantize,
+    rsqrt_exponent,
+    seed_index,
+    sine_lookup,
+)
+from horizon_bench.detector.fpga.formats import SIGNAL_INDEX, SIGNALS, Design
+from horizon_bench.detector.fpga.roms import Roms
 from numba import njit
-
-from detector.fpga.apy_model import FxResult
-from detector.fpga.fixed import format_table, from_double, requantize, rsqrt_exponent, seed_index, sine_lookup
-from detector.fpga.formats import SIGNAL_INDEX, SIGNALS, Design
-from detector.fpga.roms import Roms
 
 ANGLE, TRIG_ADDR, EULER_TRIG, BTOC, VEC = (SIGNAL_INDEX[s] for s in ("angle", "trig_addr", "euler_trig", "btoc", "vec"))
 NORM_SQ, DIST_SQ, RSQRT, NORMAL, COORD = (SIGNAL_INDEX[s] for s in ("norm_sq", "dist_sq", "rsqrt", "normal", "coord"))

@@ -13,9 +13,8 @@ import math
 from fractions import Fraction
 
 import numpy as np
+from horizon_bench.detector.fpga.formats import SIGNALS, Design, Format
 from numba import njit
-
-from detector.fpga.formats import SIGNALS, Design, Format
 
 TRN, RND = 0, 1
 WRAP, SAT = 0, 1

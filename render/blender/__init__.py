@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from scenes.errors import HorizonBenchError
+from horizon_bench.scenes.errors import HorizonBenchError
 
 INSTALL_HINT = (
     "the Blender renderer needs the bpy module (Blender 5.0.1 as a Python module, Python 3.11 only):"

@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-
-from render.warp import Overscan
-from scenes.attitude import Mount
+from horizon_bench.render.warp import Overscan
+from horizon_bench.scenes.attitude import Mount
 
 # NED vectors to Blender world vectors (x east, y north, z up).
 BLENDER_FROM_NED = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])

@@ -1,6 +1,6 @@
 """The Blender world as an environment map, for renderers that draw the same sky.
 
-``python -m render.blender.envmap SPEC.json OUT.npz`` renders the world of
+``python -m horizon_bench.render.blender.envmap SPEC.json OUT.npz`` renders the world of
 :class:`render.blender.scene.BlenderScene` (the physical sky times ``render.sky_band``'s gain,
 clouds) through an equirectangular camera with every object hidden, and saves
 
@@ -20,10 +20,9 @@ import sys
 from pathlib import Path
 
 import numpy as np
-
-from render.exr import find_channel, read_layers
-from scenes.files import atomic_write_bytes
-from scenes.spec import SequenceSpec, parse_spec
+from horizon_bench.render.exr import find_channel, read_layers
+from horizon_bench.scenes.files import atomic_write_bytes
+from horizon_bench.scenes.spec import SequenceSpec, parse_spec
 
 WIDTH = 2048
 SAMPLES = 16
@@ -31,7 +30,7 @@ SAMPLES = 16
 
 def bake_sky(spec: SequenceSpec, width: int = WIDTH, samples: int = SAMPLES) -> dict[str, np.ndarray]:
     """The spec's corrected sky as an equirectangular map and its haze path radiance."""
-    from render.blender.scene import BlenderScene, Quality
+    from horizon_bench.render.blender.scene import BlenderScene, Quality
 
     scene = BlenderScene(spec, Quality(samples=samples))
     bpy, sc = scene.bpy, scene.scene

@@ -2,11 +2,18 @@
 
 from __future__ import annotations
 
-from render.blender.nodes import link
-from render.buildings import BUILDING_COLOR, BUILDING_ROUGHNESS
-from render.water import WATER_COLOR, WATER_IOR, WAVE_OCTAVES, water_roughness, wave_bump_strength, wave_frequency_per_m
-from scenes.seeding import rng
-from scenes.spec import SequenceSpec
+from horizon_bench.render.blender.nodes import link
+from horizon_bench.render.buildings import BUILDING_COLOR, BUILDING_ROUGHNESS
+from horizon_bench.render.water import (
+    WATER_COLOR,
+    WATER_IOR,
+    WAVE_OCTAVES,
+    water_roughness,
+    wave_bump_strength,
+    wave_frequency_per_m,
+)
+from horizon_bench.scenes.seeding import rng
+from horizon_bench.scenes.spec import SequenceSpec
 
 
 def ground_material(bpy, spec: SequenceSpec, name: str, kind: str, path_image):

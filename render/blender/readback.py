@@ -5,8 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-
-from render.exr import find_channel, read_layers
+from horizon_bench.render.exr import find_channel, read_layers
 
 SKY_DEPTH = 1e9  # depth beyond this is sky: Cycles writes 1e10 where a ray hits nothing
 

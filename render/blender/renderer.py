@@ -5,11 +5,11 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from render.base import Pose, Radiance, Renderer
-from render.blender.quality import Quality
-from render.blender.readback import SKY_DEPTH
-from render.warp import Overscan
-from scenes.spec import SequenceSpec
+from horizon_bench.render.base import Pose, Radiance, Renderer
+from horizon_bench.render.blender.quality import Quality
+from horizon_bench.render.blender.readback import SKY_DEPTH
+from horizon_bench.render.warp import Overscan
+from horizon_bench.scenes.spec import SequenceSpec
 
 
 class BlenderRenderer(Renderer):
@@ -21,13 +21,13 @@ class BlenderRenderer(Renderer):
     @classmethod
     def from_spec(cls, spec: SequenceSpec, quality: dict[str, Any], root: Path | None = None,
                   threads: int = 0) -> BlenderRenderer:  # fmt: skip
-        from render.blender.scene import BlenderScene
+        from horizon_bench.render.blender.scene import BlenderScene
 
         return cls(BlenderScene(spec, Quality(**quality), threads=threads))
 
     @classmethod
     def info(cls) -> dict[str, str]:
-        from render.blender import blender_version
+        from horizon_bench.render.blender import blender_version
 
         return {"name": "blender", "version": blender_version()}
 

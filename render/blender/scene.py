@@ -15,21 +15,20 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-
-from render.blender import require_bpy
-from render.blender.camera import BLENDER_FROM_NED, camera_matrix, new_camera, set_intrinsics, set_matrix
-from render.blender.materials import building_material, ground_material
-from render.blender.meshes import mesh_object, set_vertices
-from render.blender.quality import Quality, apply
-from render.blender.readback import SKY_DEPTH, read_rgb_depth, render_still
-from render.blender.sky import build_world
-from render.buildings import buildings_drop_m
-from render.ground_mesh import RELIEF_GAP_M, buildings_mesh, earth_mesh, relief_mesh
-from render.warp import Overscan
-from scenes.attitude import Mount
-from scenes.seeding import sub_seed
-from scenes.spec import SequenceSpec
-from scenes.terrain import horizon_safe_scale
+from horizon_bench.render.blender import require_bpy
+from horizon_bench.render.blender.camera import BLENDER_FROM_NED, camera_matrix, new_camera, set_intrinsics, set_matrix
+from horizon_bench.render.blender.materials import building_material, ground_material
+from horizon_bench.render.blender.meshes import mesh_object, set_vertices
+from horizon_bench.render.blender.quality import Quality, apply
+from horizon_bench.render.blender.readback import SKY_DEPTH, read_rgb_depth, render_still
+from horizon_bench.render.blender.sky import build_world
+from horizon_bench.render.buildings import buildings_drop_m
+from horizon_bench.render.ground_mesh import RELIEF_GAP_M, buildings_mesh, earth_mesh, relief_mesh
+from horizon_bench.render.warp import Overscan
+from horizon_bench.scenes.attitude import Mount
+from horizon_bench.scenes.seeding import sub_seed
+from horizon_bench.scenes.spec import SequenceSpec
+from horizon_bench.scenes.terrain import horizon_safe_scale
 
 __all__ = ["BLENDER_FROM_NED", "SKY_DEPTH", "BlenderScene", "Quality"]
 

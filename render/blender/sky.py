@@ -6,12 +6,11 @@ import math
 from pathlib import Path
 
 import numpy as np
-
-from render import sky_band
-from render.blender.nodes import float_image, link
-from render.blender.readback import read_rgb, render_still
-from scenes.seeding import rng
-from scenes.spec import SequenceSpec
+from horizon_bench.render import sky_band
+from horizon_bench.render.blender.nodes import float_image, link
+from horizon_bench.render.blender.readback import read_rgb, render_still
+from horizon_bench.scenes.seeding import rng
+from horizon_bench.scenes.spec import SequenceSpec
 
 WORLD_MAP_RESOLUTION = 256
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import functools
 import sys
 
-from scenes.errors import HorizonBenchError
+from horizon_bench.scenes.errors import HorizonBenchError
 
 MIN_LLVM = 16
 FAST_VARIANT, FALLBACK_VARIANT = "llvm_ad_rgb", "scalar_rgb"

@@ -12,8 +12,7 @@ averages them, keeps the sky's radiance out of the ground's haze at the horizon'
 from __future__ import annotations
 
 import numpy as np
-
-from render.mitsuba import require_mitsuba
+from horizon_bench.render.mitsuba import require_mitsuba
 
 mi = require_mitsuba()
 import drjit as dr  # noqa: E402  (after mitsuba, whose variant the caller has set)

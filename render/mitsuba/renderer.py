@@ -5,9 +5,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from render.base import Pose, Radiance, Renderer
-from render.warp import Overscan
-from scenes.spec import SequenceSpec
+from horizon_bench.render.base import Pose, Radiance, Renderer
+from horizon_bench.render.warp import Overscan
+from horizon_bench.scenes.spec import SequenceSpec
 
 
 class MitsubaRenderer(Renderer):
@@ -19,14 +19,14 @@ class MitsubaRenderer(Renderer):
     @classmethod
     def from_spec(cls, spec: SequenceSpec, quality: dict[str, Any], root: Path | None = None,
                   threads: int = 0) -> MitsubaRenderer:  # fmt: skip
-        from render.mitsuba.scene import MitsubaScene, Quality
-        from render.mitsuba.sky import load_sky
+        from horizon_bench.render.mitsuba.scene import MitsubaScene, Quality
+        from horizon_bench.render.mitsuba.sky import load_sky
 
         return cls(MitsubaScene(spec, load_sky(root, spec), Quality(**quality), threads))
 
     @classmethod
     def info(cls) -> dict[str, str]:
-        from render.mitsuba import renderer_info
+        from horizon_bench.render.mitsuba import renderer_info
 
         return renderer_info()
 

@@ -19,19 +19,18 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-
-from render.blender.camera import BLENDER_FROM_NED
-from render.buildings import BUILDING_COLOR, BUILDING_ROUGHNESS, buildings_drop_m
-from render.field_texture import field_albedo, tile_size_m
-from render.ground_mesh import RELIEF_GAP_M, buildings_mesh, earth_mesh, quads_to_triangles, relief_mesh
-from render.mitsuba import choose_variant, require_mitsuba
-from render.warp import Overscan
-from render.water import WATER_COLOR, WATER_IOR, water_roughness
-from render.wave_texture import wave_normals, wave_tile_m
-from scenes.attitude import Mount
-from scenes.seeding import sub_seed
-from scenes.spec import SequenceSpec
-from scenes.terrain import horizon_safe_scale
+from horizon_bench.render.blender.camera import BLENDER_FROM_NED
+from horizon_bench.render.buildings import BUILDING_COLOR, BUILDING_ROUGHNESS, buildings_drop_m
+from horizon_bench.render.field_texture import field_albedo, tile_size_m
+from horizon_bench.render.ground_mesh import RELIEF_GAP_M, buildings_mesh, earth_mesh, quads_to_triangles, relief_mesh
+from horizon_bench.render.mitsuba import choose_variant, require_mitsuba
+from horizon_bench.render.warp import Overscan
+from horizon_bench.render.water import WATER_COLOR, WATER_IOR, water_roughness
+from horizon_bench.render.wave_texture import wave_normals, wave_tile_m
+from horizon_bench.scenes.attitude import Mount
+from horizon_bench.scenes.seeding import sub_seed
+from horizon_bench.scenes.spec import SequenceSpec
+from horizon_bench.scenes.terrain import horizon_safe_scale
 
 # Mitsuba's camera looks along +z with +y up and +x to the left; OpenCV's x is right, y down.
 MITSUBA_CAM_FROM_CV = np.diag([-1.0, -1.0, 1.0])
@@ -58,8 +57,7 @@ class MitsubaScene:
         self.mi = mi = require_mitsuba()
         self.variant = choose_variant()
         import drjit as dr
-
-        from render.mitsuba.haze import HazeIntegrator
+        from horizon_bench.render.mitsuba.haze import HazeIntegrator
 
         if threads:
             dr.set_thread_count(threads)

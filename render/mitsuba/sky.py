@@ -1,6 +1,6 @@
 """The sky of a sequence for Mitsuba: Blender's corrected world baked once, cached per spec.
 
-The bake runs in its own process (``python -m render.blender.envmap``), so bpy and Mitsuba never
+The bake runs in its own process (``python -m horizon_bench.render.blender.envmap``), so bpy and Mitsuba never
 share one; the file lands in ``SEQ/cache/`` under a hash of what the sky depends on and the
 bake's settings, so every chunk and every resumed run reuses it (``SEQ/cache/`` is not part of the
 sequence's contract: deleting it costs one bake).
@@ -17,10 +17,9 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-
-from render.blender import envmap
-from scenes.errors import HorizonBenchError
-from scenes.spec import SequenceSpec
+from horizon_bench.render.blender import envmap
+from horizon_bench.scenes.errors import HorizonBenchError
+from horizon_bench.scenes.spec import SequenceSpec
 
 
 def sky_path(root: Path, spec: SequenceSpec) -> Path:
@@ -42,7 +41,7 @@ def load_sky(root: Path, spec: SequenceSpec) -> dict[str, np.ndarray]:
         src = str(Path(__file__).resolve().parents[2])
         env["PYTHONPATH"] = src + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
         try:
-            proc = subprocess.run([sys.executable, "-m", "render.blender.envmap", fh.name, str(path)],
+            proc = subprocess.run([sys.executable, "-m", "horizon_bench.render.blender.envmap", fh.name, str(path)],
                                   capture_output=True, text=True, env=env)  # fmt: skip
         finally:
             Path(fh.name).unlink(missing_ok=True)

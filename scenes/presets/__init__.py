@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from scenes.errors import InvalidParameterError
+from horizon_bench.scenes.errors import InvalidParameterError
 
 HERE = Path(__file__).resolve().parent
 

@@ -7,12 +7,11 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
+from horizon_bench.benchmark.cli import app
+from horizon_bench.scenes.attitude import Attitude, Mount, camera_down
+from horizon_bench.scenes.calibration import load_calibration
+from horizon_bench.scenes.horizon import sky_mask
 from typer.testing import CliRunner
-
-from benchmark.cli import app
-from scenes.attitude import Attitude, Mount, camera_down
-from scenes.calibration import load_calibration
-from scenes.horizon import sky_mask
 
 PRESETS = Path(__file__).resolve().parents[2] / "scenes" / "presets" / "cameras"
 runner = CliRunner()
@@ -84,7 +83,9 @@ def test_horizon_spherical_is_lower_than_flat():
 
 
 def _run(*args):
-    return subprocess.run([sys.executable, "-m", "benchmark.cli", *args], capture_output=True, text=True, timeout=120)
+    return subprocess.run(
+        [sys.executable, "-m", "horizon_bench.benchmark.cli", *args], capture_output=True, text=True, timeout=120
+    )
 
 
 @pytest.mark.parametrize(

@@ -4,10 +4,9 @@ import shutil
 
 import cv2
 import pandas as pd
+from horizon_bench.benchmark.cli import app
+from horizon_bench.benchmark.machine import machine
 from typer.testing import CliRunner
-
-from benchmark.cli import app
-from benchmark.machine import machine
 
 runner = CliRunner()
 

@@ -1,13 +1,12 @@
 import json
 
 import pandas as pd
+from horizon_bench.benchmark.cli import app
+from horizon_bench.benchmark.cli.generate import Tier
+from horizon_bench.benchmark.suite import SequenceEntry
+from horizon_bench.benchmark.sweep import Sweep
+from horizon_bench.scenes.spec import AHRS_TIERS
 from typer.testing import CliRunner
-
-from benchmark.cli import app
-from benchmark.cli.generate import Tier
-from benchmark.suite import SequenceEntry
-from benchmark.sweep import Sweep
-from scenes.spec import AHRS_TIERS
 
 runner = CliRunner()
 

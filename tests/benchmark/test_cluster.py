@@ -14,14 +14,13 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-
-from render.journal import read_journal
-from scenes.sequence import JOURNAL_NAME
+from horizon_bench.render.journal import read_journal
+from horizon_bench.scenes.sequence import JOURNAL_NAME
 
 ROOT = Path(__file__).resolve().parents[2]
 DASK = [sys.executable, "-m", "distributed.cli.dask_scheduler"]
 WORKER = [sys.executable, "-m", "distributed.cli.dask_worker"]
-HB = [sys.executable, "-m", "benchmark.cli"]
+HB = [sys.executable, "-m", "horizon_bench.benchmark.cli"]
 TINY = ["paper-plains", "--frames", "8", "--resolution", "64x48", "--renderer", "analytic", "--chunk-frames", "1"]
 
 

@@ -19,20 +19,20 @@ from subprocess import PIPE
 import numpy as np
 import pandas as pd
 import pytest
+from horizon_bench.benchmark.scoring import score_one
+from horizon_bench.benchmark.suite import load_suite
+from horizon_bench.detector.base import make_detector
+from horizon_bench.detector.runner import run_on_sequence
+from horizon_bench.scenes.errors import HorizonBenchError
+from horizon_bench.scenes.files import atomic_write_bytes
+from horizon_bench.scenes.images import read_image, write_png
+from horizon_bench.scenes.locking import sequence_lock
+from horizon_bench.scenes.names import check_name
+from horizon_bench.scenes.sequence import SequenceError, read_sequence
 
-from benchmark.scoring import score_one
-from benchmark.suite import load_suite
-from detector.base import make_detector
-from detector.runner import run_on_sequence
-from scenes.errors import HorizonBenchError
-from scenes.files import atomic_write_bytes
-from scenes.images import read_image, write_png
-from scenes.locking import sequence_lock
-from scenes.names import check_name
-from scenes.sequence import SequenceError, read_sequence
 from tests.conftest import write_analytic_sequence
 
-HB = [sys.executable, "-m", "benchmark.cli"]
+HB = [sys.executable, "-m", "horizon_bench.benchmark.cli"]
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -222,7 +222,7 @@ def test_sequence_fields_that_must_be_tables_are_one_line(seq, field, value, mes
 
 def test_sweep_takes_the_sequence_lock(tmp_path):
     """A sweep on a sequence another run holds is refused naming the holder, before any work."""
-    from benchmark.suite import SequenceEntry, sequence_dir
+    from horizon_bench.benchmark.suite import SequenceEntry, sequence_dir
 
     entry = {"preset": "paper-plains", "frames": 2, "resolution": "64x48", "renderer": "analytic", "samples": 1}
     sweep = tmp_path / "s.toml"
@@ -328,7 +328,7 @@ def test_run_killed_at_several_points_then_rerun_equals_an_uninterrupted_run(sma
 
 # -- silently wrong inputs ---------------------------------------------------------------------------
 def test_calibrations_refuse_unknown_keys_and_impossible_mounts(tmp_path):
-    from scenes.calibration import load_calibration
+    from horizon_bench.scenes.calibration import load_calibration
 
     form = {"width": 64, "height": 48, "fx": 50.0, "fy": 50.0, "cx": 31.5, "cy": 23.5, "k_1": -0.1}
     (tmp_path / "c.json").write_text(json.dumps(form))
@@ -361,7 +361,7 @@ def test_spec_not_utf8_and_a_mask_into_a_new_folder(tmp_path):
 
 
 def test_a_resume_with_other_render_settings_is_refused():
-    from render.settings import check_resume, render_settings
+    from horizon_bench.render.settings import check_resume, render_settings
 
     four = render_settings({"name": "blender", "version": "4.2"}, 4, False, False)
     one = render_settings({"name": "blender", "version": "4.2"}, 1, False, False)

@@ -4,11 +4,10 @@ elsewhere with the line only, the line's distorted image."""
 import shutil
 
 import numpy as np
-
-from benchmark.cli import run_cli
-from benchmark.figures import frame_figure
-from scenes import tables
-from scenes.sequence import read_sequence
+from horizon_bench.benchmark.cli import run_cli
+from horizon_bench.benchmark.figures import frame_figure
+from horizon_bench.scenes import tables
+from horizon_bench.scenes.sequence import read_sequence
 
 
 def test_a_detection_table_without_polylines_is_drawn_from_its_lines(analytic_sequence, tmp_path):

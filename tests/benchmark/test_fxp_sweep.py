@@ -10,17 +10,16 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-
-from benchmark.fxp_sweep import (
+from horizon_bench.benchmark.fxp_sweep import (
     fixed_point_section,
     frame_images,
     is_fixed_point_sweep,
     load_fixed_point_sweep,
     run_fixed_point_sweep,
 )
-from detector.fpga.formats import FORMATS_DIR
-from scenes.errors import HorizonBenchError
-from scenes.sequence import read_sequence
+from horizon_bench.detector.fpga.formats import FORMATS_DIR
+from horizon_bench.scenes.errors import HorizonBenchError
+from horizon_bench.scenes.sequence import read_sequence
 
 SWEEP = """
 name = "tiny-fxp"

@@ -9,10 +9,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from horizon_bench.benchmark import hw_sweep
+from horizon_bench.benchmark.fxp_sweep import is_fixed_point_sweep, run_fixed_point_sweep
+from horizon_bench.scenes.errors import HorizonBenchError
 
-from benchmark import hw_sweep
-from benchmark.fxp_sweep import is_fixed_point_sweep, run_fixed_point_sweep
-from scenes.errors import HorizonBenchError
 from tests.conftest import write_analytic_sequence
 
 
@@ -47,7 +47,7 @@ def test_a_tiny_sweep_writes_csv_png_and_section(tmp_path, monkeypatch):
         return {"cycles": cyc, "clock_mhz": 100.0, "time_ms": cyc / 1e5, "LUT": lut, "FF": 1, "DSP": 2,
                 "BRAM_18K": 0, "clock_source": "stub", "key": "k"}  # fmt: skip
 
-    monkeypatch.setattr("detector.fpga.rtl.cost.hardware_cost", fake_cost)
+    monkeypatch.setattr("horizon_bench.detector.fpga.rtl.cost.hardware_cost", fake_cost)
     (tmp_path / "hw.toml").write_text(f"""
 name = "hw"
 [sequence]

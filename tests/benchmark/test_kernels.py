@@ -4,8 +4,7 @@ import math
 
 import numpy as np
 import pytest
-
-from benchmark.kernels import mask_mismatch_analytic, mask_mismatch_truth
+from horizon_bench.benchmark.kernels import mask_mismatch_analytic, mask_mismatch_truth
 
 
 def _reference_share(rays, line, ground_true) -> float:

@@ -4,12 +4,11 @@ import shutil
 import numpy as np
 import pandas as pd
 import pytest
-
-from benchmark.metrics import attitude_from_line, auc_hlw, mask_grid, score_detections, summarize
-from scenes.attitude import Attitude, Mount, camera_down
-from scenes.camera import Camera
-from scenes.horizon import flat_horizon_line, sky_mask
-from scenes.sequence import read_sequence
+from horizon_bench.benchmark.metrics import attitude_from_line, auc_hlw, mask_grid, score_detections, summarize
+from horizon_bench.scenes.attitude import Attitude, Mount, camera_down
+from horizon_bench.scenes.camera import Camera
+from horizon_bench.scenes.horizon import flat_horizon_line, sky_mask
+from horizon_bench.scenes.sequence import read_sequence
 
 
 def _detections_from(frames: pd.DataFrame, d_roll=0.0, d_pitch=0.0) -> pd.DataFrame:
@@ -67,7 +66,7 @@ def test_hlw_error_is_the_larger_border_gap():
     seq_frames = pd.DataFrame({"gt_nx": [0.0], "gt_ny": [1.0], "gt_d": [0.0]})
     # A line 12 px lower in the ideal image on both borders: HLW error 12 / 480.
     d = 12.0 / cam.fy
-    from benchmark.metrics import _ideal_v
+    from horizon_bench.benchmark.metrics import _ideal_v
 
     gap = _ideal_v(cam, 0.0, 1.0, d, -0.5) - _ideal_v(cam, *seq_frames.iloc[0], -0.5)
     assert gap == pytest.approx(12.0)

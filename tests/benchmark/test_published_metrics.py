@@ -5,17 +5,16 @@ import math
 
 import numpy as np
 import pytest
-
-from benchmark.metrics import auc_hlw
-from benchmark.published_metrics import (
+from horizon_bench.benchmark.metrics import auc_hlw
+from horizon_bench.benchmark.published_metrics import (
     auc_published,
     gravity_angle_deg,
     signed_border_error,
     smd_errors,
 )
-from scenes.attitude import Attitude, Mount, camera_down
-from scenes.camera import Camera
-from scenes.horizon import flat_horizon_line
+from horizon_bench.scenes.attitude import Attitude, Mount, camera_down
+from horizon_bench.scenes.camera import Camera
+from horizon_bench.scenes.horizon import flat_horizon_line
 
 
 def reference_auc(errors, cutoff=0.25):

@@ -15,15 +15,15 @@ import cv2
 import numpy as np
 import pandas as pd
 import pytest
+from horizon_bench.benchmark.leaderboard import write_leaderboard
+from horizon_bench.benchmark.report_html import anchor
+from horizon_bench.benchmark.scoring import score_one
+from horizon_bench.benchmark.suite import load_suite, sequence_dir
+from horizon_bench.benchmark.sweep import pareto_front, plot_sweep
+from horizon_bench.detector.base import make_detector
+from horizon_bench.detector.runner import run_on_sequence
+from horizon_bench.scenes.sequence import read_sequence
 
-from benchmark.leaderboard import write_leaderboard
-from benchmark.report_html import anchor
-from benchmark.scoring import score_one
-from benchmark.suite import load_suite, sequence_dir
-from benchmark.sweep import pareto_front, plot_sweep
-from detector.base import make_detector
-from detector.runner import run_on_sequence
-from scenes.sequence import read_sequence
 from tests.conftest import write_analytic_sequence
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"

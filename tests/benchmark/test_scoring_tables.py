@@ -5,9 +5,8 @@ import shutil
 
 import pandas as pd
 import pytest
-
-from benchmark.cli import run_cli
-from scenes import tables
+from horizon_bench.benchmark.cli import run_cli
+from horizon_bench.scenes import tables
 
 
 @pytest.fixture

@@ -4,12 +4,11 @@ import json
 
 import pandas as pd
 import pytest
+from horizon_bench.benchmark.cli import app
+from horizon_bench.benchmark.suite import load_suite
+from horizon_bench.benchmark.sweep import pareto_front
+from horizon_bench.scenes.errors import HorizonBenchError
 from typer.testing import CliRunner
-
-from benchmark.cli import app
-from benchmark.suite import load_suite
-from benchmark.sweep import pareto_front
-from scenes.errors import HorizonBenchError
 
 SUITE = """
 name = "tiny"

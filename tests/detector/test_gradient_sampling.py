@@ -2,17 +2,16 @@ import math
 
 import numpy as np
 import pytest
-
-from benchmark.synthetic import horizon_image
-from detector.base import FrameInput, make_detector, normalize_image
-from detector.gradient_sampling import search_fast, search_grid, search_reference
-from detector.prior import ahrs_prior
-from scenes.attitude import Attitude, Mount, camera_down
-from scenes.calibration import Calibration
-from scenes.camera import Camera
-from scenes.errors import HorizonBenchError
-from scenes.horizon import true_horizon
-from scenes.lines import wrap_deg
+from horizon_bench.benchmark.synthetic import horizon_image
+from horizon_bench.detector.base import FrameInput, make_detector, normalize_image
+from horizon_bench.detector.gradient_sampling import search_fast, search_grid, search_reference
+from horizon_bench.detector.prior import ahrs_prior
+from horizon_bench.scenes.attitude import Attitude, Mount, camera_down
+from horizon_bench.scenes.calibration import Calibration
+from horizon_bench.scenes.camera import Camera
+from horizon_bench.scenes.errors import HorizonBenchError
+from horizon_bench.scenes.horizon import true_horizon
+from horizon_bench.scenes.lines import wrap_deg
 
 PINHOLE = Camera.from_fov(1280, 960, 60.0)
 STRONG = Camera.from_fov(1280, 960, 60.0, -0.35, 0.12)

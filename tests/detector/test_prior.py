@@ -3,14 +3,13 @@ import math
 import cv2
 import numpy as np
 import pytest
+from horizon_bench.detector.prior import ahrs_prior, from_pixels, to_pixels, visible_endpoints
+from horizon_bench.scenes.attitude import Attitude, Mount, camera_down
+from horizon_bench.scenes.calibration import Calibration
+from horizon_bench.scenes.camera import Camera
+from horizon_bench.scenes.horizon import flat_horizon_line
+from horizon_bench.scenes.lines import HorizonLine
 from scipy.spatial.transform import Rotation
-
-from detector.prior import ahrs_prior, from_pixels, to_pixels, visible_endpoints
-from scenes.attitude import Attitude, Mount, camera_down
-from scenes.calibration import Calibration
-from scenes.camera import Camera
-from scenes.horizon import flat_horizon_line
-from scenes.lines import HorizonLine
 
 CAM = Camera(1280, 960, 1100.0, 1080.0, 650.0, 470.0, -0.3, 0.1)
 

@@ -5,13 +5,12 @@ from importlib.metadata import EntryPoint
 import numpy as np
 import pandas as pd
 import pytest
-
-from detector import base
-from detector.base import Detection, Detector, FrameInput, make_detector
-from detector.runner import run_on_sequence
-from scenes.errors import HorizonBenchError
-from scenes.lines import wrap_deg
-from scenes.sequence import DETECTION_COLUMNS, read_sequence
+from horizon_bench.detector import base
+from horizon_bench.detector.base import Detection, Detector, FrameInput, make_detector
+from horizon_bench.detector.runner import run_on_sequence
+from horizon_bench.scenes.errors import HorizonBenchError
+from horizon_bench.scenes.lines import wrap_deg
+from horizon_bench.scenes.sequence import DETECTION_COLUMNS, read_sequence
 
 
 def test_detections_have_the_design_columns_and_are_accurate(analytic_sequence, tmp_path):
@@ -62,9 +61,8 @@ def test_an_interrupted_run_resumes_and_equals_an_uninterrupted_one(analytic_seq
 
 
 def test_labels_only_sequence_is_refused(tmp_path):
+    from horizon_bench.benchmark.cli import app
     from typer.testing import CliRunner
-
-    from benchmark.cli import app
 
     CliRunner().invoke(
         app, ["generate", "sea", "--labels-only", "--frames", "2", "--resolution", "32x24", "--out", str(tmp_path)]
@@ -79,7 +77,7 @@ class PluginDetector(Detector):
     name = "plugin-level"
 
     def detect(self, image, frame):
-        from scenes.lines import HorizonLine
+        from horizon_bench.scenes.lines import HorizonLine
 
         return Detection(valid=True, line=HorizonLine(0.0, 1.0, 0.0))
 

@@ -1,11 +1,10 @@
 import cv2
 import numpy as np
 import pytest
-
-from detector.sky_mask import sky_mask_from_line
-from scenes.attitude import Attitude, Mount, camera_down
-from scenes.camera import Camera
-from scenes.horizon import flat_horizon_line, sky_mask
+from horizon_bench.detector.sky_mask import sky_mask_from_line
+from horizon_bench.scenes.attitude import Attitude, Mount, camera_down
+from horizon_bench.scenes.camera import Camera
+from horizon_bench.scenes.horizon import flat_horizon_line, sky_mask
 
 
 @pytest.mark.parametrize(

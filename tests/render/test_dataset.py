@@ -8,17 +8,16 @@ import time
 
 import pandas as pd
 import pytest
-
-from render.blender import INSTALL_HINT, require_bpy
-from render.dataset import chunks, pending
-from render.journal import journal_path, read_journal
-from scenes.errors import HorizonBenchError
+from horizon_bench.render.blender import INSTALL_HINT, require_bpy
+from horizon_bench.render.dataset import chunks, pending
+from horizon_bench.render.journal import journal_path, read_journal
+from horizon_bench.scenes.errors import HorizonBenchError
 
 GENERATE = ["generate", "sea", "--frames", "4", "--resolution", "64x48", "--samples", "1", "--chunk-frames", "1"]
 
 
 def _cli(*args, **kw):
-    return subprocess.Popen([sys.executable, "-m", "benchmark.cli", *args], stdout=subprocess.DEVNULL,
+    return subprocess.Popen([sys.executable, "-m", "horizon_bench.benchmark.cli", *args], stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL, start_new_session=True, **kw)  # fmt: skip
 
 

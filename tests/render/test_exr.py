@@ -1,6 +1,5 @@
 import numpy as np
-
-from render.exr import find_channel, read_layers, write_exr
+from horizon_bench.render.exr import find_channel, read_layers, write_exr
 
 
 def test_exr_round_trip(tmp_path):

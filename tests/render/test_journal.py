@@ -15,10 +15,9 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-
-from render.dataset import RenderJob, pending, render_pending
-from render.journal import Journal, journal_path, read_journal, replay
-from scenes.errors import HorizonBenchError
+from horizon_bench.render.dataset import RenderJob, pending, render_pending
+from horizon_bench.render.journal import Journal, journal_path, read_journal, replay
+from horizon_bench.scenes.errors import HorizonBenchError
 
 ROOT = Path(__file__).resolve().parents[2]
 ARGS = ["generate", "paper-plains", "--frames", "6", "--resolution", "64x48", "--renderer", "analytic",
@@ -27,7 +26,7 @@ ARGS = ["generate", "paper-plains", "--frames", "6", "--resolution", "64x48", "-
 
 def _cli(*args: str) -> subprocess.Popen:
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    return subprocess.Popen([sys.executable, "-m", "benchmark.cli", *args], stdout=subprocess.DEVNULL,
+    return subprocess.Popen([sys.executable, "-m", "horizon_bench.benchmark.cli", *args], stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL, start_new_session=True, env=env)  # fmt: skip
 
 
@@ -65,8 +64,8 @@ def test_killed_after_n_items_the_journal_holds_them_and_the_rerun_equals_a_whol
     assert pd.read_parquet(out / "frames.parquet").get("image_sha256") is None
     # detect folds the journal in first: every image the killed run finished is detected on.
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    r = subprocess.run([sys.executable, "-m", "benchmark.cli", "detect", str(out), "--detector", "ahrs-only"],
-                       capture_output=True, text=True, env=env, timeout=300)  # fmt: skip
+    cmd = [sys.executable, "-m", "horizon_bench.benchmark.cli", "detect", str(out), "--detector", "ahrs-only"]
+    r = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)
     assert r.returncode == 0, r.stderr
     assert int(pd.read_parquet(out / "detections/ahrs-only.parquet").valid.sum()) == got
     assert not journal_path(out).exists()
@@ -93,10 +92,10 @@ def test_a_torn_line_is_ignored_and_the_next_record_starts_a_line_of_its_own(who
 
 def test_images_known_only_to_the_journal_still_refuse_other_render_settings(tmp_path):
     """A resume that would mix settings is refused even when the table has not caught up yet."""
-    from render.base import renderer_info
-    from render.create import create_or_open
-    from render.settings import render_settings
-    from scenes.spec import load_spec, with_overrides
+    from horizon_bench.render.base import renderer_info
+    from horizon_bench.render.create import create_or_open
+    from horizon_bench.render.settings import render_settings
+    from horizon_bench.scenes.spec import load_spec, with_overrides
 
     spec = with_overrides(load_spec("paper-plains"), frames=2, resolution=(64, 48))
     info = renderer_info("analytic")

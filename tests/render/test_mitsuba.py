@@ -11,20 +11,20 @@ import sys
 import cv2
 import numpy as np
 import pytest
+from horizon_bench.detector.base import FrameInput, make_detector
+from horizon_bench.detector.runner import read_image
+from horizon_bench.render import visibility
+from horizon_bench.render.dataset import RenderJob, render_pending
+from horizon_bench.render.mitsuba.sky import sky_path
+from horizon_bench.scenes.attitude import Attitude, camera_down
+from horizon_bench.scenes.calibration import Calibration
+from horizon_bench.scenes.horizon import true_horizon
+from horizon_bench.scenes.labels import make_labels, sequence_meta
+from horizon_bench.scenes.sequence import read_sequence, write_json
+from horizon_bench.scenes.spec import load_spec, parse_spec, with_overrides
+from horizon_bench.scenes.tables import write_frames
 from scipy.spatial import cKDTree
 
-from detector.base import FrameInput, make_detector
-from detector.runner import read_image
-from render import visibility
-from render.dataset import RenderJob, render_pending
-from render.mitsuba.sky import sky_path
-from scenes.attitude import Attitude, camera_down
-from scenes.calibration import Calibration
-from scenes.horizon import true_horizon
-from scenes.labels import make_labels, sequence_meta
-from scenes.sequence import read_sequence, write_json
-from scenes.spec import load_spec, parse_spec, with_overrides
-from scenes.tables import write_frames
 from tests.render.test_truth_agreement import _boundary_midpoints, _spec
 
 pytest.importorskip("mitsuba")
@@ -40,7 +40,7 @@ def _sequence(root, spec, renderer: str, samples: int):
         spec_file.write_text(json.dumps(spec.resolved()))
         out = sky_path(root, spec)
         out.parent.mkdir(parents=True, exist_ok=True)
-        cmd = [sys.executable, "-m", "render.blender.envmap", str(spec_file), str(out), str(SKY_WIDTH)]
+        cmd = [sys.executable, "-m", "horizon_bench.render.blender.envmap", str(spec_file), str(out), str(SKY_WIDTH)]
         subprocess.run(cmd, check=True, capture_output=True)
     render_pending(root, RenderJob(renderer=renderer, quality={"samples": samples}))
     return read_sequence(root)
@@ -121,10 +121,10 @@ def test_mitsuba_images_are_reproducible(tmp_path):
 
 
 def test_mitsuba_draws_the_urban_edge_buildings():
-    from render.mitsuba.scene import MitsubaScene
-    from render.sky_band import COLUMNS
-    from render.warp import overscan_for
-    from scenes.attitude import world_from_body
+    from horizon_bench.render.mitsuba.scene import MitsubaScene
+    from horizon_bench.render.sky_band import COLUMNS
+    from horizon_bench.render.warp import overscan_for
+    from horizon_bench.scenes.attitude import world_from_body
 
     sky = {"radiance": np.ones((32, 64, 3), np.float32), "path_radiance": np.ones((COLUMNS, 3), np.float32)}
     depth = {}

@@ -11,18 +11,17 @@ import sys
 import numpy as np
 import pandas as pd
 import pytest
-
-from render.base import REGISTRY, renderer_class, renderer_info
-from render.create import create_or_open
-from render.dataset import LOG_DIR, RenderJob, pending, render_pending, run_chunk_streaming
-from render.ground_mesh import earth_mesh
-from render.protocol import VERSION, ItemRecord, RecordReader, RecordWriter
-from render.settings import render_settings
-from render.share import donors, picture_key
-from render.water import water_roughness
-from scenes.errors import HorizonBenchError
-from scenes.sequence import read_sequence
-from scenes.spec import load_spec, parse_spec, with_overrides
+from horizon_bench.render.base import REGISTRY, renderer_class, renderer_info
+from horizon_bench.render.create import create_or_open
+from horizon_bench.render.dataset import LOG_DIR, RenderJob, pending, render_pending, run_chunk_streaming
+from horizon_bench.render.ground_mesh import earth_mesh
+from horizon_bench.render.protocol import VERSION, ItemRecord, RecordReader, RecordWriter
+from horizon_bench.render.settings import render_settings
+from horizon_bench.render.share import donors, picture_key
+from horizon_bench.render.water import water_roughness
+from horizon_bench.scenes.errors import HorizonBenchError
+from horizon_bench.scenes.sequence import read_sequence
+from horizon_bench.scenes.spec import load_spec, parse_spec, with_overrides
 
 
 def _spec(tier="good", misalignment=None, frames=2, preset="sea"):
@@ -74,7 +73,7 @@ def test_records_round_trip_and_a_torn_last_line_waits(tmp_path):
 
 def test_generate_analytic_end_to_end_and_check_passes(tmp_path):
     out = tmp_path / "seq"
-    base = [sys.executable, "-m", "benchmark.cli"]
+    base = [sys.executable, "-m", "horizon_bench.benchmark.cli"]
     r = subprocess.run([*base, "generate", "hills", "--frames", "3", "--resolution", "64x48", "--renderer",
                         "analytic", "--out", str(out)], capture_output=True, text=True)  # fmt: skip
     assert r.returncode == 0, r.stderr
@@ -87,7 +86,7 @@ def test_generate_analytic_end_to_end_and_check_passes(tmp_path):
     assert r.returncode == 0, r.stdout + r.stderr
     assert seq.frames.horizon_seen.astype(bool).all()
     # Mask = exact truth at every pixel centre.
-    from scenes.images import read_image
+    from horizon_bench.scenes.images import read_image
 
     row = seq.frames.iloc[0]
     mask = read_image(out / row["mask"], (64, 48))
@@ -159,7 +158,7 @@ def test_images_are_shared_between_ahrs_tiers_only_where_the_true_poses_match(tm
 
 
 def test_the_suite_records_its_renderer(tmp_path):
-    from benchmark.suite import SequenceEntry, generate_sequence, sequence_dir
+    from horizon_bench.benchmark.suite import SequenceEntry, generate_sequence, sequence_dir
 
     entry = SequenceEntry(preset="sea", frames=1, resolution="32x24", samples=1, renderer="analytic")
     root = sequence_dir(tmp_path, entry)

@@ -1,9 +1,8 @@
 import numpy as np
 import pytest
-
-from render.sensor import expose, vignetting
-from scenes.camera import Camera
-from scenes.spec import SensorSpec
+from horizon_bench.render.sensor import expose, vignetting
+from horizon_bench.scenes.camera import Camera
+from horizon_bench.scenes.spec import SensorSpec
 
 CAM = Camera.from_fov(64, 48, 60.0)
 

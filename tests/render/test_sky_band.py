@@ -3,8 +3,7 @@
 import math
 
 import numpy as np
-
-from render import sky_band
+from horizon_bench.render import sky_band
 
 
 def _band(profile) -> np.ndarray:

@@ -4,12 +4,11 @@ edge's buildings (render.buildings, render.ground_mesh)."""
 import math
 
 import numpy as np
-
-from render.buildings import buildings_drop_m
-from render.ground_mesh import buildings_centre, buildings_mesh, quads_to_triangles
-from render.water import wave_bump_strength, wave_frequency_per_m
-from render.wave_texture import wave_normals, wave_tile_m
-from scenes.spec import load_spec, with_overrides
+from horizon_bench.render.buildings import buildings_drop_m
+from horizon_bench.render.ground_mesh import buildings_centre, buildings_mesh, quads_to_triangles
+from horizon_bench.render.water import wave_bump_strength, wave_frequency_per_m
+from horizon_bench.render.wave_texture import wave_normals, wave_tile_m
+from horizon_bench.scenes.spec import load_spec, with_overrides
 
 
 def _decode(tile):

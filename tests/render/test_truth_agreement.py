@@ -5,15 +5,14 @@ import math
 import cv2
 import numpy as np
 import pytest
+from horizon_bench.render.dataset import RenderJob, render_pending
+from horizon_bench.scenes.attitude import Attitude, camera_down
+from horizon_bench.scenes.horizon import sky_mask, true_horizon
+from horizon_bench.scenes.labels import make_labels, sequence_meta
+from horizon_bench.scenes.sequence import read_sequence, write_json
+from horizon_bench.scenes.spec import parse_spec
+from horizon_bench.scenes.tables import write_frames
 from scipy.spatial import cKDTree
-
-from render.dataset import RenderJob, render_pending
-from scenes.attitude import Attitude, camera_down
-from scenes.horizon import sky_mask, true_horizon
-from scenes.labels import make_labels, sequence_meta
-from scenes.sequence import read_sequence, write_json
-from scenes.spec import parse_spec
-from scenes.tables import write_frames
 
 
 def _spec(earth: str, k1: float, k2: float, altitude: float) -> dict:

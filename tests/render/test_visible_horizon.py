@@ -9,16 +9,15 @@ import math
 
 import numpy as np
 import pytest
-
-from render import visibility
-from render.dataset import RenderJob, render_pending
-from scenes.attitude import Attitude, camera_down
-from scenes.horizon import true_horizon
-from scenes.images import read_image
-from scenes.labels import make_labels, sequence_meta
-from scenes.sequence import read_sequence, write_json
-from scenes.spec import load_spec, with_overrides
-from scenes.tables import write_frames
+from horizon_bench.render import visibility
+from horizon_bench.render.dataset import RenderJob, render_pending
+from horizon_bench.scenes.attitude import Attitude, camera_down
+from horizon_bench.scenes.horizon import true_horizon
+from horizon_bench.scenes.images import read_image
+from horizon_bench.scenes.labels import make_labels, sequence_meta
+from horizon_bench.scenes.sequence import read_sequence, write_json
+from horizon_bench.scenes.spec import load_spec, with_overrides
+from horizon_bench.scenes.tables import write_frames
 
 SIZE = (160, 120)
 

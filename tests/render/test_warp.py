@@ -1,10 +1,9 @@
 import numpy as np
 import pytest
-
-from render.warp import overscan_for, warp, warp_maps
-from scenes.attitude import Attitude, Mount, camera_down
-from scenes.camera import Camera
-from scenes.horizon import sky_mask
+from horizon_bench.render.warp import overscan_for, warp, warp_maps
+from horizon_bench.scenes.attitude import Attitude, Mount, camera_down
+from horizon_bench.scenes.camera import Camera
+from horizon_bench.scenes.horizon import sky_mask
 
 CAMS = [
     Camera.from_fov(160, 120, 60.0, -0.35, 0.12),

@@ -2,13 +2,20 @@ import math
 
 import numpy as np
 import pytest
+from horizon_bench.scenes import ahrs_model
+from horizon_bench.scenes.attitude import Mount
+from horizon_bench.scenes.flight import fly
+from horizon_bench.scenes.imu import synthesize
+from horizon_bench.scenes.spec import (
+    AhrsSpec,
+    AxisErrorSpec,
+    FlightSpec,
+    MountSpec,
+    SegmentSpec,
+    SensorGradeSpec,
+    TurbulenceSpec,
+)
 from scipy.spatial.transform import Rotation
-
-from scenes import ahrs_model
-from scenes.attitude import Mount
-from scenes.flight import fly
-from scenes.imu import synthesize
-from scenes.spec import AhrsSpec, AxisErrorSpec, FlightSpec, MountSpec, SegmentSpec, SensorGradeSpec, TurbulenceSpec
 
 CALM = TurbulenceSpec(roll_rate_dps=0, pitch_rate_dps=0, yaw_rate_dps=0)
 

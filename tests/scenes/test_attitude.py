@@ -2,11 +2,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given
-from hypothesis import strategies as st
-from scipy.spatial.transform import Rotation
-
-from scenes.attitude import (
+from horizon_bench.scenes.attitude import (
     BODY_FROM_CAMERA_FORWARD,
     Attitude,
     Mount,
@@ -16,8 +12,11 @@ from scenes.attitude import (
     world_down_in_camera,
     world_from_body,
 )
-from scenes.errors import InvalidParameterError
-from scenes.horizon import flat_horizon_line
+from horizon_bench.scenes.errors import InvalidParameterError
+from horizon_bench.scenes.horizon import flat_horizon_line
+from hypothesis import given
+from hypothesis import strategies as st
+from scipy.spatial.transform import Rotation
 
 angles = st.floats(-179.0, 179.0)
 

@@ -5,7 +5,7 @@ import ast
 import sys
 from pathlib import Path
 
-import scenes
+from horizon_bench import scenes
 
 SCENES = Path(scenes.__file__).resolve().parent
 PROJECT = {"scenes", "render", "detector", "benchmark"}
@@ -13,13 +13,19 @@ PROJECT = {"scenes", "render", "detector", "benchmark"}
 THIRD_PARTY = {"numpy", "scipy", "pandas", "pyarrow", "pydantic", "yaml", "tomli_w", "ahrs", "cv2"}
 
 
+def _package(module: str) -> str:
+    """The top-level package of an import, or the project's package for horizon_bench.X."""
+    parts = module.split(".")
+    return parts[1] if parts[0] == "horizon_bench" and len(parts) > 1 else parts[0]
+
+
 def _top_level_imports(path: Path) -> set[str]:
     names = set()
     for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
         if isinstance(node, ast.Import):
-            names |= {a.name.split(".")[0] for a in node.names}
+            names |= {_package(a.name) for a in node.names}
         elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
-            names.add(node.module.split(".")[0])
+            names.add(_package(node.module))
     return names
 
 

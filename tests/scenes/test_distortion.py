@@ -3,12 +3,11 @@ import math
 import cv2
 import numpy as np
 import pytest
+from horizon_bench.scenes import distortion
+from horizon_bench.scenes.camera import Camera
+from horizon_bench.scenes.errors import DistortionFoldError, InvalidParameterError
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
-
-from scenes import distortion
-from scenes.camera import Camera
-from scenes.errors import DistortionFoldError, InvalidParameterError
 
 LENSES = [
     (0.0, 0.0),

@@ -2,11 +2,10 @@ import math
 
 import numpy as np
 import pytest
+from horizon_bench.scenes.errors import InvalidParameterError
+from horizon_bench.scenes.flight import GRAVITY_MPS2, fly
+from horizon_bench.scenes.spec import FlightSpec, SegmentSpec, TurbulenceSpec, load_spec
 from scipy.spatial.transform import Rotation
-
-from scenes.errors import InvalidParameterError
-from scenes.flight import GRAVITY_MPS2, fly
-from scenes.spec import FlightSpec, SegmentSpec, TurbulenceSpec, load_spec
 
 CALM = TurbulenceSpec(roll_rate_dps=0, pitch_rate_dps=0, yaw_rate_dps=0)
 PLAN = [

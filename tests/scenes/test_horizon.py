@@ -3,14 +3,13 @@ import math
 import cv2
 import numpy as np
 import pytest
+from horizon_bench.scenes.attitude import Attitude, Mount, camera_down
+from horizon_bench.scenes.camera import Camera
+from horizon_bench.scenes.errors import InvalidParameterError
+from horizon_bench.scenes.horizon import Earth, cone_curve, dip_angle, sky_mask, true_horizon
+from horizon_bench.scenes.lines import wrap_deg
 from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
-
-from scenes.attitude import Attitude, Mount, camera_down
-from scenes.camera import Camera
-from scenes.errors import InvalidParameterError
-from scenes.horizon import Earth, cone_curve, dip_angle, sky_mask, true_horizon
-from scenes.lines import wrap_deg
 
 SMALL = Camera.from_fov(320, 240, 60.0)
 SMALL_BARREL = Camera.from_fov(320, 240, 60.0, -0.35, 0.12)

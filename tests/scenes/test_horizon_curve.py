@@ -3,12 +3,11 @@ import math
 import cv2
 import numpy as np
 import pytest
+from horizon_bench.scenes.camera import Camera
+from horizon_bench.scenes.horizon_curve import DistortedLine
+from horizon_bench.scenes.lines import HorizonLine
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
-from scenes.camera import Camera
-from scenes.horizon_curve import DistortedLine
-from scenes.lines import HorizonLine
 
 STRONG = Camera.from_fov(1280, 960, 60.0, -0.35, 0.12)
 WIDE = Camera(1920, 1080, 880.0, 880.0, 959.5, 539.5, -0.22, 0.03)

@@ -5,15 +5,14 @@ import cv2
 import numpy as np
 import pandas as pd
 import pytest
+from horizon_bench.scenes import ahrs_model
+from horizon_bench.scenes.attitude import Attitude, camera_down
+from horizon_bench.scenes.horizon import flat_horizon_line
+from horizon_bench.scenes.labels import make_labels
+from horizon_bench.scenes.lines import wrap_deg
+from horizon_bench.scenes.sequence import FRAME_COLUMNS
+from horizon_bench.scenes.spec import load_spec, with_overrides
 from scipy.spatial.transform import Rotation
-
-from scenes import ahrs_model
-from scenes.attitude import Attitude, camera_down
-from scenes.horizon import flat_horizon_line
-from scenes.labels import make_labels
-from scenes.lines import wrap_deg
-from scenes.sequence import FRAME_COLUMNS
-from scenes.spec import load_spec, with_overrides
 
 
 def _small(name="paper-plains", **kw):

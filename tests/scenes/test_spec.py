@@ -1,11 +1,10 @@
 import hashlib
 
 import pytest
-
-from scenes import ahrs_model
-from scenes.errors import HorizonBenchError
-from scenes.presets import preset_names, preset_path
-from scenes.spec import (
+from horizon_bench.scenes import ahrs_model
+from horizon_bench.scenes.errors import HorizonBenchError
+from horizon_bench.scenes.presets import preset_names, preset_path
+from horizon_bench.scenes.spec import (
     AHRS_TIERS,
     AhrsSpec,
     SequenceSpec,

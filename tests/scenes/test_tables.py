@@ -6,11 +6,10 @@ import re
 import numpy as np
 import pandas as pd
 import pytest
-
-from scenes import tables
-from scenes.errors import HorizonBenchError, SequenceError
-from scenes.labels import make_labels
-from scenes.spec import load_spec, with_overrides
+from horizon_bench.scenes import tables
+from horizon_bench.scenes.errors import HorizonBenchError, SequenceError
+from horizon_bench.scenes.labels import make_labels
+from horizon_bench.scenes.spec import load_spec, with_overrides
 
 
 def _frames() -> pd.DataFrame:

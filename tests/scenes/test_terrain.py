@@ -4,10 +4,9 @@ import math
 
 import numpy as np
 import pytest
-
-from scenes.horizon import Earth
-from scenes.spec import load_spec
-from scenes.terrain import height_m, horizon_safe_scale
+from horizon_bench.scenes.horizon import Earth
+from horizon_bench.scenes.spec import load_spec
+from horizon_bench.scenes.terrain import height_m, horizon_safe_scale
 
 
 def _sightline_height(altitude: float, radius: float, d: np.ndarray) -> np.ndarray:

@@ -28,9 +28,8 @@ from dataclasses import dataclass
 
 from amaranth.hdl import Array, Cat, Const, Elaboratable, Module, Mux, Signal, Value, signed, unsigned
 from amaranth.lib.memory import Memory
-
-from detector.fpga.roms import Roms
-from detector.fpga.rtl.ops import ONE, Op, code_shape, roms_consts, rq_ovf, rq_post, rq_pre, search_ops
+from horizon_bench.detector.fpga.roms import Roms
+from horizon_bench.detector.fpga.rtl.ops import ONE, Op, code_shape, roms_consts, rq_ovf, rq_post, rq_pre, search_ops
 
 STRATEGIES = ("speed", "area")
 SPLITS = ("rotations", "samples")  # what the speed core's lanes run side by side

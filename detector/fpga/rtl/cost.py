@@ -4,7 +4,7 @@ clock for the matching strategy and distortion, said so), time per frame, and LU
 a cached Yosys ``synth_xilinx -family xcup`` run (``None`` until synthesized, with the command that
 does it). Nothing here synthesizes unless asked: a lookup costs one RTLIL generation (about a second).
 
-``python -m detector.fpga.rtl.cost SEQ/detections/NAME.json`` synthesizes what a detection's
+``python -m horizon_bench.detector.fpga.rtl.cost SEQ/detections/NAME.json`` synthesizes what a detection's
 ``hardware`` object lacks (under ``nice``; seconds to a minute per camera design) and rewrites it.
 """
 
@@ -16,8 +16,8 @@ import sys
 from collections.abc import Mapping
 from pathlib import Path
 
-from detector.fpga.roms import Roms
-from detector.fpga.rtl.core import CoreParams
+from horizon_bench.detector.fpga.roms import Roms
+from horizon_bench.detector.fpga.rtl.core import CoreParams
 
 DEFAULT_CORE = CoreParams("speed", 1)  # the smallest pipelined core: one rotation at a time
 COST_KEYS = ("cycles", "clock_mhz", "time_ms", "LUT", "FF", "DSP", "BRAM_18K")
@@ -25,12 +25,12 @@ COST_KEYS = ("cycles", "clock_mhz", "time_ms", "LUT", "FF", "DSP", "BRAM_18K")
 
 def synth_command(meta_path: Path | str) -> str:
     """The shell command that synthesizes the configuration of the detections at ``meta_path``."""
-    return f"nice -n 19 .venv/bin/python -m detector.fpga.rtl.cost {meta_path}"
+    return f"nice -n 19 .venv/bin/python -m horizon_bench.detector.fpga.rtl.cost {meta_path}"
 
 
 def paper_clock_mhz(params: CoreParams, distort: bool) -> tuple[float, str]:
     """The paper's Table 1 clock (MHz) for the column of the same strategy and distortion, and its name."""
-    from detector.fpga.rtl.table1 import CONFIGS, PAPER
+    from horizon_bench.detector.fpga.rtl.table1 import CONFIGS, PAPER
 
     for k, c in enumerate(CONFIGS):
         if c.distort == distort and c.params.strategy == params.strategy:
@@ -48,9 +48,9 @@ def hardware_cost(roms: Roms, params: CoreParams = DEFAULT_CORE, synthesize_miss
     counts) and ``key`` (the xcup netlist hash). With ``synthesize_missing`` a missing xcup result
     is synthesized (written to ``cache_dir``, default the user cache); with ``route_missing`` a missing
     ECP5 synthesis and place-and-route too (minutes)."""
-    from detector.fpga.rtl import synth
-    from detector.fpga.rtl.core import cycles_per_frame
-    from detector.fpga.rtl.table1 import frame_ms
+    from horizon_bench.detector.fpga.rtl import synth
+    from horizon_bench.detector.fpga.rtl.core import cycles_per_frame
+    from horizon_bench.detector.fpga.rtl.table1 import frame_ms
 
     text = synth.rtlil(roms, params)
     distort = bool(roms.spec.distort)
@@ -119,8 +119,8 @@ def detection_cost(detector, calibrations: Mapping, meta_path: Path | str, synth
 def update_detection(meta_path: Path, cache_dir: Path | None = None) -> dict:
     """Synthesize what the detections at ``meta_path`` (``SEQ/detections/NAME.json``) lack and
     rewrite its ``hardware`` object; returns it."""
-    from detector.base import make_detector
-    from scenes.sequence import read_sequence, write_json
+    from horizon_bench.detector.base import make_detector
+    from horizon_bench.scenes.sequence import read_sequence, write_json
 
     meta = json.loads(Path(meta_path).read_text(encoding="utf-8"))
     det = make_detector(meta["detector"], meta["params"])
@@ -133,8 +133,8 @@ def update_detection(meta_path: Path, cache_dir: Path | None = None) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m detector.fpga.rtl.cost SEQ/detections/NAME.json [--cache-dir DIR]``."""
-    ap = argparse.ArgumentParser(prog="python -m detector.fpga.rtl.cost", description=main.__doc__)
+    """``python -m horizon_bench.detector.fpga.rtl.cost SEQ/detections/NAME.json [--cache-dir DIR]``."""
+    ap = argparse.ArgumentParser(prog="python -m horizon_bench.detector.fpga.rtl.cost", description=main.__doc__)
     ap.add_argument("meta", type=Path, help="SEQ/detections/NAME.json of a gradient-sampling-fxp run")
     ap.add_argument("--cache-dir", type=Path, default=None, help="where results go (default: the user cache)")
     a = ap.parse_args(argv)

@@ -12,10 +12,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from amaranth.hdl import Cat, Const, Mux, Value, signed
-
-from detector.fpga import fast
-from detector.fpga.formats import Format
-from detector.fpga.roms import Roms
+from horizon_bench.detector.fpga import fast
+from horizon_bench.detector.fpga.formats import Format
+from horizon_bench.detector.fpga.roms import Roms
 
 
 @dataclass(frozen=True)

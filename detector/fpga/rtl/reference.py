@@ -12,12 +12,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from horizon_bench.detector.fpga import fast
+from horizon_bench.detector.fpga.fast import ACC, ADDRESS, COORD, DIFF, NORMAL, ROT_TRIG, FastPath
+from horizon_bench.detector.fpga.formats import SIGNALS
+from horizon_bench.detector.fpga.roms import Roms
 from numba import njit
-
-from detector.fpga import fast
-from detector.fpga.fast import ACC, ADDRESS, COORD, DIFF, NORMAL, ROT_TRIG, FastPath
-from detector.fpga.formats import SIGNALS
-from detector.fpga.roms import Roms
 
 
 @njit(cache=True, nogil=True)

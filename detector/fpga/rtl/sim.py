@@ -9,9 +9,8 @@ import numpy as np
 from amaranth.hdl import Elaboratable, Module, unsigned
 from amaranth.lib.memory import Memory
 from amaranth.sim import Simulator
-
-from detector.fpga.roms import Roms
-from detector.fpga.rtl.core import CoreParams, SearchCore, geometry
+from horizon_bench.detector.fpga.roms import Roms
+from horizon_bench.detector.fpga.rtl.core import CoreParams, SearchCore, geometry
 
 
 @dataclass

@@ -23,8 +23,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from detector.fpga.roms import Roms
-from detector.fpga.rtl.core import CoreParams, SearchCore
+from horizon_bench.detector.fpga.roms import Roms
+from horizon_bench.detector.fpga.rtl.core import CoreParams, SearchCore
 
 REPO = Path(__file__).resolve().parents[3]
 TABLE1_DIR = REPO / "results" / "hardware"  # committed: the paper's four Table 1 configurations

@@ -10,18 +10,17 @@ import cv2
 import numpy as np
 import pandas as pd
 import pytest
+from horizon_bench.benchmark.cli import app, run_cli
+from horizon_bench.benchmark.scoring import score_one
+from horizon_bench.benchmark.synthetic import horizon_image
+from horizon_bench.detector.base import make_detector
+from horizon_bench.detector.runner import run_on_sequence
+from horizon_bench.scenes.attitude import Attitude, Mount, camera_down
+from horizon_bench.scenes.calibration import Calibration, save_calibration
+from horizon_bench.scenes.camera import Camera
+from horizon_bench.scenes.horizon import flat_horizon_line, true_horizon
+from horizon_bench.scenes.sequence import read_sequence
 from typer.testing import CliRunner
-
-from benchmark.cli import app, run_cli
-from benchmark.scoring import score_one
-from benchmark.synthetic import horizon_image
-from detector.base import make_detector
-from detector.runner import run_on_sequence
-from scenes.attitude import Attitude, Mount, camera_down
-from scenes.calibration import Calibration, save_calibration
-from scenes.camera import Camera
-from scenes.horizon import flat_horizon_line, true_horizon
-from scenes.sequence import read_sequence
 
 runner = CliRunner()
 CAMERA = Camera(320, 240, 260.0, 260.0, 159.5, 119.5, k1=-0.12, k2=0.01)
@@ -226,8 +225,8 @@ def test_labels_naming_other_images_are_one_clear_line(recording, tmp_path, caps
 
 
 def test_ahrs_column_guesses_and_units(tmp_path):
-    from benchmark.importers.ahrs_log import AhrsColumns, read_ahrs_log
-    from benchmark.importers.common import ImportInputError
+    from horizon_bench.benchmark.importers.ahrs_log import AhrsColumns, read_ahrs_log
+    from horizon_bench.benchmark.importers.common import ImportInputError
 
     t = np.arange(10) * 0.1
     pd.DataFrame({"timestamp_ms": t * 1000, "Heading": t, "Theta": t, "Phi": t}).to_csv(tmp_path / "a.csv", index=False)
@@ -270,9 +269,9 @@ def test_a_toml_names_several_cameras(recording, tmp_path):
 
 
 def test_a_toml_ahrs_columns_table_is_the_reader_options(tmp_path):
-    from benchmark.importers.ahrs_log import AhrsColumns
-    from benchmark.importers.common import ImportInputError
-    from benchmark.importers.flight import load_flight_config
+    from horizon_bench.benchmark.importers.ahrs_log import AhrsColumns
+    from horizon_bench.benchmark.importers.common import ImportInputError
+    from horizon_bench.benchmark.importers.flight import load_flight_config
 
     cfg = tmp_path / "flight.toml"
     cameras = '[[cameras]]\ncalib = "cam.toml"\nvideo = "cam.avi"\n'

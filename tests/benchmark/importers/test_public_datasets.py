@@ -9,17 +9,16 @@ import numpy as np
 import pandas as pd
 import pytest
 import scipy.io
+from horizon_bench.benchmark.cli import app
+from horizon_bench.benchmark.importers.common import ImportInputError
+from horizon_bench.benchmark.scoring import score_one
+from horizon_bench.benchmark.synthetic import horizon_image
+from horizon_bench.scenes import tables
+from horizon_bench.scenes.attitude import Attitude, camera_down
+from horizon_bench.scenes.camera import Camera
+from horizon_bench.scenes.horizon import flat_horizon_line
+from horizon_bench.scenes.sequence import read_sequence
 from typer.testing import CliRunner
-
-from benchmark.cli import app
-from benchmark.importers.common import ImportInputError
-from benchmark.scoring import score_one
-from benchmark.synthetic import horizon_image
-from scenes import tables
-from scenes.attitude import Attitude, camera_down
-from scenes.camera import Camera
-from scenes.horizon import flat_horizon_line
-from scenes.sequence import read_sequence
 
 runner = CliRunner()
 # KITTI-horizon's pickles hold numpy matrices, as the dataset's own processing script writes them.
@@ -73,7 +72,7 @@ def hlw_root(tmp_path_factory):
 
 
 def _forward():
-    from scenes.attitude import Mount
+    from horizon_bench.scenes.attitude import Mount
 
     return Mount()
 
@@ -106,7 +105,7 @@ def test_hlw_scores_as_published(hlw_root, tmp_path):
     errors = []
     for row in seq.frames.itertuples():
         cam = seq.calibration(row.camera).camera
-        from scenes.lines import HorizonLine
+        from horizon_bench.scenes.lines import HorizonLine
 
         t = HorizonLine(row.gt_nx, row.gt_ny, row.gt_d)
         d = HorizonLine(row.gt_nx, row.gt_ny, math.tan(math.atan(row.gt_d) + math.radians(1.0)))
@@ -135,7 +134,7 @@ def test_hlw_seven_columns_and_mismatches(hlw_root, tmp_path):
     assert runner.invoke(app, ["import", "hlw", str(root), "--out", str(out)]).exit_code == 0
     assert read_sequence(out).frames.gt_roll_deg.iloc[0] == pytest.approx(12.0, abs=0.5)
     (root / "split" / "test.txt").write_text("m2/c.jpg\nm3/missing.jpg\n")
-    from benchmark.importers.hlw import import_hlw
+    from horizon_bench.benchmark.importers.hlw import import_hlw
 
     with pytest.raises(ImportInputError, match="have no label"):
         import_hlw(root, tmp_path / "bad")
@@ -178,7 +177,7 @@ def smd_files(tmp_path_factory):
 
 
 def test_smd_import_and_errors(smd_files, tmp_path):
-    from benchmark.published_metrics import angle_to_rows_deg, row_at
+    from horizon_bench.benchmark.published_metrics import angle_to_rows_deg, row_at
 
     video, gt = smd_files
     out = tmp_path / "smd"
@@ -253,7 +252,7 @@ def kitti_root(tmp_path_factory):
 
 
 def test_kitti_horizon_import_matches_gravity(kitti_root, tmp_path):
-    from benchmark.published_metrics import gravity_angle_deg
+    from horizon_bench.benchmark.published_metrics import gravity_angle_deg
 
     out = tmp_path / "kitti"
     args = ["import", "kitti-horizon", str(kitti_root), "--date", "2011_09_26", "--drive", "0011", "--out", str(out)]
@@ -289,7 +288,7 @@ def test_kitti_pickles_may_hold_only_numpy(kitti_root, tmp_path):
 
     with (folder / "000000.pkl").open("wb") as fh:
         pickle.dump({"image": Evil()}, fh)
-    from benchmark.importers.kitti_horizon import import_kitti_horizon
+    from horizon_bench.benchmark.importers.kitti_horizon import import_kitti_horizon
 
     with pytest.raises(ImportInputError, match="refusing to load"):
         import_kitti_horizon(tmp_path, "d", "x", tmp_path / "out")

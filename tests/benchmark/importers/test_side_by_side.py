@@ -1,15 +1,15 @@
 """A synthetic suite sequence and an imported real one on one leaderboard."""
 
 import pandas as pd
+from horizon_bench.benchmark.cli import app
+from horizon_bench.benchmark.leaderboard import write_leaderboard
+from horizon_bench.benchmark.scoring import score_one
+from horizon_bench.benchmark.suite import load_suite, run_suite, sequence_dir
+from horizon_bench.detector.base import make_detector
+from horizon_bench.detector.runner import run_on_sequence
+from horizon_bench.scenes.sequence import read_sequence
 from typer.testing import CliRunner
 
-from benchmark.cli import app
-from benchmark.leaderboard import write_leaderboard
-from benchmark.scoring import score_one
-from benchmark.suite import load_suite, run_suite, sequence_dir
-from detector.base import make_detector
-from detector.runner import run_on_sequence
-from scenes.sequence import read_sequence
 from tests.benchmark.importers.test_flight import import_args, write_recording
 from tests.conftest import write_analytic_sequence
 
@@ -54,8 +54,7 @@ def test_a_suite_names_an_imported_sequence_and_the_leaderboard_shows_both(tmp_p
 
 def test_an_imported_entry_takes_no_synthetic_overrides(tmp_path):
     import pytest
-
-    from scenes.errors import HorizonBenchError
+    from horizon_bench.scenes.errors import HorizonBenchError
 
     bad = tmp_path / "bad.toml"
     bad.write_text('name = "x"\n[[sequences]]\npath = "data/real/a"\nframes = 3\n[[detectors]]\ndetector = "hough"\n')

@@ -10,10 +10,9 @@ from fractions import Fraction
 import numpy as np
 import pytest
 from apytypes import APyFixedArray, QuantizationMode
-
-from detector.fpga.apy_model import Apy
-from detector.fpga.fixed import from_double, requantize_fmt, sine_lookup
-from detector.fpga.formats import SIGNALS, Design, Format
+from horizon_bench.detector.fpga.apy_model import Apy
+from horizon_bench.detector.fpga.fixed import from_double, requantize_fmt, sine_lookup
+from horizon_bench.detector.fpga.formats import SIGNALS, Design, Format
 
 
 def reference(value: Fraction, fmt: Format) -> tuple[int, bool]:

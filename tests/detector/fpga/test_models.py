@@ -7,17 +7,16 @@ import dataclasses
 
 import numpy as np
 import pytest
-
-from benchmark.synthetic import horizon_image
-from detector.base import FrameInput, make_detector
-from detector.fpga import apy_model
-from detector.fpga.fast import FastPath
-from detector.fpga.formats import Format, load_design
-from detector.fpga.roms import SearchSpec, build_roms
-from detector.runner import detection_row
-from scenes.attitude import Attitude, Mount
-from scenes.calibration import Calibration
-from scenes.camera import Camera
+from horizon_bench.benchmark.synthetic import horizon_image
+from horizon_bench.detector.base import FrameInput, make_detector
+from horizon_bench.detector.fpga import apy_model
+from horizon_bench.detector.fpga.fast import FastPath
+from horizon_bench.detector.fpga.formats import Format, load_design
+from horizon_bench.detector.fpga.roms import SearchSpec, build_roms
+from horizon_bench.detector.runner import detection_row
+from horizon_bench.scenes.attitude import Attitude, Mount
+from horizon_bench.scenes.calibration import Calibration
+from horizon_bench.scenes.camera import Camera
 
 PAPER_CAM = Camera.from_fov(1928, 1208, 60.0, -0.08, 0.02)
 SMALL_CAM = Camera.from_fov(640, 480, 60.0, -0.1, 0.02)
@@ -113,7 +112,7 @@ def test_detector_reports_overflow_columns():
 
 
 def test_bad_parameters_are_refused():
-    from scenes.errors import HorizonBenchError
+    from horizon_bench.scenes.errors import HorizonBenchError
 
     with pytest.raises(HorizonBenchError, match="formats"):
         make_detector("gradient-sampling-fxp", {"formats": "no-such-design"})

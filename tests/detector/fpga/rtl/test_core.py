@@ -9,10 +9,10 @@ import pytest
 
 pytest.importorskip("amaranth")
 
-from detector.fpga.rtl.core import CoreParams, cycles_per_frame
-from detector.fpga.rtl.reference import candidate_sums
-from detector.fpga.rtl.sim import simulate
-from detector.fpga.rtl.table1 import small_frames
+from horizon_bench.detector.fpga.rtl.core import CoreParams, cycles_per_frame
+from horizon_bench.detector.fpga.rtl.reference import candidate_sums
+from horizon_bench.detector.fpga.rtl.sim import simulate
+from horizon_bench.detector.fpga.rtl.table1 import small_frames
 
 SAMPLE_LANES = [CoreParams("speed", 2, split="samples"), CoreParams("speed", 3, split="samples")]
 PARAMS = [CoreParams("speed", 1), CoreParams("speed", 2), CoreParams("speed", 3), *SAMPLE_LANES, CoreParams("area")]
@@ -47,8 +47,8 @@ def _narrow(roms):
     distortion) normalized coordinates overflow."""
     import dataclasses
 
-    from detector.fpga.roms import build_roms
-    from scenes.attitude import Mount
+    from horizon_bench.detector.fpga.roms import build_roms
+    from horizon_bench.scenes.attitude import Mount
 
     d = roms.design
     f = dict(d.formats)
@@ -84,8 +84,8 @@ def test_cycle_formula_at_another_size():
     idle lane in the second group)."""
     import dataclasses
 
-    from detector.fpga.roms import build_roms
-    from scenes.attitude import Mount
+    from horizon_bench.detector.fpga.roms import build_roms
+    from horizon_bench.scenes.attitude import Mount
 
     roms, img, prior, _ = small_frames(True, n=1)[0]
     spec = dataclasses.replace(roms.spec, samples=4, deg_range=1.0, shift_range_px=15.0)
@@ -102,16 +102,16 @@ def test_simulation_equals_emulation_on_rendered_frames(tmp_path):
     """Blender frames (paper-plains at 160x120, its AHRS prior), not synthetic ones."""
     import dataclasses
 
-    from detector.fpga.fast import FastPath
-    from detector.fpga.formats import load_design
-    from detector.fpga.roms import build_roms
-    from detector.fpga.rtl.table1 import SMALL_SPEC
-    from render.dataset import RenderJob, render_pending
-    from scenes.images import read_image
-    from scenes.labels import make_labels, sequence_meta
-    from scenes.sequence import read_sequence, write_json
-    from scenes.spec import load_spec, with_overrides
-    from scenes.tables import write_frames
+    from horizon_bench.detector.fpga.fast import FastPath
+    from horizon_bench.detector.fpga.formats import load_design
+    from horizon_bench.detector.fpga.roms import build_roms
+    from horizon_bench.detector.fpga.rtl.table1 import SMALL_SPEC
+    from horizon_bench.render.dataset import RenderJob, render_pending
+    from horizon_bench.scenes.images import read_image
+    from horizon_bench.scenes.labels import make_labels, sequence_meta
+    from horizon_bench.scenes.sequence import read_sequence, write_json
+    from horizon_bench.scenes.spec import load_spec, with_overrides
+    from horizon_bench.scenes.tables import write_frames
 
     spec = with_overrides(load_spec("paper-plains"), frames=1, resolution=(160, 120), ahrs_tier="typical")
     labels = make_labels(spec)
@@ -138,11 +138,12 @@ def test_simulation_equals_emulation_on_rendered_frames(tmp_path):
     assert compared == 2
 
 
+@pytest.mark.filterwarnings("ignore:.*created but never used")  # the refused core is never elaborated
 def test_lane_parameters_are_checked():
     roms = small_frames(False, n=1)[0][0]  # 7 grid points: at most 3 sample lanes
     with pytest.raises(ValueError, match="split"):
         CoreParams("speed", 2, split="pixels")
     with pytest.raises(ValueError, match="at most"):
-        from detector.fpga.rtl.core import SearchCore
+        from horizon_bench.detector.fpga.rtl.core import SearchCore
 
         SearchCore(roms, CoreParams("speed", 4, split="samples"))

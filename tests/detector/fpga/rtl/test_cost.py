@@ -7,15 +7,15 @@ from __future__ import annotations
 import json
 
 import pytest
+from horizon_bench.benchmark.leaderboard import HW_COLUMNS, hardware_columns, table_columns
+from horizon_bench.benchmark.scoring import score_one
+from horizon_bench.detector.base import make_detector
+from horizon_bench.detector.fpga.rtl import cost, synth
+from horizon_bench.detector.fpga.rtl.core import CoreParams, cycles_per_frame
+from horizon_bench.detector.fpga.rtl.table1 import SMALL_CAMERA, SMALL_SPEC
+from horizon_bench.detector.runner import run_on_sequence
+from horizon_bench.scenes.sequence import read_sequence
 
-from benchmark.leaderboard import HW_COLUMNS, hardware_columns, table_columns
-from benchmark.scoring import score_one
-from detector.base import make_detector
-from detector.fpga.rtl import cost, synth
-from detector.fpga.rtl.core import CoreParams, cycles_per_frame
-from detector.fpga.rtl.table1 import SMALL_CAMERA, SMALL_SPEC
-from detector.runner import run_on_sequence
-from scenes.sequence import read_sequence
 from tests.conftest import write_analytic_sequence
 
 SMALL = {"samples": 8, "deg_range": 2.0, "deg_step": 1.0, "shift_range_px": 10.0, "shift_step_px": 5.0}
@@ -32,9 +32,9 @@ def empty_cache(tmp_path, monkeypatch):
 
 
 def _small_roms(distort: bool = True):
-    from detector.fpga.formats import load_design
-    from detector.fpga.roms import SearchSpec, build_roms
-    from scenes.attitude import Mount
+    from horizon_bench.detector.fpga.formats import load_design
+    from horizon_bench.detector.fpga.roms import SearchSpec, build_roms
+    from horizon_bench.scenes.attitude import Mount
 
     spec = SearchSpec(**{**SMALL_SPEC.__dict__, "distort": distort})
     return build_roms(load_design("default"), SMALL_CAMERA, Mount(), spec)

@@ -10,12 +10,12 @@ import pytest
 
 pytest.importorskip("amaranth")
 
-from detector.fpga.formats import load_design
-from detector.fpga.roms import SearchSpec, build_roms
-from detector.fpga.rtl import synth
-from detector.fpga.rtl.core import CoreParams
-from detector.fpga.rtl.table1 import CONFIGS, SMALL_CAMERA, paper_roms
-from scenes.attitude import Mount
+from horizon_bench.detector.fpga.formats import load_design
+from horizon_bench.detector.fpga.roms import SearchSpec, build_roms
+from horizon_bench.detector.fpga.rtl import synth
+from horizon_bench.detector.fpga.rtl.core import CoreParams
+from horizon_bench.detector.fpga.rtl.table1 import CONFIGS, SMALL_CAMERA, paper_roms
+from horizon_bench.scenes.attitude import Mount
 
 TINY = SearchSpec(samples=2, deg_range=0.0, shift_range_px=5.0, length_factor=1.0, min_pairs=1, distort=False)
 
@@ -52,9 +52,8 @@ def test_tiny_core_synthesizes_and_is_cached(tmp_path):
 def test_bench_fpga_prints_table1_from_the_cache():
     import json
 
+    from horizon_bench.benchmark.cli import app
     from typer.testing import CliRunner
-
-    from benchmark.cli import app
 
     out = CliRunner().invoke(app, ["bench", "fpga", "--json"])
     assert out.exit_code == 0, out.output
