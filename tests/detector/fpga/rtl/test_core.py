@@ -4,6 +4,8 @@ says."""
 
 from __future__ import annotations
 
+import gc
+
 import numpy as np
 import pytest
 
@@ -147,3 +149,4 @@ def test_lane_parameters_are_checked():
         from horizon_bench.detector.fpga.rtl.core import SearchCore
 
         SearchCore(roms, CoreParams("speed", 4, split="samples"))
+    gc.collect()  # the refused core's "never used" warning fires here, under this test's filter
