@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 from horizon_bench.render import sky_band
-from horizon_bench.render.blender.nodes import float_image, link
+from horizon_bench.render.blender.nodes import float_image, link, map_range
 from horizon_bench.render.blender.readback import read_rgb, render_still
 from horizon_bench.scenes.seeding import rng
 from horizon_bench.scenes.spec import SequenceSpec
@@ -118,21 +118,15 @@ def clouds(nt, spec: SequenceSpec, sky_color, cover: float):
     noise = nt.nodes.new("ShaderNodeTexNoise")
     noise.inputs["Scale"].default_value = 1.5
     noise.inputs["Detail"].default_value = 6.0
+    noise.noise_dimensions = "4D"  # first: Blender 5 adds the "W" input only to a 4D noise
     noise.inputs["W"].default_value = float(rng(spec.seed, "clouds").uniform(0, 100))
-    noise.noise_dimensions = "4D"
     link(nt, comb.outputs[0], noise.inputs["Vector"])
-    ramp = nt.nodes.new("ShaderNodeMapRange")
-    ramp.inputs["From Min"].default_value = 0.75 - 0.35 * cover
-    ramp.inputs["From Max"].default_value = 0.85 - 0.35 * cover
-    link(nt, noise.outputs["Fac"], ramp.inputs["Value"])
-    above = nt.nodes.new("ShaderNodeMapRange")
-    above.inputs["From Min"].default_value = 0.02
-    above.inputs["From Max"].default_value = 0.08
-    link(nt, sep.outputs["Z"], above.inputs["Value"])
+    dense = map_range(nt, noise.outputs["Fac"], 0.75 - 0.35 * cover, 0.85 - 0.35 * cover)
+    above = map_range(nt, sep.outputs["Z"], 0.02, 0.08)
     fac = nt.nodes.new("ShaderNodeMath")
     fac.operation = "MULTIPLY"
-    link(nt, ramp.outputs[0], fac.inputs[0])
-    link(nt, above.outputs[0], fac.inputs[1])
+    link(nt, dense, fac.inputs[0])
+    link(nt, above, fac.inputs[1])
     mix = nt.nodes.new("ShaderNodeMix")
     mix.data_type = "RGBA"
     link(nt, fac.outputs[0], mix.inputs["Factor"])

@@ -22,8 +22,10 @@ from horizon_bench.scenes.tables import write_frames
 SIZE = (160, 120)
 
 
-def _render(tmp_path, preset: str):
+def _render(tmp_path, preset: str, cloud_cover: float = 0.0):
     spec = with_overrides(load_spec(preset), frames=1, resolution=SIZE)
+    if cloud_cover:
+        spec = spec.model_copy(update={"sky": spec.sky.model_copy(update={"cloud_cover": cloud_cover})})
     labels = make_labels(spec)
     write_frames(tmp_path / "frames.parquet", labels.frames)
     write_json(tmp_path / "sequence.json", sequence_meta(labels, {"name": "blender", "version": "test"}))
@@ -58,9 +60,10 @@ def _column_edges(image: np.ndarray, curve: np.ndarray, reach: int = 8):
     return np.array(offsets), np.array(contrasts)
 
 
-@pytest.mark.parametrize("preset", ["paper-plains", "sea"])
-def test_clear_air_step_lies_at_the_label_with_the_sky_brighter(tmp_path, preset):
-    seq = _render(tmp_path, preset)
+# Clouds lie above the horizon only: a cloudy sky must leave the step at the label.
+@pytest.mark.parametrize(("preset", "cloud_cover"), [("paper-plains", 0.0), ("sea", 0.0), ("hills", 0.5)])
+def test_clear_air_step_lies_at_the_label_with_the_sky_brighter(tmp_path, preset, cloud_cover):
+    seq = _render(tmp_path, preset, cloud_cover)
     for row in seq.frames.itertuples():
         cam = seq.calibration(row.camera).camera
         g = camera_down(Attitude(row.yaw_deg, row.pitch_deg, row.roll_deg), seq.true_mount(row.camera))
