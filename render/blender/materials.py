@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from horizon_bench.render.blender.nodes import link
+from horizon_bench.render.blender.nodes import link, map_range
 from horizon_bench.render.buildings import BUILDING_COLOR, BUILDING_ROUGHNESS
 from horizon_bench.render.water import (
     WATER_COLOR,
@@ -104,13 +104,10 @@ def land(nt, spec: SequenceSpec, kind: str):
         woods = nt.nodes.new("ShaderNodeTexNoise")
         woods.inputs["Scale"].default_value = 1.0 / (12.0 * t.field_size_m)
         link(nt, shift.outputs[0], woods.inputs["Vector"])
-        mask = nt.nodes.new("ShaderNodeMapRange")
-        mask.inputs["From Min"].default_value = 0.52
-        mask.inputs["From Max"].default_value = 0.56
-        link(nt, woods.outputs["Fac"], mask.inputs["Value"])
+        mask = map_range(nt, woods.outputs["Fac"], 0.52, 0.56)
         mixw = nt.nodes.new("ShaderNodeMix")
         mixw.data_type = "FLOAT"
-        link(nt, mask.outputs[0], mixw.inputs["Factor"])
+        link(nt, mask, mixw.inputs["Factor"])
         link(nt, value, mixw.inputs["A"])
         mixw.inputs["B"].default_value = 0.06
         value = mixw.outputs["Result"]

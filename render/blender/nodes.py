@@ -9,6 +9,15 @@ def link(nt, a, b) -> None:
     nt.links.new(a, b)
 
 
+def map_range(nt, value, lo: float, hi: float):
+    """A node output rising from 0 at ``value`` = ``lo`` to 1 at ``hi``, clamped (a soft step)."""
+    node = nt.nodes.new("ShaderNodeMapRange")
+    node.inputs["From Min"].default_value = lo
+    node.inputs["From Max"].default_value = hi
+    link(nt, value, node.inputs["Value"])
+    return node.outputs[0]
+
+
 def float_image(bpy, name: str, values: np.ndarray):
     """A linear float image from (H, W) or (H, W, 3) values, bottom row first."""
     v = np.asarray(values, np.float32)
