@@ -19,15 +19,25 @@ from horizon_bench.scenes.spec import SequenceSpec
 def ground_material(bpy, spec: SequenceSpec, name: str, kind: str, path_image):
     """Land or water with aerial perspective: a mix towards the sky at the horizon by
     ``1 - exp(-distance / visibility)`` (the sky texture adds none to geometry)."""
-    mat = bpy.data.materials.new(name)
-    mat.use_nodes = True
+    mat, out = _hazy_material(bpy, name)
     nt = mat.node_tree
-    for n in list(nt.nodes):
-        nt.nodes.remove(n)
-    out = nt.nodes.new("ShaderNodeOutputMaterial")
     surface = water(nt, spec) if kind == "sea" else land(nt, spec, kind)
     link(nt, haze(nt, spec, surface, path_image), out.inputs["Surface"])
     return mat
+
+
+def _hazy_material(bpy, name: str):
+    """An empty node material and its output, for a surface that ``haze`` will mix with path radiance."""
+    mat = bpy.data.materials.new(name)
+    mat.use_nodes = True
+    # The haze is an emission, but path radiance lights nothing else. Kept out of light sampling,
+    # it also spares Cycles a pass over every emissive triangle of the earth and the hills after
+    # any object moves: 2.2 s of each 64x48 frame's 2.3 s on 2 cores before, 0.05 s now.
+    mat.cycles.emission_sampling = "NONE"
+    nt = mat.node_tree
+    for n in list(nt.nodes):
+        nt.nodes.remove(n)
+    return mat, nt.nodes.new("ShaderNodeOutputMaterial")
 
 
 def haze(nt, spec: SequenceSpec, surface, path_image):
@@ -147,12 +157,8 @@ def water(nt, spec: SequenceSpec):
 
 def building_material(bpy, spec: SequenceSpec, path_image):
     """Concrete (``render.buildings``) with the same aerial perspective as the ground."""
-    mat = bpy.data.materials.new("buildings")
-    mat.use_nodes = True
+    mat, out = _hazy_material(bpy, "buildings")
     nt = mat.node_tree
-    for n in list(nt.nodes):
-        nt.nodes.remove(n)
-    out = nt.nodes.new("ShaderNodeOutputMaterial")
     bsdf = nt.nodes.new("ShaderNodeBsdfPrincipled")
     bsdf.inputs["Base Color"].default_value = (*BUILDING_COLOR, 1.0)
     bsdf.inputs["Roughness"].default_value = BUILDING_ROUGHNESS
