@@ -180,17 +180,11 @@ def grid_points(sweep: FixedPointSweep, base: Design) -> list[tuple[str, dict[st
 
 
 def prepare_sequence(
-    sweep: FixedPointSweep,
-    data: Path,
-    progress: Progress | None,
-    workers: int = 1,
-    scheduler: str | None = None,
-    wait: bool = False,
+    sweep: FixedPointSweep, data: Path, progress: Progress | None, client: Any = None, wait: bool = False
 ) -> Sequence:
     """The sweep's sequence: found or made under ``data/sequences/`` as a parameter sweep does;
-    with ``images = "rendered"`` missing images are rendered (on a Dask cluster with ``scheduler``
-    or ``workers`` > 1), with ``"analytic"`` only labels written; under the sequence's lock (``wait``)."""
-    from horizon_bench.render.cluster import open_client
+    with ``images = "rendered"`` missing images are rendered (on the Dask ``client``'s cluster when
+    given), with ``"analytic"`` only labels written; under the sequence's lock (``wait``)."""
     from horizon_bench.render.create import create_or_open
     from horizon_bench.render.dataset import pending
     from horizon_bench.scenes.locking import sequence_lock
@@ -202,8 +196,7 @@ def prepare_sequence(
         return read_sequence(root)
     with sequence_lock(root, wait, f"sweep {sweep.name}"):
         if sweep.images == "rendered":
-            with open_client(workers, scheduler) as client:
-                generate_sequence(entry, root, workers, progress, client)
+            generate_sequence(entry, root, 1, progress, client)
         else:
             # Labels as ``generate --labels-only`` writes them; a later rendered run fills in the images.
             create_or_open(root, entry.spec(), None, None)
@@ -253,11 +246,12 @@ def detect_all(seq: Sequence, detector, images: list[np.ndarray | None]) -> tupl
     return pd.DataFrame(rows), dets
 
 
-def score(seq: Sequence, table: pd.DataFrame) -> dict:
-    """The project's summary scores of one detections table (roll/pitch MAE in degrees, ...)."""
+def score(seq: Sequence, table: pd.DataFrame, masks: dict[str, bytes] | None = None) -> dict:
+    """The project's summary scores of one detections table (roll/pitch MAE in degrees, ...);
+    ``masks``: the sky masks' bytes where the sequence directory is not at hand (``scoring.detached``)."""
     from horizon_bench.benchmark.metrics import score_detections, summarize
 
-    return summarize(score_detections(seq, table))
+    return summarize(score_detections(seq, table, masks))
 
 
 def keeps_float(row: dict | pd.Series, ref: dict, tolerance_deg: float) -> bool:
@@ -266,14 +260,15 @@ def keeps_float(row: dict | pd.Series, ref: dict, tolerance_deg: float) -> bool:
     return bool(ok and row["valid_frames"] >= ref["valid_frames"])
 
 
-def run_configuration(seq, images, design: Design, sweep: FixedPointSweep, float_dets, ref: dict) -> dict:
-    """Detect with ``design``, score and compare with the float detections; one row of the table."""
+def run_configuration(seq, images, masks, float_dets, ref: dict, sweep: FixedPointSweep, design: Design) -> dict:
+    """Detect with ``design``, score and compare with the float detections; one row of the table
+    (a Dask task on a cluster: it reads nothing from disk when given ``masks``)."""
     from horizon_bench.detector.base import make_detector
 
     det = make_detector("gradient-sampling-fxp", {**sweep.params, "formats": sweep.formats})
     det.design = design  # the varied design lives in memory only; the parameters name its base file
     table, dets = detect_all(seq, det, images)
-    s = score(seq, table)
+    s = score(seq, table, masks)
     agree = Agreement()
     for a, b in zip(float_dets, dets, strict=True):
         tally(a, b, det.params, agree)
@@ -293,34 +288,43 @@ def run_fixed_point_sweep(
     **cluster: Any,
 ) -> Path:
     """Run the fixed-point sweep file at ``path`` (sequences under ``data``); writes ``out_dir/NAME.csv``
-    and ``out_dir/NAME.png`` and returns the CSV's path. ``cluster``: ``workers``, ``scheduler`` and
-    ``wait`` of :func:`prepare_sequence` (the designs run here, on the images in memory)."""
+    and ``out_dir/NAME.png`` and returns the CSV's path. ``cluster``: ``workers`` and ``scheduler``
+    (:func:`render.cluster.open_client`: the designs, and any missing images, run there) and
+    ``wait`` (for the sequence's lock)."""
     from horizon_bench.benchmark.hw_sweep import is_hardware_sweep, run_hardware_sweep
     from horizon_bench.benchmark.plots.fxp_sweep import plot_sweep
+    from horizon_bench.benchmark.scoring import detached
     from horizon_bench.detector.base import make_detector
+    from horizon_bench.render.cluster import map_tasks, open_client
 
     if is_hardware_sweep(path):
         return run_hardware_sweep(path, progress, data, out_dir, **cluster)
     sweep = load_fixed_point_sweep(path)
     base = load_design(sweep.formats)
-    seq = prepare_sequence(sweep, data, progress, **cluster)
-    images = frame_images(seq, sweep.images == "analytic")
-    float_table, float_dets = detect_all(seq, make_detector("gradient-sampling", sweep.params), images)
-    ref = score(seq, float_table)
-    points = grid_points(sweep, base)
     label = f"fixed-point sweep {sweep.name}"
-    rows = []
-    for k, (varied, words) in enumerate(points):
-        rows.append({"config": _config_name(varied, words), "varied": varied, **words,
-                     **run_configuration(seq, images, vary(base, words), sweep, float_dets, ref)})  # fmt: skip
-        if progress:
-            progress(label, k + 1, len(points) + 1)
-    # Every group at its smallest word length that kept the float accuracy on its own: a whole design.
-    table = pd.DataFrame(rows)
-    combined = {g: int(smallest_keeping(table, g, base_words(base)[g])) for g in GROUPS}
-    if combined not in [w for _, w in points]:
-        rows.append({"config": _config_name("combined", combined), "varied": "combined", **combined,
-                     **run_configuration(seq, images, vary(base, combined), sweep, float_dets, ref)})  # fmt: skip
+    with open_client(cluster.get("workers", 1), cluster.get("scheduler")) as client:
+        seq = prepare_sequence(sweep, data, progress, client, cluster.get("wait", False))
+        images = frame_images(seq, sweep.images == "analytic")
+        float_table, float_dets = detect_all(seq, make_detector("gradient-sampling", sweep.params), images)
+        ref = score(seq, float_table)
+        points = grid_points(sweep, base)
+        done = [0]
+
+        def tick(n: int) -> None:
+            done[0] += n
+            if progress:
+                progress(label, done[0], len(points) + 1)
+
+        portable, masks = detached(seq) if client is not None else (seq, None)
+        shared = (portable, images, masks, float_dets, ref, sweep)
+        got = map_tasks(client, run_configuration, shared, [(vary(base, w),) for _, w in points], tick)
+        rows = [{"config": _config_name(v, w), "varied": v, **w, **r} for (v, w), r in zip(points, got, strict=True)]
+        # Every group at its smallest word length that kept the float accuracy on its own: a whole design.
+        table = pd.DataFrame(rows)
+        combined = {g: int(smallest_keeping(table, g, base_words(base)[g])) for g in GROUPS}
+        if combined not in [w for _, w in points]:
+            row = map_tasks(client, run_configuration, shared, [(vary(base, combined),)])[0]
+            rows.append({"config": _config_name("combined", combined), "varied": "combined", **combined, **row})
     if progress:
         progress(label, len(points) + 1, len(points) + 1)
     table = pd.DataFrame(rows)

@@ -123,27 +123,42 @@ def pareto_front(table: pd.DataFrame, objectives: tuple[str, ...] = OBJECTIVES) 
     return front
 
 
-def run_configuration(seq, images, sweep: HardwareSweep, design_name: str, search: Search) -> dict:
-    """Detect and score one design x search; its core's cycles, latency and synthesis counts."""
-    from horizon_bench.benchmark.fxp_sweep import detect_all, score, vary
+def _detector(sweep: HardwareSweep, design_name: str, search: Search):
+    from horizon_bench.benchmark.fxp_sweep import vary
     from horizon_bench.detector.base import make_detector
     from horizon_bench.detector.fpga.formats import load_design
+
+    det = make_detector("gradient-sampling-fxp", {**sweep.params, **search.model_dump(), "formats": sweep.formats})
+    det.design = vary(load_design(sweep.formats), sweep.designs[design_name], design_name)
+    return det
+
+
+def accuracy(seq, images, masks, sweep: HardwareSweep, design_name: str, search: Search) -> dict:
+    """Detect and score one design x search (a Dask task on a cluster: it reads nothing from disk
+    when given ``masks``, the sky masks' bytes)."""
+    from horizon_bench.benchmark.fxp_sweep import detect_all, score
+
+    det = _detector(sweep, design_name, search)
+    table, _ = detect_all(seq, det, images)
+    s = score(seq, table, masks)
+    return {"total_bits": det.design.total_bits, "roll_mae_deg": s["roll_mae_deg"], "pitch_mae_deg": s["pitch_mae_deg"],
+            "error_deg": 0.5 * (s["roll_mae_deg"] + s["pitch_mae_deg"]), "valid_frames": s["valid_frames"],
+            "frames": s["frames"], "overflow_total": int(table["ovf_total"].sum())}  # fmt: skip
+
+
+def run_configuration(seq, sweep: HardwareSweep, design_name: str, search: Search, accurate: dict) -> dict:
+    """One row of the table: ``accurate`` (:func:`accuracy`) with the core's cycles, latency and
+    synthesis counts (from ``results/hardware/``, synthesized here where missing)."""
     from horizon_bench.detector.fpga.rtl import synth
     from horizon_bench.detector.fpga.rtl.core import CoreParams
     from horizon_bench.detector.fpga.rtl.cost import hardware_cost
 
-    det = make_detector("gradient-sampling-fxp", {**sweep.params, **search.model_dump(), "formats": sweep.formats})
-    det.design = vary(load_design(sweep.formats), sweep.designs[design_name], design_name)
-    table, _ = detect_all(seq, det, images)
-    s = score(seq, table)
+    det = _detector(sweep, design_name, search)
     cam = seq.camera_names[0]  # the rig's cameras share one netlist (the mount is not in the core)
     core = CoreParams(sweep.strategy, sweep.lanes, split=sweep.split)
     cost = hardware_cost(det.roms(seq.calibration(cam)), core, synthesize_missing=True, cache_dir=synth.TABLE1_DIR,
                          route_missing=sweep.clock == "ecp5")  # fmt: skip
-    return {"config": f"{design_name} {search.label}", "design": design_name, **search.model_dump(),
-            "total_bits": det.design.total_bits, "roll_mae_deg": s["roll_mae_deg"],
-            "pitch_mae_deg": s["pitch_mae_deg"], "error_deg": 0.5 * (s["roll_mae_deg"] + s["pitch_mae_deg"]),
-            "valid_frames": s["valid_frames"], "frames": s["frames"], "overflow_total": int(table["ovf_total"].sum()),
+    return {"config": f"{design_name} {search.label}", "design": design_name, **search.model_dump(), **accurate,
             "cycles": cost["cycles"], "clock_mhz": cost["clock_mhz"], "latency_ms": cost["time_ms"],
             "LUT": cost["LUT"], "FF": cost["FF"], "DSP": cost["DSP"], "BRAM_18K": cost["BRAM_18K"],
             "clock_source": cost["clock_source"], "netlist": cost["key"]}  # fmt: skip
@@ -153,22 +168,31 @@ def run_hardware_sweep(
     path: str | Path, progress=None, data: Path = DEFAULT_DATA, out_dir: Path = DEFAULT_OUT, **cluster
 ) -> Path:
     """Run the hardware sweep at ``path``; writes ``out_dir/NAME.csv`` and ``NAME.png``, returns the CSV's path.
-    ``cluster``: ``workers``, ``scheduler`` and ``wait`` for rendering its sequence (``prepare_sequence``).
+    ``cluster``: ``workers`` and ``scheduler`` (:func:`render.cluster.open_client`: the detections,
+    and any missing images, run there) and ``wait`` (for the sequence's lock).
 
     Synthesis missing from ``results/hardware/`` runs here (seconds to a minute per netlist; run a cold
     sweep under ``nice``)."""
     from horizon_bench.benchmark.fxp_sweep import frame_images, prepare_sequence
     from horizon_bench.benchmark.plots.hw_sweep import plot_hardware
+    from horizon_bench.benchmark.scoring import detached
+    from horizon_bench.render.cluster import map_tasks, open_client
 
     sweep = load_hardware_sweep(path)
-    seq = prepare_sequence(sweep, data, progress, **cluster)
-    images = frame_images(seq, sweep.images == "analytic")
     configs = [(d, s) for d in sweep.designs for s in sweep.searches]
-    rows = []
-    for k, (d, s) in enumerate(configs):
-        rows.append(run_configuration(seq, images, sweep, d, s))
+    done = [0]
+
+    def tick(n: int) -> None:
+        done[0] += n
         if progress:
-            progress(f"hardware sweep {sweep.name}", k + 1, len(configs))
+            progress(f"hardware sweep {sweep.name}", done[0], len(configs))
+
+    with open_client(cluster.get("workers", 1), cluster.get("scheduler")) as client:
+        seq = prepare_sequence(sweep, data, progress, client, cluster.get("wait", False))
+        images = frame_images(seq, sweep.images == "analytic")
+        portable, masks = detached(seq) if client is not None else (seq, None)
+        accurate = map_tasks(client, accuracy, (portable, images, masks, sweep), configs, tick)
+    rows = [run_configuration(seq, sweep, d, s, a) for (d, s), a in zip(configs, accurate, strict=True)]
     table = pd.DataFrame(rows)
     table["pareto_front"] = pareto_front(table)
     table["strategy"], table["lanes"], table["formats"] = sweep.strategy, sweep.lanes, sweep.formats

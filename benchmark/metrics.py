@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Mapping
 
 import numpy as np
 import pandas as pd
@@ -23,7 +24,7 @@ from horizon_bench.benchmark.kernels import mask_mismatch_analytic, mask_mismatc
 from horizon_bench.benchmark.published_metrics import auc_published
 from horizon_bench.scenes.attitude import world_down_in_camera, world_from_body
 from horizon_bench.scenes.camera import Camera
-from horizon_bench.scenes.images import read_mask
+from horizon_bench.scenes.images import decode_mask, read_mask
 from horizon_bench.scenes.lines import wrap_deg
 from horizon_bench.scenes.sequence import Sequence
 
@@ -65,16 +66,22 @@ def attitude_from_line(nx, ny, d, body_from_camera: np.ndarray) -> tuple[np.ndar
     return pitch, roll
 
 
-def _truth_ground_from_masks(seq: Sequence, rows: pd.DataFrame, camera: Camera) -> np.ndarray:
+def _truth_ground_from_masks(
+    seq: Sequence, rows: pd.DataFrame, camera: Camera, masks: Mapping[str, bytes] | None
+) -> np.ndarray:
     _, vv, uu = mask_grid(camera)
+    size = (camera.width, camera.height)
     out = np.zeros((len(rows), len(vv)), dtype=np.bool_)
     for i, rel in enumerate(rows["mask"]):
-        out[i] = ~read_mask(seq.root / rel, (camera.width, camera.height))[vv, uu]
+        sky = read_mask(seq.root / rel, size) if masks is None else decode_mask(masks[rel], rel, size)
+        out[i] = ~sky[vv, uu]
     return out
 
 
-def score_detections(seq: Sequence, detections: pd.DataFrame) -> pd.DataFrame:
-    """One row of errors per frame and camera (NaN where the detection is invalid)."""
+def score_detections(seq: Sequence, detections: pd.DataFrame, masks: Mapping[str, bytes] | None = None) -> pd.DataFrame:
+    """One row of errors per frame and camera (NaN where the detection is invalid). The sky masks
+    are read from the sequence directory, or from ``masks`` (path in the sequence -> the file's
+    bytes) on a machine without it."""
     f = seq.frames.merge(detections, on=["frame", "camera"], how="left", suffixes=("", "_det"))
     f["valid"] = f["valid"].fillna(False).astype(bool)
     out = pd.DataFrame({"frame": f.frame, "camera": f.camera, "visible": f.visible.astype(bool), "valid": f.valid})
@@ -105,7 +112,7 @@ def score_detections(seq: Sequence, detections: pd.DataFrame) -> pd.DataFrame:
         rays, _, _ = mask_grid(cam)
         safe_det = np.where(np.isfinite(det), det, 0.0)
         if "mask" in rows and rows["mask"].notna().all():
-            truth = _truth_ground_from_masks(seq, rows, cam)
+            truth = _truth_ground_from_masks(seq, rows, cam, masks)
             share = mask_mismatch_truth(rays, safe_det, valid, truth)
         else:
             r_wb = world_from_body(*(np.radians(rows[c].to_numpy(float)) for c in ("yaw_deg", "pitch_deg", "roll_deg")))

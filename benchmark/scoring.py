@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
 from horizon_bench.benchmark.metrics import score_detections, summarize
@@ -50,31 +52,85 @@ def score_one(seq: Sequence, name: str) -> dict:
     Nothing is recomputed when the detection tables, frames.parquet and the project version are
     the ones the existing scores were made from (their checksums are recorded in NAME.json).
     """
-    name = check_name("detection name", name)
-    path = detections_path(seq.root, name)
-    if not path.is_file():
-        have = ", ".join(detection_names(seq)) or "none"
-        raise HorizonBenchError(f"{seq.root}: no detections named {name} (have: {have})")
-    detections = read_detections(path)
-    inputs = _inputs(seq, name)
-    previous = _previous(seq, name, inputs)
-    if previous is not None:
-        return _with_hardware(previous, seq, name)
-    scores = score_detections(seq, detections)
-    table_path = write_scores(scores_path(seq.root, name), scores)
+    return score_all(seq, [name])[name]
+
+
+def score_all(seq: Sequence, names: list[str], client: Any = None) -> dict[str, dict]:
+    """:func:`score_one` for each of ``names``; the ones whose inputs changed are computed here, or
+    as Dask tasks on ``client`` (each gets the tables and sky masks it reads, so workers need no
+    view of the sequence directory), and written here."""
+    names = [check_name("detection name", n) for n in names]
+    for n in names:
+        if not detections_path(seq.root, n).is_file():
+            have = ", ".join(detection_names(seq)) or "none"
+            raise HorizonBenchError(f"{seq.root}: no detections named {n} (have: {have})")
+    out: dict[str, dict] = {}
+    todo: dict[str, dict] = {}
+    for n in names:
+        inputs = _inputs(seq, n)
+        previous = _previous(seq, n, inputs)
+        if previous is not None:
+            out[n] = _with_hardware(previous, seq, n)
+        else:
+            todo[n] = inputs
+    if not todo:
+        return out
+    # Agreement over unlabelled frames reads every detector's table; otherwise a score reads its own.
+    reads = detection_names(seq) if _has_unlabelled(seq) else list(todo)
+    tables = {n: read_detections(detections_path(seq.root, n)) for n in dict.fromkeys([*todo, *reads])}
+    if client is None:
+        computed = {n: compute_scores(seq, n, tables) for n in todo}
+    else:
+        computed = _compute_on_cluster(client, seq, list(todo), tables)
+    for n, inputs in todo.items():
+        scores, summary = computed[n]
+        table_path = write_scores(scores_path(seq.root, n), scores)
+        meta_path = seq.root / "detections" / f"{n}.json"
+        if meta_path.is_file():
+            summary["params"] = json.loads(meta_path.read_text())["params"]
+        summary["inputs"] = inputs
+        summary["table_sha256"] = sha256_file(table_path)
+        summary = _with_hardware(summary, seq, n)
+        write_json(seq.root / "scores" / f"{n}.json", summary)
+        out[n] = summary
+    return {n: out[n] for n in names}
+
+
+def compute_scores(
+    seq: Sequence, name: str, tables: dict[str, pd.DataFrame], masks: Mapping[str, bytes] | None = None
+) -> tuple[pd.DataFrame, dict]:
+    """The per-frame scores of ``tables[name]`` and their summary, from what is in memory (and the
+    sky masks: read from ``seq.root``, or given as ``masks``); writes nothing."""
+    scores = score_detections(seq, tables[name], masks)
     summary = summarize(scores)
     summary["per_camera"] = {str(c): summarize(g) for c, g in scores.groupby("camera")}
     if summary["unseen_frames"]:
         summary["unseen"] = summarize(scores, seen=False)
-    summary.update(_published_and_unlabelled(seq, name))
-    meta_path = seq.root / "detections" / f"{name}.json"
-    if meta_path.is_file():
-        summary["params"] = json.loads(meta_path.read_text())["params"]
-    summary["inputs"] = inputs
-    summary["table_sha256"] = sha256_file(table_path)
-    summary = _with_hardware(summary, seq, name)
-    write_json(seq.root / "scores" / f"{name}.json", summary)
-    return summary
+    summary.update(_published_and_unlabelled(seq, name, tables))
+    return scores, summary
+
+
+def detached(seq: Sequence) -> tuple[Sequence, dict[str, bytes] | None]:
+    """What scoring reads, for a machine without the sequence directory: the sequence's metadata
+    and frame table (its root only names it), and its sky masks' bytes by path (None without masks)."""
+    masks = None
+    if "mask" in seq.frames and seq.frames["mask"].notna().any():
+        masks = {rel: (seq.root / rel).read_bytes() for rel in seq.frames["mask"].dropna()}
+    return Sequence(Path(seq.root.name), seq.meta, seq.frames), masks
+
+
+def _compute_on_cluster(client: Any, seq: Sequence, names: list[str], tables: dict[str, pd.DataFrame]) -> dict:
+    """:func:`compute_scores` of each name as a Dask task; the masks and tables go once to the cluster."""
+    from horizon_bench.render.cluster import map_tasks
+
+    portable, masks = detached(seq)
+    done = map_tasks(client, score_task, (portable, tables, masks), [(n,) for n in names])
+    return dict(zip(names, done, strict=True))
+
+
+def score_task(seq: Sequence, tables: dict[str, pd.DataFrame], masks, name: str) -> tuple[pd.DataFrame, dict]:
+    """:func:`compute_scores` as a Dask task (the shared arguments first, as ``map_tasks`` sends them)."""
+    return compute_scores(seq, name, tables, masks)
 
 
 def _with_hardware(summary: dict, seq: Sequence, name: str) -> dict:
@@ -95,22 +151,23 @@ def score_sequence(root: Path, names: list[str] | None = None) -> dict[str, dict
     names = names or detection_names(seq)
     if not names:
         raise HorizonBenchError(f"{root}: no detections to score; run  horizon-bench detect {root}  first")
-    return {n: score_one(seq, n) for n in names}
+    return score_all(seq, names)
 
 
-def _published_and_unlabelled(seq: Sequence, name: str) -> dict:
+def _has_unlabelled(seq: Sequence) -> bool:
+    # Imported recordings mark their frames without a label; synthetic frames all have truth.
+    return "labelled" in seq.frames and not seq.frames["labelled"].astype(bool).all()
+
+
+def _published_and_unlabelled(seq: Sequence, name: str, tables: dict[str, pd.DataFrame]) -> dict:
     """The public benchmarks' scores over the labelled frames, and validity, jitter and agreement
-    between detectors over the frames without truth (an imported recording without labels)."""
+    between detectors (every table in ``tables``) over the frames without truth (an imported
+    recording without labels)."""
     from horizon_bench.benchmark.agreement import unlabelled_summary
     from horizon_bench.benchmark.published_metrics import published_scores
 
-    def table(n: str) -> pd.DataFrame:
-        return read_detections(detections_path(seq.root, n))
-
-    out = {"published": published_scores(seq, table(name))} if seq.frames.visible.any() else {}
-    # Imported recordings mark their frames without a label; synthetic frames all have truth.
-    labelled = seq.frames["labelled"].astype(bool) if "labelled" in seq.frames else None
-    unlabelled = seq.frames[~labelled] if labelled is not None else seq.frames.iloc[:0]
-    if len(unlabelled):
-        out["unlabelled"] = unlabelled_summary(unlabelled, name, {n: table(n) for n in detection_names(seq)})
+    out = {"published": published_scores(seq, tables[name])} if seq.frames.visible.any() else {}
+    if _has_unlabelled(seq):
+        unlabelled = seq.frames[~seq.frames["labelled"].astype(bool)]
+        out["unlabelled"] = unlabelled_summary(unlabelled, name, tables)
     return out

@@ -177,8 +177,8 @@ def run_suite(
     """Render, detect and score everything in ``suite``; returns scores[sequence][detector].
 
     Each sequence directory is locked while its work runs (``wait``: wait for another holder).
-    With ``scheduler`` (a Dask scheduler's address) or ``workers`` > 1, rendering and detection
-    run as Dask tasks on that cluster; scoring stays here (it is cheap and reads the truth)."""
+    With ``scheduler`` (a Dask scheduler's address) or ``workers`` > 1, rendering, detection and
+    scoring run as Dask tasks on that cluster; what they make is written here."""
     from horizon_bench.render.cluster import open_client
 
     with open_client(workers, scheduler) as client:
@@ -186,7 +186,7 @@ def run_suite(
 
 
 def _run_suite(suite: Suite, data: Path, workers: int, progress, wait: bool, client) -> dict[str, dict[str, dict]]:
-    from horizon_bench.benchmark.scoring import score_one
+    from horizon_bench.benchmark.scoring import score_all
     from horizon_bench.detector.base import make_detector
     from horizon_bench.detector.runner import run_on_sequence
     from horizon_bench.scenes.locking import sequence_lock
@@ -201,7 +201,6 @@ def _run_suite(suite: Suite, data: Path, workers: int, progress, wait: bool, cli
             if not entry.imported:
                 generate_sequence(entry, root, workers, progress, client)
             seq = read_sequence(root)
-            results[entry.key] = {}
             for d in suite.detectors:
                 det = make_detector(d.detector, d.params)
                 total = len(seq.frames)
@@ -213,5 +212,9 @@ def _run_suite(suite: Suite, data: Path, workers: int, progress, wait: bool, cli
                         progress(label, done[0], total)
 
                 run_on_sequence(seq, det, d.label, progress=tick, client=client)
-                results[entry.key][d.label] = score_one(seq, d.label)
+            if progress:
+                progress(f"score {entry.key}", 0, 1)
+            results[entry.key] = score_all(seq, [d.label for d in suite.detectors], client)
+            if progress:
+                progress(f"score {entry.key}", 1, 1)
     return results

@@ -67,7 +67,7 @@ def run_sweep(
 ) -> pd.DataFrame:
     """Run every grid point on every tier's sequence (rendered first where missing); writes
     ``out_dir/NAME.csv`` and ``NAME.png``. Each sequence is locked while its work runs (``wait``:
-    wait for another holder); ``scheduler`` or ``workers`` > 1 render and detect on a Dask cluster."""
+    wait for another holder); ``scheduler`` or ``workers`` > 1 render, detect and score on a Dask cluster."""
     from horizon_bench.render.cluster import open_client
 
     points = grid_points(sweep.grid)
@@ -89,7 +89,7 @@ def run_sweep(
 
 def _run_tier(sweep: Sweep, tier: str, points: list[dict], data: Path, progress, wait: bool, client) -> list[dict]:
     """The sweep's rows on the sequence of AHRS tier ``tier``, under that sequence's lock."""
-    from horizon_bench.benchmark.scoring import score_one
+    from horizon_bench.benchmark.scoring import score_all
     from horizon_bench.detector.runner import run_on_sequence
     from horizon_bench.scenes.locking import sequence_lock
     from horizon_bench.scenes.sequence import read_sequence
@@ -100,18 +100,23 @@ def _run_tier(sweep: Sweep, tier: str, points: list[dict], data: Path, progress,
     with sequence_lock(root, wait, f"sweep {sweep.name}"):
         generate_sequence(entry, root, 1, progress, client)
         seq = read_sequence(root)
+        names = []
         for k, params in enumerate(points):
             tag = hashlib.sha256(json.dumps(params, sort_keys=True).encode()).hexdigest()[:10]
-            name = f"sweep-{tag}"
-            run_on_sequence(seq, make_detector(sweep.detector, params), name, client=client)
-            s = score_one(seq, name)
+            names.append(f"sweep-{tag}")
+            run_on_sequence(seq, make_detector(sweep.detector, params), names[-1], client=client)
+            if progress:
+                progress(f"sweep {tier}", k + 1, len(points) + 1)
+        scores = score_all(seq, names, client)
+        for params, name in zip(points, names, strict=True):
+            s = scores[name]
             det = read_detections(detections_path(seq.root, name))
             rows.append({"ahrs": tier, **params, "roll_mae_deg": s["roll_mae_deg"], "pitch_mae_deg": s["pitch_mae_deg"],
                          "mask_error_pct": s["mask_error_pct"], "auc_hlw": s["auc_hlw"],
                          "valid_frames": s["valid_frames"], "frames": s["frames"],
                          "ms_per_frame": 1000.0 * float(np.median(det.runtime_s))})  # fmt: skip
-            if progress:
-                progress(f"sweep {tier}", k + 1, len(points))
+        if progress:
+            progress(f"sweep {tier}", len(points) + 1, len(points) + 1)
     return rows
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import os
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 from horizon_bench.scenes.errors import HorizonBenchError
@@ -56,3 +56,29 @@ def open_client(workers: int = 1, scheduler: str | None = None) -> Iterator[Any]
         Client(cluster) as client,
     ):
         yield client
+
+
+def map_tasks(
+    client: Any,
+    fn: Callable[..., Any],
+    shared: Sequence[Any],
+    calls: Sequence[tuple],
+    progress: Callable[[int], None] | None = None,
+) -> list[Any]:
+    """``[fn(*shared, *call) for call in calls]``, in order: here when ``client`` is None, else as
+    Dask tasks with ``shared`` sent to the cluster once. ``progress(n)`` after each finished call."""
+    if client is None:
+        out = []
+        for call in calls:
+            out.append(fn(*shared, *call))
+            if progress:
+                progress(1)
+        return out
+    from distributed import as_completed
+
+    sent = client.scatter(list(shared), broadcast=False) if shared else []
+    futures = [client.submit(fn, *sent, *call, pure=False) for call in calls]
+    for _ in as_completed(futures):
+        if progress:
+            progress(1)
+    return [f.result() for f in futures]

@@ -57,3 +57,9 @@ def decode_image(data: bytes, where: str, size: tuple[int, int] | None = None) -
 def read_mask(path: str | Path, size: tuple[int, int] | None = None) -> np.ndarray:
     """A sky mask as a boolean array, True = sky, checked against ``size`` (W, H)."""
     return _read(Path(path), cv2.IMREAD_GRAYSCALE, size, "mask") >= 128
+
+
+def decode_mask(data: bytes, where: str, size: tuple[int, int] | None = None) -> np.ndarray:
+    """:func:`read_mask` of a file's bytes (sent to another machine); ``where`` names it in errors."""
+    img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_GRAYSCALE) if data else None
+    return _checked(img, where, size, "mask") >= 128

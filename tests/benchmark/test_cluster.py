@@ -124,6 +124,12 @@ def _kill_a_busy_worker(cluster: Cluster, seq: Path, proc: subprocess.Popen) -> 
     raise AssertionError("the run finished before a worker could be killed")
 
 
+def _task_prefixes(cluster: Cluster) -> set[str]:
+    """The kinds of task the cluster's scheduler has run (the function names)."""
+    with cluster.client() as c:
+        return set(c.run_on_scheduler(lambda dask_scheduler: list(dask_scheduler.task_prefixes)))
+
+
 def test_generate_on_a_cluster_named_by_the_environment_equals_one_process(cluster, tmp_path):
     one, many = tmp_path / "one", tmp_path / "many"
     assert _run("generate", *TINY, "--out", one).returncode == 0
@@ -163,6 +169,7 @@ def test_a_suite_on_a_cluster_survives_a_killed_worker_and_equals_one_process(cl
         names = [w["name"] for w in c.scheduler_info()["workers"].values()]
     assert killed not in names and len(names) == 1
     assert cluster.workers[killed].wait(timeout=60) == -signal.SIGKILL
+    assert {"render_chunk_task", "detect_chunk_task", "score_task"} <= _task_prefixes(cluster)
     for name in ("gradient-sampling", "ahrs-only"):
         assert _sha(seq_a / f"scores/{name}.parquet") == _sha(seq_b / f"scores/{name}.parquet")
         da, db = (pd.read_parquet(s / f"detections/{name}.parquet").drop(columns="runtime_s") for s in (seq_a, seq_b))
@@ -203,3 +210,56 @@ def test_blender_on_a_cluster_equals_one_process(cluster, tmp_path):
     r = _run("generate", *args, "--out", many, "--scheduler", cluster.address)
     assert r.returncode == 0, r.stderr
     assert _files(one) == _files(many) and len(_files(many)) == 1 + 2 * 2
+
+
+def test_a_fixed_point_sweep_on_a_cluster_equals_one_process(cluster, tmp_path):
+    """Its designs run as tasks on the workers, which score from the masks' bytes they are sent."""
+    from tests.benchmark.test_fxp_sweep import sweep_text, wide_formats
+
+    sweep = tmp_path / "f.toml"
+    # Rendered (by the analytic renderer), so that the workers score against the masks' files.
+    text = sweep_text(wide_formats(tmp_path / "wide.toml")).replace('images = "analytic"', 'images = "rendered"')
+    size = 'resolution = "160x120"'
+    sweep.write_text(text.replace(size, f'{size}\nrenderer = "analytic"\nsamples = 1'))
+    for where, extra in (("one", []), ("many", ["--scheduler", cluster.address])):
+        r = _run("sweep", sweep, "--data", tmp_path / where / "data", "--out", tmp_path / where / "out", *extra)
+        assert r.returncode == 0, r.stderr
+    a, b = (pd.read_csv(tmp_path / w / "out/tiny-fxp.csv") for w in ("one", "many"))
+    assert len(a) == 5  # the base, three one-group designs and the combined one
+    pd.testing.assert_frame_equal(a, b)
+    assert "run_configuration" in _task_prefixes(cluster)
+
+
+def test_hardware_accuracy_on_a_cluster_equals_here(cluster, tmp_path):
+    """The hardware sweep's detections run as tasks on the workers; synthesis stays with the client."""
+    from horizon_bench.benchmark.fxp_sweep import frame_images
+    from horizon_bench.benchmark.hw_sweep import accuracy, load_hardware_sweep
+    from horizon_bench.benchmark.scoring import detached
+    from horizon_bench.render.cluster import map_tasks, open_client
+    from horizon_bench.scenes.sequence import read_sequence
+
+    seq_dir = tmp_path / "seq"
+    assert _run("generate", "paper-plains", "--frames", "3", "--resolution", "160x120", "--renderer", "analytic",
+                "--out", seq_dir).returncode == 0  # fmt: skip
+    seq = read_sequence(seq_dir)
+    sweep = load_hardware_sweep(ROOT / "results/sweeps/hardware.toml")
+    configs = [(d, s) for d in sweep.designs for s in sweep.searches[:2]]
+    images = frame_images(seq, analytic=False)
+    here = map_tasks(None, accuracy, (seq, images, None, sweep), configs)
+    portable, masks = detached(seq)
+    assert masks and len(masks) == 6
+    with open_client(scheduler=cluster.address) as client:
+        there = map_tasks(client, accuracy, (portable, images, masks, sweep), configs)
+    assert there == here
+    assert {r["valid_frames"] for r in here} == {6}
+
+
+def test_mitsuba_on_a_cluster_equals_one_process(cluster, tmp_path):
+    """Mitsuba renders on the workers as Blender does; the bytes that come back are a local run's."""
+    args = ["hills", "--frames", "1", "--resolution", "48x36", "--samples", "1", "--renderer", "mitsuba"]
+    one, many = tmp_path / "one", tmp_path / "many"
+    assert _run("generate", *args, "--out", one).returncode == 0
+    r = _run("generate", *args, "--out", many, "--scheduler", cluster.address)
+    assert r.returncode == 0, r.stderr
+    assert _files(one) == _files(many) and len(_files(many)) == 1 + 2 * 2
+    assert json.loads((many / "sequence.json").read_text())["renderer"]["name"] == "mitsuba"
