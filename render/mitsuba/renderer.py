@@ -33,4 +33,4 @@ class MitsubaRenderer(Renderer):
     def render(self, pose: Pose, view: Overscan) -> Radiance:
         self.scene.set_pose(pose.position_ned, pose.world_from_body, pose.mount)
         rgb, depth = self.scene.render(view, pose.seed_key)
-        return Radiance(rgb, depth <= 0.0, depth)
+        return Radiance(rgb, depth <= 0.0, depth, in_camera=self.scene.in_camera(view))

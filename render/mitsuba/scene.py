@@ -8,9 +8,10 @@ once into an environment map (``render.blender.envmap``: the physical sky with
 holds only what changes shape), with hills from ``scenes.terrain`` scaled per frame to stay under the
 horizon's sightline and dropped with the earth's curvature, the urban edge's buildings
 (``render.buildings``), the land's albedo a seeded texture tile (``render.field_texture``) and the
-sea's waves a seeded normal-map tile (``render.wave_texture``). The camera renders the pinhole
-overscan of ``render.warp``; the sky mask and depth come from a separate pass of one unjittered
-sample at each pixel centre, so no label is averaged across the horizon.
+sea's waves a seeded normal-map tile (``render.wave_texture``). A distorted camera renders its own
+pixels (``render.mitsuba.camera``) in the vectorized variants, and the pinhole overscan of
+``render.warp`` in ``scalar_rgb``; the sky mask and depth come from a separate pass of one
+unjittered sample at each pixel centre, so no label is averaged across the horizon.
 """
 
 from __future__ import annotations
@@ -139,10 +140,19 @@ class MitsubaScene:
         self._set_texcoords(f"{name}.vertex_texcoords", verts[:, :2], origin_xy)
 
     def _sensor_pair(self, over: Overscan):
-        """Two pinhole sensors of the overscan: the image (jittered samples) and the labels (one
-        sample at each pixel centre)."""
+        """Two sensors: the image (jittered samples) and the labels (one sample at each pixel
+        centre); the calibrated camera's own (``render.mitsuba.camera``) in the vectorized variants
+        when it has distortion, else pinholes of the overscan."""
         if over not in self._sensors:
             mi = self.mi
+            jittered = {"type": "independent", "sample_count": self.quality.samples}
+            centres = {"type": "stratified", "sample_count": 1, "jitter": False}
+            if not over.is_identity and self.variant.startswith("llvm"):
+                from horizon_bench.render.mitsuba.camera import calibrated_sensor
+
+                self._sensors[over] = (calibrated_sensor(over.camera, jittered),
+                                       calibrated_sensor(over.camera, centres, pixel_format=None))  # fmt: skip
+                return self._sensors[over]
             base = {
                 "type": "perspective",
                 "fov_axis": "x",
@@ -154,12 +164,16 @@ class MitsubaScene:
                 "far_clip": FAR_CLIP,
             }
             film = {"type": "hdrfilm", "width": over.width, "height": over.height, "rfilter": {"type": "box"}}
-            jittered = {"type": "independent", "sample_count": self.quality.samples}
             image = mi.load_dict({**base, "film": {**film, "pixel_format": "rgb"}, "sampler": jittered})
-            labels = mi.load_dict({**base, "film": film,
-                                   "sampler": {"type": "stratified", "sample_count": 1, "jitter": False}})  # fmt: skip
+            labels = mi.load_dict({**base, "film": film, "sampler": centres})
             self._sensors[over] = (image, labels)
         return self._sensors[over]
+
+    def in_camera(self, over: Overscan) -> bool:
+        """True when :meth:`render` draws the camera's own (distorted) image rather than ``over``."""
+        from horizon_bench.render.mitsuba.camera import CalibratedCamera
+
+        return isinstance(self._sensor_pair(over)[0], CalibratedCamera)
 
     # -- per frame -------------------------------------------------------------------------------
     def set_pose(self, position_ned: np.ndarray, world_from_body: np.ndarray, mount: Mount) -> None:
@@ -188,10 +202,13 @@ class MitsubaScene:
 
     def render(self, over: Overscan, seed_key: tuple) -> tuple[np.ndarray, np.ndarray]:
         """Render the current pose: linear RGB (H, W, 3) and depth (H, W, 0 where a ray hit
-        nothing), float32, top row first."""
+        nothing), float32, top row first; in the camera's own pixels when :meth:`in_camera`."""
         mi = self.mi
         image, labels = self._sensor_pair(over)
         for sensor in (image, labels):
+            if self.in_camera(over):
+                sensor.set_to_world(self._to_world)
+                continue
             p = mi.traverse(sensor)
             p["to_world"] = mi.ScalarTransform4f(self._to_world.tolist())
             p.update()
