@@ -150,7 +150,8 @@ def generate_sequence(
     from horizon_bench.render.settings import render_settings
 
     info = renderer_info(entry.renderer)
-    create_or_open(root, entry.spec(), info, render_settings(info, entry.samples, False, False))
+    create_or_open(root, entry.spec(), info, render_settings(info, entry.samples, False, False),
+                   restart_hint="remove that directory to render it afresh")  # fmt: skip
     todo = pending(root)
     if todo:
         job = RenderJob(entry.renderer, workers, entry.chunk_frames, False, {"samples": entry.samples})

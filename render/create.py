@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from horizon_bench.render.journal import replay
-from horizon_bench.render.settings import SETTINGS_KEY, check_resume
+from horizon_bench.render.settings import RESTART_HINT, SETTINGS_KEY, check_resume
 from horizon_bench.scenes.errors import HorizonBenchError
 from horizon_bench.scenes.sequence import (
     Sequence,
@@ -55,12 +55,14 @@ def create_or_open(
     restart: bool = False,
     progress: Callable[[int], None] | None = None,
     removed: Callable[[list[str]], None] | None = None,
+    restart_hint: str = RESTART_HINT,
 ) -> tuple[Sequence, bool]:
     """The sequence at ``out`` for ``spec``, rendered with ``renderer_info`` and ``settings``
     (both None: labels only, no renderer); returns it and whether its labels were made now.
 
     The caller holds the sequence's lock. ``progress`` gets label rows as they are made;
-    ``removed`` the names ``restart`` cleared.
+    ``removed`` the names ``restart`` cleared; ``restart_hint`` ends the refusal of a resume with
+    other settings (how this caller starts afresh).
     """
     out = Path(out)
     if restart:
@@ -77,7 +79,7 @@ def create_or_open(
         frames = _read_frames(out)
         if replay(out):  # an interrupted render's journal: its images count below
             frames = _read_frames(out)
-        if settings is not None and check_resume(out, meta, frames, settings):
+        if settings is not None and check_resume(out, meta, frames, settings, restart_hint):
             meta["renderer"] = renderer_info
             meta[SETTINGS_KEY] = settings
             write_json(meta_path, meta)

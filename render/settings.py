@@ -16,11 +16,16 @@ def render_settings(renderer: dict[str, str], samples: int, denoise: bool, exr: 
     return {"renderer": dict(renderer), "samples": int(samples), "denoise": bool(denoise), "exr": bool(exr)}
 
 
-def check_resume(root, meta: dict[str, Any], frames: pd.DataFrame, settings: dict[str, Any]) -> bool:
+RESTART_HINT = "pass --restart to render it afresh"
+
+
+def check_resume(root, meta: dict[str, Any], frames: pd.DataFrame, settings: dict[str, Any],
+                 hint: str = RESTART_HINT) -> bool:  # fmt: skip
     """Whether ``meta`` must be updated to ``settings``; raise when rendered images were made otherwise.
 
     A sequence with no image yet (labels only, or a render killed before its first image) takes the
-    new settings; one with images must be resumed with the settings it was started with.
+    new settings; one with images must be resumed with the settings it was started with (the
+    error ends with ``hint``, how to start afresh).
     """
     old = meta.get(SETTINGS_KEY)
     if old == settings:
@@ -31,6 +36,5 @@ def check_resume(root, meta: dict[str, Any], frames: pd.DataFrame, settings: dic
         old = {"renderer": meta.get("renderer"), "samples": "unrecorded"}
     diff = [f"{k} {old.get(k)!r} (now {v!r})" for k, v in settings.items() if old.get(k) != v]
     raise HorizonBenchError(
-        f"{root}: its images were rendered with {', '.join(diff)}; resume with the same settings,"
-        " or pass --restart to render it afresh"
+        f"{root}: its images were rendered with {', '.join(diff)}; resume with the same settings, or {hint}"
     )

@@ -11,6 +11,11 @@ from horizon_bench.render.blender.readback import SKY_DEPTH
 from horizon_bench.render.warp import Overscan
 from horizon_bench.scenes.spec import SequenceSpec
 
+# How this project builds Blender's scene, in sequence.json's ``renderer``: bumped whenever a
+# change here alters the pixels, so a resumed render never mixes images of two revisions.
+# 2: the haze's emission left Cycles' light sampling (render/blender/materials.py).
+SCENE_REVISION = "2"
+
 
 class BlenderRenderer(Renderer):
     name = "blender"
@@ -29,7 +34,7 @@ class BlenderRenderer(Renderer):
     def info(cls) -> dict[str, str]:
         from horizon_bench.render.blender import blender_version
 
-        return {"name": "blender", "version": blender_version()}
+        return {"name": "blender", "version": blender_version(), "scene_revision": SCENE_REVISION}
 
     def render(self, pose: Pose, view: Overscan) -> Radiance:
         self.scene.set_camera(view)

@@ -14,6 +14,10 @@ import sys
 from horizon_bench.scenes.errors import HorizonBenchError
 
 MIN_LLVM = 16
+# How this project builds Mitsuba's scene, in sequence.json's ``renderer`` (as Blender's): bumped
+# whenever a change alters the pixels. 2: distorted cameras trace their own pixels in the llvm
+# variants (render/mitsuba/camera.py).
+SCENE_REVISION = "2"
 FAST_VARIANT, FALLBACK_VARIANT = "llvm_ad_rgb", "scalar_rgb"
 INSTALL_HINT = (
     "the Mitsuba renderer needs the mitsuba module (Mitsuba 3.9): install it with"
@@ -61,6 +65,12 @@ def choose_variant(quiet: bool = False) -> str:
 
 
 def renderer_info() -> dict[str, str]:
-    """sequence.json's ``renderer``: name, Mitsuba's version and the variant this machine renders with."""
+    """sequence.json's ``renderer``: name, Mitsuba's version, the variant this machine renders with
+    and the project's scene revision."""
     mi = require_mitsuba()
-    return {"name": "mitsuba", "version": mi.__version__, "variant": choose_variant(quiet=True)}
+    return {
+        "name": "mitsuba",
+        "version": mi.__version__,
+        "variant": choose_variant(quiet=True),
+        "scene_revision": SCENE_REVISION,
+    }

@@ -370,3 +370,28 @@ def test_a_resume_with_other_render_settings_is_refused():
     with pytest.raises(HorizonBenchError, match=r"samples 4 \(now 1\).*--restart"):
         check_resume("SEQ", {"render_settings": four}, frames, one)
     assert check_resume("SEQ", {"render_settings": four}, frames.iloc[:1], one) is True  # nothing rendered yet
+
+
+def test_images_of_an_older_scene_revision_are_not_resumed_into(tmp_path):
+    """A change to how the project builds a renderer's scene bumps its ``scene_revision``; a
+    sequence begun before cannot be finished with the new pixels, in a suite either."""
+    from horizon_bench.benchmark.suite import SequenceEntry, generate_sequence
+    from horizon_bench.render.blender.renderer import BlenderRenderer
+    from horizon_bench.render.settings import check_resume, render_settings
+    from horizon_bench.scenes.sequence import read_json_object, write_json
+
+    info = BlenderRenderer.info()
+    assert info["scene_revision"] == "2" and info["name"] == "blender"
+    old = render_settings({**info, "scene_revision": "1"}, 4, False, False)
+    frames = pd.DataFrame({"image": pd.Series(["images/cam0/000000.png"], dtype="string")})
+    with pytest.raises(HorizonBenchError, match=r"scene_revision.*'1'.*--restart"):
+        check_resume("SEQ", {"render_settings": old}, frames, render_settings(info, 4, False, False))
+    # A suite's sequence: the refusal names the directory and says to remove it.
+    entry = SequenceEntry(preset="paper-plains", frames=1, resolution="32x24", renderer="analytic", samples=1)
+    root = tmp_path / "seq"
+    generate_sequence(entry, root, 1, None)
+    meta = read_json_object(root / "sequence.json")
+    meta["render_settings"]["renderer"]["version"] = "0.0.0-older"
+    write_json(root / "sequence.json", meta)
+    with pytest.raises(HorizonBenchError, match=rf"{root}: its images were rendered with .*remove that directory"):
+        generate_sequence(entry, root, 1, None)
