@@ -95,8 +95,9 @@ def buildings_centre(spec: SequenceSpec) -> tuple[float, float]:
 
 
 def buildings_mesh(spec: SequenceSpec) -> tuple[np.ndarray, np.ndarray] | None:
-    """An urban edge: boxes (vertices (N, 3), quads (F, 4), five faces each, no floor) in a band
-    across the flight path ahead of the start, standing on the terrain; None without buildings."""
+    """An urban edge: boxes (vertices (N, 3), quads (F, 4), five faces each, no floor, each wound
+    counter-clockwise seen from outside, so its normal points out) in a band across the flight
+    path ahead of the start, standing on the terrain; None without buildings."""
     t = spec.terrain
     if t.kind != "urban-edge" or t.building_density == 0.0:
         return None
@@ -120,7 +121,8 @@ def buildings_mesh(spec: SequenceSpec) -> tuple[np.ndarray, np.ndarray] | None:
         v = np.concatenate([np.c_[xy, np.full(4, z0)], np.c_[xy, np.full(4, z0 + 1.0 + height[i])]])
         b = 8 * i
         verts.append(v)
-        faces.append(b + np.array([[0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7], [4, 5, 6, 7]]))
+        # The footprint's corners run clockwise seen from above (``side`` is to the right of ``fwd``).
+        faces.append(b + np.array([[0, 4, 5, 1], [1, 5, 6, 2], [2, 6, 7, 3], [3, 7, 4, 0], [4, 7, 6, 5]]))
     return np.concatenate(verts), np.concatenate(faces)
 
 

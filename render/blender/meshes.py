@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 
-def mesh_object(bpy, scene, name: str, verts: np.ndarray, faces: list[np.ndarray], material):
-    """A mesh from numpy arrays through foreach_set (bpy.ops would take minutes)."""
+def mesh_object(bpy, scene, name: str, verts: np.ndarray, faces: list[np.ndarray], material, smooth: bool = True):
+    """A mesh from numpy arrays through foreach_set (bpy.ops would take minutes); ``smooth``
+    shading for terrain, flat for boxes (whose corners must not round them)."""
     mesh = bpy.data.meshes.new(name)
     mesh.vertices.add(len(verts))
     mesh.vertices.foreach_set("co", np.asarray(verts, np.float32).ravel())
@@ -17,7 +18,7 @@ def mesh_object(bpy, scene, name: str, verts: np.ndarray, faces: list[np.ndarray
     mesh.polygons.add(len(sizes))
     starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int32)
     mesh.polygons.foreach_set("loop_start", starts)
-    mesh.polygons.foreach_set("use_smooth", np.ones(len(sizes), dtype=bool))
+    mesh.polygons.foreach_set("use_smooth", np.full(len(sizes), smooth, dtype=bool))
     mesh.update(calc_edges=True)
     mesh.validate()
     mesh.materials.append(material)

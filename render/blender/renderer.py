@@ -14,7 +14,8 @@ from horizon_bench.scenes.spec import SequenceSpec
 # How this project builds Blender's scene, in sequence.json's ``renderer``: bumped whenever a
 # change here alters the pixels, so a resumed render never mixes images of two revisions.
 # 2: the haze's emission left Cycles' light sampling (render/blender/materials.py).
-SCENE_REVISION = "2"
+# 3: the buildings' faces point outwards and are shaded flat (render/ground_mesh.py).
+SCENE_REVISION = "3"
 
 
 class BlenderRenderer(Renderer):

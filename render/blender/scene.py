@@ -72,7 +72,7 @@ class BlenderScene:
         if mesh is None:
             return None
         mat = building_material(self.bpy, self.spec, self._path_image)
-        return mesh_object(self.bpy, self.scene, "buildings", mesh[0], [mesh[1]], mat)
+        return mesh_object(self.bpy, self.scene, "buildings", mesh[0], [mesh[1]], mat, smooth=False)
 
     # -- per frame -------------------------------------------------------------------------------
     def set_pose(self, position_ned: np.ndarray, world_from_body: np.ndarray, mount: Mount) -> None:

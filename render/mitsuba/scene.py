@@ -84,7 +84,7 @@ class MitsubaScene:
             concrete = mi.load_dict({"type": "principled", "base_color": {"type": "rgb", "value": list(BUILDING_COLOR)},
                                      "roughness": BUILDING_ROUGHNESS})  # fmt: skip
             shapes["buildings"] = self._mesh("buildings", buildings[0], quads_to_triangles(buildings[1]), concrete,
-                                             texcoords=False)  # fmt: skip
+                                             texcoords=False, smooth=False)  # fmt: skip
         env = {"type": "envmap", "bitmap": mi.Bitmap(np.ascontiguousarray(sky["radiance"][..., :3], np.float32)),
                "to_world": mi.ScalarTransform4f(ENVMAP_TO_WORLD)}  # fmt: skip
         self.scene = mi.load_dict({"type": "scene", "sky": env, **shapes})
@@ -113,12 +113,13 @@ class MitsubaScene:
             "type": "bitmap", "bitmap": self._albedo, "raw": True, "filter_type": "bilinear",
             "wrap_mode": "repeat"}})  # fmt: skip
 
-    def _mesh(self, name: str, verts: np.ndarray, faces: np.ndarray, bsdf, texcoords: bool = True):
+    def _mesh(self, name: str, verts: np.ndarray, faces: np.ndarray, bsdf, texcoords: bool = True,
+              smooth: bool = True):  # fmt: skip
         mi = self.mi
         props = mi.Properties()
         props["bsdf"] = bsdf
-        # Smooth vertex normals, as Blender's meshes (render.blender.meshes) have.
-        mesh = mi.Mesh(name, len(verts), len(faces), props=props, has_vertex_normals=True,
+        # Smooth vertex normals for terrain, face normals for boxes, as in Blender (render.blender.meshes).
+        mesh = mi.Mesh(name, len(verts), len(faces), props=props, has_vertex_normals=smooth,
                        has_vertex_texcoords=texcoords)  # fmt: skip
         p = mi.traverse(mesh)
         p["vertex_positions"] = mi.Float(np.ascontiguousarray(verts, np.float32).ravel())

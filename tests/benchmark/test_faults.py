@@ -381,7 +381,7 @@ def test_images_of_an_older_scene_revision_are_not_resumed_into(tmp_path):
     from horizon_bench.scenes.sequence import read_json_object, write_json
 
     info = BlenderRenderer.info()
-    assert info["scene_revision"] == "2" and info["name"] == "blender"
+    assert info["scene_revision"] == "3" and info["name"] == "blender"
     old = render_settings({**info, "scene_revision": "1"}, 4, False, False)
     frames = pd.DataFrame({"image": pd.Series(["images/cam0/000000.png"], dtype="string")})
     with pytest.raises(HorizonBenchError, match=r"scene_revision.*'1'.*--restart"):

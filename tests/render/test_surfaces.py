@@ -58,3 +58,17 @@ def test_buildings_drop_with_the_curvature_at_their_centre():
     t = verts[tris]
     tri_area = 0.5 * np.linalg.norm(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]), axis=-1)
     np.testing.assert_allclose(tri_area[: len(quads)] + tri_area[len(quads) :], quad_area, rtol=1e-6)
+
+
+def test_building_faces_point_out_of_their_box():
+    """One-sided BSDFs (Mitsuba's) are black from behind, and flat shading takes each face's own
+    normal: every triangle's normal, by its winding, must point away from its box's centre."""
+    verts, quads = buildings_mesh(with_overrides(load_spec("urban-edge"), frames=1))
+    tris = quads_to_triangles(quads).astype(int)
+    t = verts[tris]
+    normal = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
+    box_centre = verts.reshape(-1, 8, 3).mean(axis=1)[tris[:, 0] // 8]
+    outward = np.einsum("ij,ij->i", normal, t.mean(axis=1) - box_centre)
+    assert (outward > 0).all()
+    roofs = normal[:, 2] > 0.5 * np.linalg.norm(normal, axis=1)
+    assert roofs.sum() == 2 * len(quads) // 5  # two triangles per roof, one roof in five faces, all up
