@@ -14,7 +14,7 @@ from rich.console import Console
 DEFAULT_SUITE = Path("results/suites/demo.toml")
 WORKERS = typer.Option(1, "--workers", min=1, max=64, help="Processes in parallel (a local Dask cluster).")
 SCHEDULER = typer.Option(
-    None, "--scheduler", envvar=SCHEDULER_ENV, help="Render and detect on the Dask cluster of this scheduler."
+    None, "--scheduler", envvar=SCHEDULER_ENV, help="Render, detect and score on the Dask cluster of this scheduler."
 )
 
 

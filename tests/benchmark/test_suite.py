@@ -1,6 +1,7 @@
 """A whole run on a tiny rendered suite: render, detect, score, sweep, leaderboard (Blender)."""
 
 import json
+from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -97,3 +98,10 @@ def test_pareto_front():
     cost = pd.Series([1.0, 2.0, 3.0, 4.0]).to_numpy()
     err = pd.Series([5.0, 3.0, 4.0, 1.0]).to_numpy()
     assert pareto_front(cost, err).tolist() == [True, True, False, True]
+
+
+@pytest.mark.parametrize("path", sorted((Path(__file__).parents[2] / "results" / "suites").glob("*.toml")),
+                         ids=lambda p: p.stem)  # fmt: skip
+def test_every_committed_suite_is_valid(path):
+    suite, sha = load_suite(path)
+    assert suite.name == path.stem and suite.sequences and suite.detectors and len(sha) == 64
