@@ -17,7 +17,6 @@ from typing import Any
 from horizon_bench.scenes.errors import HorizonBenchError
 
 SCHEDULER_ENV = "HORIZON_BENCH_SCHEDULER"
-CONNECT_TIMEOUT_S = 30
 
 
 def scheduler_address(option: str | None) -> str | None:
@@ -42,7 +41,8 @@ def open_client(workers: int = 1, scheduler: str | None = None) -> Iterator[Any]
 
     if scheduler is not None:
         try:
-            client = Client(scheduler, timeout=f"{CONNECT_TIMEOUT_S}s")
+            # Dask's own setting bounds the wait (30 s unless DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT says otherwise).
+            client = Client(scheduler)
         except (OSError, TimeoutError, ValueError) as exc:
             raise HorizonBenchError(
                 f"--scheduler {scheduler}: no Dask scheduler answers there ({str(exc).splitlines()[0]:.120});"

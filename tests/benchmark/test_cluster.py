@@ -6,6 +6,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -15,6 +16,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 from horizon_bench.render.journal import read_journal
+from horizon_bench.render.remote import CACHE_DIR
 from horizon_bench.scenes.sequence import JOURNAL_NAME
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -177,7 +179,9 @@ def test_a_suite_on_a_cluster_survives_a_killed_worker_and_equals_one_process(cl
 
 
 def test_an_unreachable_scheduler_is_one_line(tmp_path):
-    r = _run("generate", *TINY, "--out", tmp_path / "x", "--scheduler", "tcp://127.0.0.1:9", timeout=300)
+    # Dask's connect timeout, which bounds the wait, shortened so the test does not wait its 30 s.
+    env = _env(DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT="3s")
+    r = _run("generate", *TINY, "--out", tmp_path / "x", "--scheduler", "tcp://127.0.0.1:9", env=env, timeout=300)
     assert r.returncode == 2
     last = r.stderr.strip().splitlines()[-1]
     assert last.startswith("error: --scheduler tcp://127.0.0.1:9: no Dask scheduler answers there")
@@ -218,7 +222,10 @@ def test_a_fixed_point_sweep_on_a_cluster_equals_one_process(cluster, tmp_path):
 
     sweep = tmp_path / "f.toml"
     # Rendered (by the analytic renderer), so that the workers score against the masks' files.
-    text = sweep_text(wide_formats(tmp_path / "wide.toml")).replace('images = "analytic"', 'images = "rendered"')
+    formats = wide_formats(tmp_path / "wide.toml")
+    # A 2^14-step sine ROM: every process builds one per design, and equality needs no finer one.
+    formats.write_text(formats.read_text().replace("[trig_addr]\nword = 18", "[trig_addr]\nword = 14"))
+    text = sweep_text(formats).replace('images = "analytic"', 'images = "rendered"')
     size = 'resolution = "160x120"'
     sweep.write_text(text.replace(size, f'{size}\nrenderer = "analytic"\nsamples = 1'))
     for where, extra in (("one", []), ("many", ["--scheduler", cluster.address])):
@@ -258,8 +265,13 @@ def test_mitsuba_on_a_cluster_equals_one_process(cluster, tmp_path):
     """Mitsuba renders on the workers as Blender does; the bytes that come back are a local run's."""
     args = ["hills", "--frames", "1", "--resolution", "48x36", "--samples", "1", "--renderer", "mitsuba"]
     one, many = tmp_path / "one", tmp_path / "many"
-    assert _run("generate", *args, "--out", one).returncode == 0
     r = _run("generate", *args, "--out", many, "--scheduler", cluster.address)
     assert r.returncode == 0, r.stderr
+    # The worker baked the sky once into its own cache; the local run reuses that bake, which is
+    # keyed by what the sky depends on (and saves the test a second bake).
+    (baked,) = (tmp_path / "cluster").glob(f"worker*/{CACHE_DIR}/sky-*.npz")
+    (one / "cache").mkdir(parents=True)
+    shutil.copy(baked, one / "cache" / baked.name)
+    assert _run("generate", *args, "--out", one).returncode == 0
     assert _files(one) == _files(many) and len(_files(many)) == 1 + 2 * 2
     assert json.loads((many / "sequence.json").read_text())["renderer"]["name"] == "mitsuba"
