@@ -222,9 +222,8 @@ def test_a_fixed_point_sweep_on_a_cluster_equals_one_process(cluster, tmp_path):
 
     sweep = tmp_path / "f.toml"
     # Rendered (by the analytic renderer), so that the workers score against the masks' files.
-    formats = wide_formats(tmp_path / "wide.toml")
     # A 2^14-step sine ROM: every process builds one per design, and equality needs no finer one.
-    formats.write_text(formats.read_text().replace("[trig_addr]\nword = 18", "[trig_addr]\nword = 14"))
+    formats = wide_formats(tmp_path / "wide.toml", trig_addr=14)
     text = sweep_text(formats).replace('images = "analytic"', 'images = "rendered"')
     size = 'resolution = "160x120"'
     sweep.write_text(text.replace(size, f'{size}\nrenderer = "analytic"\nsamples = 1'))

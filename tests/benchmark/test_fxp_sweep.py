@@ -41,13 +41,13 @@ SIGNALS = {"coordinates": ["coord"], "trig": ["euler_trig", "rot_trig"], "distor
            "accumulator": ["acc"]}  # fmt: skip
 
 
-def wide_formats(path: Path) -> Path:
-    """The generous design with a 2^18-step Euler sine ROM (generous.toml's 2^21 steps take
+def wide_formats(path: Path, trig_addr: int = 18) -> Path:
+    """The generous design with a 2^trig_addr-step Euler sine ROM (generous.toml's 2^21 steps take
     seconds to build for every design) as a format file of its own."""
     text = (FORMATS_DIR / "generous.toml").read_text()
     old = "[trig_addr]\nword = 21"
     assert old in text
-    path.write_text(text.replace(old, "[trig_addr]\nword = 18"))
+    path.write_text(text.replace(old, f"[trig_addr]\nword = {trig_addr}"))
     return path
 
 
