@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
-from horizon_bench.scenes.files import current_umask
+from horizon_bench.scenes.files import current_umask, temporary_beside
 
 
 def read_layers(path: str | Path) -> dict[str, np.ndarray]:
@@ -39,7 +38,7 @@ def write_exr(path: str | Path, channels: dict[str, np.ndarray]) -> Path:
     target.parent.mkdir(parents=True, exist_ok=True)
     header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
     data = {k: np.ascontiguousarray(v, dtype=np.float32) for k, v in channels.items()}
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".exr", dir=target.parent)
+    fd, tmp = temporary_beside(target)
     os.close(fd)
     try:
         with OpenEXR.File(header, data) as f:

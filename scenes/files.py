@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import re
 import tempfile
 import threading
 from pathlib import Path
@@ -11,6 +12,9 @@ from pathlib import Path
 from horizon_bench.scenes.errors import HorizonBenchError
 
 _UMASK_LOCK = threading.Lock()
+TEMP_SUFFIX = ".tmp"
+# What ``tempfile.mkstemp(prefix=".NAME.", suffix=TEMP_SUFFIX)`` makes: a hidden name, eight random characters.
+_TEMP_NAME = re.compile(r"^\..+\.[a-z0-9_]{8}" + re.escape(TEMP_SUFFIX) + "$")
 
 
 class FileWriteError(HorizonBenchError):
@@ -25,6 +29,32 @@ def current_umask() -> int:
     return mask
 
 
+def temporary_beside(target: Path) -> tuple[int, str]:
+    """An open, empty temporary file next to ``target`` (fd, path), named so that
+    :func:`remove_interrupted_writes` recognises it if its writer is killed."""
+    return tempfile.mkstemp(prefix=f".{target.name}.", suffix=TEMP_SUFFIX, dir=target.parent)
+
+
+def remove_interrupted_writes(root: str | os.PathLike, skip_below: str | None = None) -> list[Path]:
+    """Delete the temporaries that killed writers left under ``root``; return what was deleted.
+
+    Only safe while nobody writes there, that is under the folder's lock. Folders holding a
+    file named ``skip_below`` (a nested lock) belong to another lock and are left alone.
+    """
+    removed = []
+    top = Path(root)
+    for folder, dirs, names in os.walk(top):
+        if skip_below is not None and Path(folder) != top and skip_below in names:
+            dirs[:] = []
+            continue
+        for name in names:
+            if _TEMP_NAME.match(name):
+                path = Path(folder) / name
+                path.unlink(missing_ok=True)
+                removed.append(path)
+    return removed
+
+
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
     """Write ``data`` to ``path`` through a temporary file in the same folder, then rename.
 
@@ -34,7 +64,7 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
     target = Path(path)
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+        fd, tmp = temporary_beside(target)
     except OSError as exc:
         raise FileWriteError(f"{target}: cannot be written ({exc.strerror or exc})") from None
     try:

@@ -3,7 +3,8 @@
 ``generate``, ``detect``, ``score`` and the suite runner hold it for their whole run, so two
 runs into one directory cannot interleave their writes. The kernel drops the lock when its
 holder dies (even by SIGKILL), so a killed run never leaves a stale lock behind; the pid written
-into the file only names the holder in the refusal.
+into the file only names the holder in the refusal. Whoever takes the lock first deletes the
+temporaries of writes a killed holder left half done.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from horizon_bench.scenes.errors import HorizonBenchError
+from horizon_bench.scenes.files import remove_interrupted_writes
 
 LOCK_NAME = ".lock"
 
@@ -56,6 +58,8 @@ def sequence_lock(root: str | Path, wait: bool = False, what: str = "horizon-ben
             ) from None
         os.ftruncate(fd, 0)
         os.write(fd, f"{os.getpid()} {what}\n".encode("ascii", "replace"))
+        # Holding the lock, no writer of ours is at work here: any temporary is a killed one's.
+        remove_interrupted_writes(r, skip_below=LOCK_NAME)
         try:
             yield r
         finally:
