@@ -6,7 +6,6 @@ import json
 import statistics
 import time
 
-import cv2
 import numpy as np
 import typer
 from horizon_bench.benchmark.machine import machine
@@ -51,6 +50,7 @@ def bench_detect(
 ) -> None:
     """Gradient sampling at the paper's parameters on a 1928x1208 frame, on one core: with native
     distortion, without, and beside it the full-frame cv2.remap that undistortion would need."""
+    import cv2
     from horizon_bench.detector.base import make_detector
     from horizon_bench.detector.undistort_search import undistort_image, undistort_maps
 
@@ -185,6 +185,7 @@ def bench_quality(
     import tempfile
     from pathlib import Path
 
+    import cv2
     import horizon_bench.benchmark.plots  # noqa: F401
     import matplotlib.pyplot as plt
     from horizon_bench.render.base import renderer_info

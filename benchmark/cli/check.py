@@ -5,19 +5,22 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import pandas as pd
 import typer
 from horizon_bench.benchmark.cli.progress import progress_bar
-from horizon_bench.render import visibility
-from horizon_bench.scenes.sequence import read_sequence
-from horizon_bench.scenes.tables import frames_path, write_frames
 from rich.console import Console
 from rich.table import Table
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 
 def remeasure(seq, bar=None) -> pd.DataFrame:
     """The frames table with the visibility columns measured anew from every image on disk."""
+    import pandas as pd
+    from horizon_bench.render import visibility
+
     frames = seq.frames.copy()
     for col in visibility.COLUMNS:
         if col not in frames:
@@ -48,6 +51,10 @@ def check(
     not, the check fails with exit status 1. Values come from frames.parquet, where rendering
     stores them; sequences without them are measured from their images.
     """
+    from horizon_bench.render import visibility
+    from horizon_bench.scenes.sequence import read_sequence
+    from horizon_bench.scenes.tables import frames_path, write_frames
+
     s = read_sequence(seq)
     frames = s.frames
     if remeasure_images or "horizon_contrast" not in frames or frames["horizon_contrast"].isna().all():

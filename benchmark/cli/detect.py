@@ -6,15 +6,9 @@ from pathlib import Path
 
 import typer
 from horizon_bench.benchmark.cli.progress import progress_bar
-from horizon_bench.benchmark.figures import frame_figure
 from horizon_bench.detector.base import available, make_detector
-from horizon_bench.detector.runner import run_on_sequence
-from horizon_bench.render.journal import replay
-from horizon_bench.scenes.images import write_png
 from horizon_bench.scenes.locking import sequence_lock
 from horizon_bench.scenes.names import check_name
-from horizon_bench.scenes.sequence import read_sequence
-from horizon_bench.scenes.tables import read_detections
 from rich.console import Console
 
 
@@ -26,6 +20,11 @@ def detect(
     wait: bool = typer.Option(False, "--wait", help="Wait for another run on SEQ to finish instead of refusing."),
 ) -> None:
     """Run a detector on every frame and camera; writes SEQ/detections/NAME.parquet (resumable)."""
+    from horizon_bench.detector.runner import run_on_sequence
+    from horizon_bench.render.journal import replay
+    from horizon_bench.scenes.sequence import read_sequence
+    from horizon_bench.scenes.tables import read_detections
+
     if name is not None:
         check_name("--name", name)
     det = make_detector(detector, param)
@@ -60,6 +59,10 @@ def show(
 
     The detection is read from SEQ/detections/DETECTOR.parquet when there, else computed now.
     """
+    from horizon_bench.benchmark.figures import frame_figure
+    from horizon_bench.scenes.images import write_png
+    from horizon_bench.scenes.sequence import read_sequence
+
     check_name("--detector", detector)
     s = read_sequence(seq)
     canvas, found = frame_figure(s, frame, camera, detector)

@@ -8,9 +8,6 @@ from pathlib import Path
 import typer
 from horizon_bench.benchmark.cli.progress import progress_bar
 from horizon_bench.render.cluster import SCHEDULER_ENV, scheduler_address
-from horizon_bench.render.create import create_or_open
-from horizon_bench.render.dataset import RenderJob, pending, render_pending
-from horizon_bench.render.settings import render_settings
 from horizon_bench.scenes.locking import sequence_lock
 from horizon_bench.scenes.presets import preset_names
 from horizon_bench.scenes.spec import AHRS_TIERS, load_spec, parse_resolution, with_overrides
@@ -61,6 +58,10 @@ def generate(
     only what is missing (files that exist and match their checksums are kept). A directory
     holding another spec's sequence is refused rather than overwritten.
     """
+    from horizon_bench.render.create import create_or_open
+    from horizon_bench.render.dataset import RenderJob, pending, render_pending
+    from horizon_bench.render.settings import render_settings
+
     s = load_spec(spec)
     s = with_overrides(
         s,

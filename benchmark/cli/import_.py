@@ -4,10 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import pandas as pd
 import typer
-from horizon_bench.benchmark.importers.ahrs_log import AhrsColumns
-from horizon_bench.benchmark.importers.common import ImportInputError
 
 app = typer.Typer(help="Import a flight recording or a public horizon dataset as a sequence directory.",
                   no_args_is_help=True)  # fmt: skip
@@ -17,7 +14,7 @@ def _report(out: Path) -> None:
     from horizon_bench.scenes.sequence import read_sequence
 
     seq = read_sequence(out)
-    f: pd.DataFrame = seq.frames
+    f = seq.frames
     labelled = int(f.visible.sum())
     typer.echo(
         f"imported {len(f)} frame(s) of {', '.join(seq.camera_names)} ({labelled} with truth,"
@@ -47,6 +44,8 @@ def flight(
     ahrs_time_unit: str | None = typer.Option(None, "--ahrs-time-unit", help="s, ms or us (default: s)."),
 ) -> None:
     """A flight recording with its AHRS log: frames, interpolated attitude, calibration, optional labels."""
+    from horizon_bench.benchmark.importers.ahrs_log import AhrsColumns
+    from horizon_bench.benchmark.importers.common import ImportInputError
     from horizon_bench.benchmark.importers.flight import CameraSource, import_flight, load_flight_config
 
     columns = AhrsColumns(ahrs_time, ahrs_yaw, ahrs_pitch, ahrs_roll, ahrs_units, ahrs_time_unit)

@@ -4,10 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 import typer
-from horizon_bench.scenes import ahrs_model
-from horizon_bench.scenes.labels import make_labels
 from horizon_bench.scenes.presets import preset_names
 from horizon_bench.scenes.spec import SequenceSpec, load_spec
 from rich.console import Console
@@ -25,6 +22,8 @@ def validate(spec: str = typer.Argument(..., help=SPEC_HELP)) -> None:
 
 
 def _summary(s: SequenceSpec) -> Table:
+    from horizon_bench.scenes import ahrs_model
+
     tier = ahrs_model.resolve(s.ahrs)
     t = Table(title=f"{s.name}: {s.description}" if s.description else s.name, show_header=False)
     t.add_row("frames", f"{s.frames} at {s.frame_rate_hz:g} Hz ({s.duration_s:.1f} s), seed {s.seed}")
@@ -69,7 +68,9 @@ def show(
     ),
 ) -> None:
     """Print a summary of a spec and plot its flight: ground track, altitude, true and AHRS roll and pitch."""
+    import numpy as np
     from horizon_bench.benchmark.plots.flight import plot_flight
+    from horizon_bench.scenes.labels import make_labels
 
     s = load_spec(spec)
     con = Console()

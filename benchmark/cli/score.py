@@ -7,10 +7,8 @@ import math
 from pathlib import Path
 
 import typer
-from horizon_bench.benchmark.scoring import score_sequence
 from horizon_bench.scenes.locking import sequence_lock
 from horizon_bench.scenes.names import check_name
-from horizon_bench.scenes.sequence import read_sequence
 from rich.console import Console
 from rich.table import Table
 
@@ -31,6 +29,9 @@ def score(
 
     Writes SEQ/scores/NAME.parquet (one row of errors per frame and camera) and NAME.json.
     """
+    from horizon_bench.benchmark.scoring import score_sequence
+    from horizon_bench.scenes.sequence import read_sequence
+
     for n in detector:
         check_name("--detector", n)
     read_sequence(seq)  # a clear refusal before a lock file is made in what is not a sequence
