@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
-from horizon_bench.scenes.files import current_umask, temporary_beside
+from horizon_bench.scenes.files import replacing
 
 
 def read_layers(path: str | Path) -> dict[str, np.ndarray]:
@@ -35,18 +34,8 @@ def write_exr(path: str | Path, channels: dict[str, np.ndarray]) -> Path:
     import OpenEXR
 
     target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
     header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
     data = {k: np.ascontiguousarray(v, dtype=np.float32) for k, v in channels.items()}
-    fd, tmp = temporary_beside(target)
-    os.close(fd)
-    try:
-        with OpenEXR.File(header, data) as f:
-            f.write(tmp)
-        # mkstemp made it 0600; give it the mode an ordinary write would.
-        os.chmod(tmp, 0o666 & ~current_umask())
-        os.replace(tmp, target)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with replacing(target) as tmp, OpenEXR.File(header, data) as f:
+        f.write(tmp)
     return target

@@ -24,6 +24,7 @@ from typing import Any
 import pandas as pd
 from horizon_bench.render import visibility
 from horizon_bench.render.settings import SETTINGS_KEY
+from horizon_bench.scenes.files import temporary_beside
 from horizon_bench.scenes.tables import frames_path, read_frames
 
 NOT_IN_PICTURE = ("ahrs", "name", "description", "frames")
@@ -83,8 +84,11 @@ def _sha256(path: Path) -> str:
 def _link(src: Path, dst: Path) -> None:
     """``dst`` as a hard link to ``src`` (a copy across file systems), replacing it atomically."""
     dst.parent.mkdir(parents=True, exist_ok=True)
-    tmp = dst.with_name(f".{dst.name}.share-{os.getpid()}")
-    tmp.unlink(missing_ok=True)
+    # The temporaries' own name, so that a killed run's is cleared when the lock is next taken;
+    # made free again for the link (under the sequence's lock nobody else takes it meanwhile).
+    fd, tmp = temporary_beside(dst)
+    os.close(fd)
+    os.unlink(tmp)
     try:
         os.link(src, tmp)
     except OSError:

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import os
 import re
 import tempfile
 import threading
+from collections.abc import Iterator
 from pathlib import Path
 
 from horizon_bench.scenes.errors import HorizonBenchError
@@ -55,31 +57,35 @@ def remove_interrupted_writes(root: str | os.PathLike, skip_below: str | None = 
     return removed
 
 
-def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
-    """Write ``data`` to ``path`` through a temporary file in the same folder, then rename.
-
-    The file gets the mode an ordinary ``open`` would give it (0666 less the umask), not the
-    0600 of the temporary file.
-    """
-    target = Path(path)
+@contextlib.contextmanager
+def replacing(target: str | os.PathLike) -> Iterator[str]:
+    """A temporary path beside ``target`` for the ``with`` body to write; when the body ends it
+    becomes ``target`` (one rename, so a reader never sees half a file), with the mode an
+    ordinary ``open`` would give it (0666 less the umask), not the 0600 of ``mkstemp``. If the
+    body fails, the temporary goes and ``target`` is as it was."""
+    target = Path(target)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = temporary_beside(target)
+    os.close(fd)
     try:
-        target.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = temporary_beside(target)
-    except OSError as exc:
-        raise FileWriteError(f"{target}: cannot be written ({exc.strerror or exc})") from None
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fchmod(fh.fileno(), 0o666 & ~current_umask())
-            os.fsync(fh.fileno())
+        yield tmp
+        os.chmod(tmp, 0o666 & ~current_umask())
         os.replace(tmp, target)
-    except OSError as exc:
-        Path(tmp).unlink(missing_ok=True)
-        raise FileWriteError(f"{target}: cannot be written ({exc.strerror or exc})") from None
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
+    """Write ``data`` to ``path`` through :func:`replacing`, synced to disk before the rename."""
+    target = Path(path)
+    try:
+        with replacing(target) as tmp, open(tmp, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+    except OSError as exc:
+        raise FileWriteError(f"{target}: cannot be written ({exc.strerror or exc})") from None
     return target
 
 
