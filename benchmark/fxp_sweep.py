@@ -26,10 +26,10 @@ from typing import Annotated, Any, Literal
 import numpy as np
 import pandas as pd
 from horizon_bench.benchmark.fxp_compare import Agreement, tally
+from horizon_bench.benchmark.publish import publish_table
 from horizon_bench.benchmark.suite import DEFAULT_DATA, SequenceEntry, generate_sequence, sequence_dir
 from horizon_bench.detector.fpga.formats import MAX_WORD, Design, design_from_dict, load_design, validated_design_name
 from horizon_bench.scenes.errors import HorizonBenchError, InvalidParameterError
-from horizon_bench.scenes.files import atomic_write_bytes, atomic_write_text
 from horizon_bench.scenes.sequence import Sequence
 from horizon_bench.scenes.spec import load_toml_model
 from pydantic import BaseModel, ConfigDict, Field, field_validator
@@ -331,11 +331,7 @@ def run_fixed_point_sweep(
     table["float_roll_mae_deg"], table["float_pitch_mae_deg"] = ref["roll_mae_deg"], ref["pitch_mae_deg"]
     table["float_valid_frames"], table["tolerance_deg"] = ref["valid_frames"], sweep.tolerance_deg
     table["formats"], table["sequence"], table["images"] = base.name, seq.root.name, sweep.images
-    out_dir.mkdir(parents=True, exist_ok=True)
-    csv = out_dir / f"{sweep.name}.csv"
-    atomic_write_text(csv, table.to_csv(index=False, float_format="%.6g"))
-    atomic_write_bytes(out_dir / f"{sweep.name}.png", plot_sweep(table, sweep.name, GROUPS))
-    return csv
+    return publish_table(out_dir, sweep.name, table, plot_sweep(table, sweep.name, GROUPS))
 
 
 def _config_name(varied: str, words: dict[str, int]) -> str:

@@ -21,9 +21,9 @@ from typing import Annotated, Any, Literal
 
 import numpy as np
 import pandas as pd
+from horizon_bench.benchmark.publish import publish_table
 from horizon_bench.benchmark.suite import DEFAULT_DATA, SequenceEntry
 from horizon_bench.scenes.errors import HorizonBenchError
-from horizon_bench.scenes.files import atomic_write_bytes, atomic_write_text
 from horizon_bench.scenes.spec import load_toml_model
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
@@ -197,11 +197,7 @@ def run_hardware_sweep(
     table["pareto_front"] = pareto_front(table)
     table["strategy"], table["lanes"], table["formats"] = sweep.strategy, sweep.lanes, sweep.formats
     table["sequence"], table["images"] = seq.root.name, sweep.images
-    out_dir.mkdir(parents=True, exist_ok=True)
-    csv = out_dir / f"{sweep.name}.csv"
-    atomic_write_text(csv, table.to_csv(index=False, float_format="%.6g"))
-    atomic_write_bytes(out_dir / f"{sweep.name}.png", plot_hardware(table, sweep.name))
-    return csv
+    return publish_table(out_dir, sweep.name, table, plot_hardware(table, sweep.name))
 
 
 def _n(v, fmt: str = ",.0f") -> str:

@@ -14,10 +14,10 @@ from horizon_bench.benchmark.figures import error_distributions, frame_figure
 from horizon_bench.benchmark.fxp_sweep import fixed_point_section
 from horizon_bench.benchmark.hw_sweep import display_grid, hardware_section
 from horizon_bench.benchmark.metrics import summarize
+from horizon_bench.benchmark.publish import publish
 from horizon_bench.benchmark.report_html import SequenceSection, SweepSection, render_page
 from horizon_bench.benchmark.suite import Suite, sequence_dir
 from horizon_bench.benchmark.sweep import grid_table_markdown
-from horizon_bench.scenes.files import atomic_write_bytes, atomic_write_text
 from horizon_bench.scenes.sequence import read_sequence
 from horizon_bench.scenes.tables import detections_path, read_detections, read_scores, scores_path
 
@@ -163,17 +163,18 @@ def picture_check(seq) -> str | None:
 
 
 def write_leaderboard(suite: Suite, suite_path: Path, suite_sha: str, data: Path, out_dir: Path, machine: dict) -> Path:
-    """Write LEADERBOARD.md, leaderboard.csv and leaderboard.html into ``out_dir``."""
+    """Write LEADERBOARD.md, leaderboard.csv, leaderboard.html and the figures into ``out_dir``
+    (all made first, then published together under the folder's lock)."""
     import cv2
 
     table = collect(suite, data)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    files: dict[str, bytes] = {}
     csv_cols = [
         "sequence", "preset", "ahrs", "seed", "detector", "frames", "valid_frames", *[k for k, _ in COLUMNS[1:]],
         "roll_median_deg", "pitch_median_deg", "roll_p95_deg", "pitch_p95_deg", "success_0.5deg", "success_2deg",
         "no_detection_rate", "center_mae_px",
     ]  # fmt: skip
-    atomic_write_text(out_dir / "leaderboard.csv", table[csv_cols].to_csv(index=False, float_format="%.6g"))
+    files["leaderboard.csv"] = table[csv_cols].to_csv(index=False, float_format="%.6g").encode("utf-8")
     md = [f"# Leaderboard: {suite.name}", "", suite.description, ""]
     provenance = (f"Suite file `{suite_path}` (sha256 `{suite_sha[:16]}`); timings measured on {machine['cpu']}"
               f" ({machine['cores']} cores). Mean absolute errors over the frames where the true horizon is visible"
@@ -206,9 +207,8 @@ def write_leaderboard(suite: Suite, suite_path: Path, suite_sha: str, data: Path
         shown_det = "gradient-sampling" if "gradient-sampling" in scores else suite.detectors[0].label
         canvas, _ = frame_figure(seq, mid, cam, shown_det)
         _, frame_png = cv2.imencode(".png", canvas)
-        fig_dir = out_dir / "figures"
-        atomic_write_bytes(fig_dir / f"{entry.key}-errors.png", dist_png)
-        atomic_write_bytes(fig_dir / f"{entry.key}-frame.png", frame_png.tobytes())
+        files[f"figures/{entry.key}-errors.png"] = dist_png
+        files[f"figures/{entry.key}-frame.png"] = frame_png.tobytes()
         md += [f"![errors](figures/{entry.key}-errors.png)", "",
                f"![frame {mid}](figures/{entry.key}-frame.png) frame {mid}, {cam}: true (blue), AHRS (red),"
                f" {shown_det} (cyan)", ""]  # fmt: skip
@@ -235,9 +235,10 @@ def write_leaderboard(suite: Suite, suite_path: Path, suite_sha: str, data: Path
             if hardware:
                 md += [hardware, ""]
     md += [f"Reproduce: `horizon-bench run {suite_path}` then `horizon-bench leaderboard {suite_path}`.", ""]
-    atomic_write_text(out_dir / "LEADERBOARD.md", "\n".join(md))
+    files["LEADERBOARD.md"] = "\n".join(md).encode("utf-8")
     sweep_parts = [SweepSection(p.stem, p.read_bytes(), display_grid(p.with_suffix(".csv"))) for p in sweeps]
     page = render_page(suite.name, suite.description, provenance, head, HEADLINE_NOTES, sections, sweep_parts,
                        table_columns(table), _fmt, reproduce=md[-2])  # fmt: skip
-    atomic_write_text(out_dir / "leaderboard.html", page)
+    files["leaderboard.html"] = page.encode("utf-8")
+    publish(out_dir, files, f"leaderboard {suite.name}")
     return out_dir / "LEADERBOARD.md"

@@ -17,9 +17,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 from horizon_bench.benchmark.figures import png_bytes
+from horizon_bench.benchmark.publish import publish, publish_table
 from horizon_bench.benchmark.suite import DEFAULT_DATA, SequenceEntry, generate_sequence, sequence_dir
 from horizon_bench.detector.base import make_detector
-from horizon_bench.scenes.files import atomic_write_bytes, atomic_write_text
 from horizon_bench.scenes.spec import AhrsTierName, load_toml_model
 from horizon_bench.scenes.tables import detections_path, read_detections
 from pydantic import BaseModel, ConfigDict, Field
@@ -81,9 +81,7 @@ def run_sweep(
     for tier in sweep.ahrs:
         sel = table.ahrs == tier
         table.loc[sel, "pareto"] = pareto_front(table[sel].ms_per_frame.to_numpy(), table[sel].error_deg.to_numpy())
-    out_dir.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(out_dir / f"{sweep.name}.csv", table.to_csv(index=False, float_format="%.6g"))
-    atomic_write_bytes(out_dir / f"{sweep.name}.png", plot_front(table, sweep.name, sweep.detector))
+    publish_table(out_dir, sweep.name, table, plot_front(table, sweep.name, sweep.detector))
     return table
 
 
@@ -189,8 +187,8 @@ def plot_sweep(csv_path: Path, png_path: Path, detector: str | None = None) -> P
     csv_path = Path(csv_path)
     if detector is None and csv_path.with_suffix(".toml").is_file():
         detector = load_sweep(csv_path.with_suffix(".toml")).detector
-    atomic_write_bytes(Path(png_path), plot_front(pd.read_csv(csv_path), csv_path.stem, detector))
-    return Path(png_path)
+    png_path = Path(png_path)
+    return publish(png_path.parent, {png_path.name: plot_front(pd.read_csv(csv_path), csv_path.stem, detector)})[0]
 
 
 def grid_table(csv_path: Path) -> pd.DataFrame | None:

@@ -8,7 +8,7 @@ import os
 import re
 import tempfile
 import threading
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 
 from horizon_bench.scenes.errors import HorizonBenchError
@@ -17,6 +17,7 @@ _UMASK_LOCK = threading.Lock()
 TEMP_SUFFIX = ".tmp"
 # What ``tempfile.mkstemp(prefix=".NAME.", suffix=TEMP_SUFFIX)`` makes: a hidden name, eight random characters.
 _TEMP_NAME = re.compile(r"^\..+\.[a-z0-9_]{8}" + re.escape(TEMP_SUFFIX) + "$")
+_TEMP_TAIL = re.compile(r"^[a-z0-9_]{8}" + re.escape(TEMP_SUFFIX) + "$")
 
 
 class FileWriteError(HorizonBenchError):
@@ -52,6 +53,23 @@ def remove_interrupted_writes(root: str | os.PathLike, skip_below: str | None = 
         for name in names:
             if _TEMP_NAME.match(name):
                 path = Path(folder) / name
+                path.unlink(missing_ok=True)
+                removed.append(path)
+    return removed
+
+
+def remove_interrupted_writes_of(targets: Iterable[str | os.PathLike]) -> list[Path]:
+    """Delete the temporaries that killed writers of ``targets`` left beside them; return what was
+    deleted. For a folder shared with other writers: only safe under a lock that every writer of
+    these targets takes (``scenes.locking.output_lock``)."""
+    removed = []
+    for target in map(Path, targets):
+        if not target.parent.is_dir():
+            continue
+        prefix = f".{target.name}."
+        for path in target.parent.iterdir():
+            tail = path.name[len(prefix) :]
+            if path.name.startswith(prefix) and _TEMP_TAIL.match(tail):
                 path.unlink(missing_ok=True)
                 removed.append(path)
     return removed

@@ -3,16 +3,27 @@
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 
 import pytest
 from horizon_bench.benchmark.synthetic import horizon_image
 from horizon_bench.scenes.attitude import Attitude
+from horizon_bench.scenes.files import temporary_beside
 from horizon_bench.scenes.images import write_png
 from horizon_bench.scenes.labels import make_labels, sequence_meta
 from horizon_bench.scenes.sequence import write_json
 from horizon_bench.scenes.spec import load_spec, with_overrides
 from horizon_bench.scenes.tables import write_frames
+
+
+def abandoned_write(target: Path) -> str:
+    """A temporary as a writer of ``target`` killed between ``mkstemp`` and ``os.replace`` leaves it."""
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = temporary_beside(target)
+    os.write(fd, b"half")
+    os.close(fd)
+    return tmp
 
 
 def write_analytic_sequence(out: Path, preset: str = "paper-plains", frames: int = 6, resolution=(640, 480)) -> Path:

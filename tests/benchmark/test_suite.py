@@ -1,6 +1,7 @@
 """A whole run on a tiny rendered suite: render, detect, score, sweep, leaderboard (Blender)."""
 
 import json
+import os
 from pathlib import Path
 
 import pandas as pd
@@ -10,6 +11,8 @@ from horizon_bench.benchmark.suite import load_suite
 from horizon_bench.benchmark.sweep import pareto_front
 from horizon_bench.scenes.errors import HorizonBenchError
 from typer.testing import CliRunner
+
+from tests.conftest import abandoned_write
 
 SUITE = """
 name = "tiny"
@@ -65,11 +68,13 @@ def test_suite_run_sweep_and_leaderboard(tmp_path):
 
     sweep = tmp_path / "sweep.toml"
     sweep.write_text(SWEEP)
+    killed_sweep = abandoned_write(out / "sweeps" / "tiny-sweep.csv")  # a sweep killed inside its write
     res = runner.invoke(app, ["sweep", str(sweep), "--data", str(data), "--out", str(out / "sweeps")])
     assert res.exit_code == 0, res.output
     table = pd.read_csv(out / "sweeps" / "tiny-sweep.csv")
     assert len(table) == 2 and set(table.samples) == {6, 12} and table.pareto.any()
     assert (out / "sweeps" / "tiny-sweep.png").read_bytes()[:4] == b"\x89PNG"
+    assert not os.path.exists(killed_sweep)
 
     res = runner.invoke(app, ["leaderboard", str(suite), "--data", str(data), "--out", str(out)])
     assert res.exit_code == 0, res.output
@@ -80,8 +85,15 @@ def test_suite_run_sweep_and_leaderboard(tmp_path):
     html = (out / "leaderboard.html").read_text()
     assert html.count("data:image/png;base64,") >= 3  # self-contained
     before = (out / "leaderboard.csv").read_text()
-    runner.invoke(app, ["leaderboard", str(suite), "--data", str(data), "--out", str(out)])
+    # What a leaderboard killed inside its writes leaves goes with the next one; another
+    # command's temporary in the same folder stays.
+    figure = next((out / "figures").glob("*-frame.png"))
+    killed = [abandoned_write(out / "leaderboard.csv"), abandoned_write(figure)]
+    theirs = abandoned_write(out / "notes.md")
+    res = runner.invoke(app, ["leaderboard", str(suite), "--data", str(data), "--out", str(out)])
+    assert res.exit_code == 0, res.output
     assert (out / "leaderboard.csv").read_text() == before  # the same results publish the same numbers
+    assert not any(os.path.exists(p) for p in killed) and os.path.exists(theirs)
 
 
 def test_bad_suites_are_refused(tmp_path):

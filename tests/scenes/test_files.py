@@ -2,18 +2,13 @@
 
 import os
 import stat
+import threading
+import time
 
-from horizon_bench.scenes.files import atomic_write_bytes, remove_interrupted_writes, temporary_beside
-from horizon_bench.scenes.locking import LOCK_NAME, sequence_lock
+from horizon_bench.scenes.files import atomic_write_bytes, remove_interrupted_writes, remove_interrupted_writes_of
+from horizon_bench.scenes.locking import LOCK_NAME, output_lock, sequence_lock
 
-
-def _abandoned(target):
-    """A temporary as a writer killed between ``mkstemp`` and ``os.replace`` leaves it."""
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = temporary_beside(target)
-    os.write(fd, b"half")
-    os.close(fd)
-    return tmp
+from tests.conftest import abandoned_write
 
 
 def test_an_atomic_write_replaces_the_file_with_the_ordinary_mode(tmp_path):
@@ -32,7 +27,7 @@ def test_only_abandoned_temporaries_are_removed(tmp_path):
     keep = [tmp_path / ".hidden", tmp_path / "notes.tmp", tmp_path / ".x.parquet.short.tmp", tmp_path / "a.parquet"]
     for p in keep:
         p.write_bytes(b"k")
-    gone = {_abandoned(tmp_path / "a.parquet"), _abandoned(tmp_path / "detections" / "g.json")}
+    gone = {abandoned_write(tmp_path / "a.parquet"), abandoned_write(tmp_path / "detections" / "g.json")}
     removed = remove_interrupted_writes(tmp_path)
     assert {str(p) for p in removed} == gone
     assert all(p.exists() for p in keep)
@@ -42,14 +37,46 @@ def test_only_abandoned_temporaries_are_removed(tmp_path):
 def test_a_folder_under_its_own_lock_is_left_alone(tmp_path):
     (tmp_path / "inner").mkdir()
     (tmp_path / "inner" / LOCK_NAME).write_bytes(b"")
-    theirs = _abandoned(tmp_path / "inner" / "deeper" / "frames.parquet")
-    ours = _abandoned(tmp_path / "sequence.json")
+    theirs = abandoned_write(tmp_path / "inner" / "deeper" / "frames.parquet")
+    ours = abandoned_write(tmp_path / "sequence.json")
     assert [str(p) for p in remove_interrupted_writes(tmp_path, skip_below=LOCK_NAME)] == [ours]
     assert os.path.exists(theirs)
 
 
 def test_taking_the_lock_removes_what_a_killed_holder_left(tmp_path):
-    left = _abandoned(tmp_path / "detections" / "gradient-sampling.json")
+    left = abandoned_write(tmp_path / "detections" / "gradient-sampling.json")
     with sequence_lock(tmp_path):
         assert not os.path.exists(left)
         assert sorted(p.name for p in (tmp_path / "detections").iterdir()) == []
+
+
+def test_a_publisher_removes_only_what_killed_writers_of_its_own_files_left(tmp_path):
+    ours = {abandoned_write(tmp_path / "leaderboard.csv"), abandoned_write(tmp_path / "figures" / "a-frame.png")}
+    theirs = [abandoned_write(tmp_path / "sweeps" / "x.csv"), abandoned_write(tmp_path / "leaderboard.csv.bak"),
+              abandoned_write(tmp_path / "figures" / "b-frame.png")]  # fmt: skip
+    (tmp_path / ".leaderboard.csv.short.tmp").write_bytes(b"k")
+    targets = [tmp_path / "leaderboard.csv", tmp_path / "figures" / "a-frame.png", tmp_path / "none" / "x.md"]
+    assert {str(p) for p in remove_interrupted_writes_of(targets)} == ours
+    assert all(os.path.exists(p) for p in theirs) and (tmp_path / ".leaderboard.csv.short.tmp").exists()
+
+
+def test_an_output_folder_lock_waits_for_its_holder(tmp_path):
+    order = []
+    held, tried = threading.Event(), threading.Event()
+
+    def holder():
+        with output_lock(tmp_path, ["a.csv"], "first"):
+            held.set()
+            tried.wait(5)
+            time.sleep(0.3)  # the second publisher is waiting by now
+            order.append("first done")
+
+    t = threading.Thread(target=holder)
+    t.start()
+    held.wait(5)
+    tried.set()
+    with output_lock(tmp_path, ["a.csv"], "second"):
+        order.append("second in")
+    t.join()
+    assert order == ["first done", "second in"]
+    assert (tmp_path / LOCK_NAME).read_text() == ""  # no finished process named
