@@ -97,6 +97,29 @@ def bench_detect(
     )
 
 
+def _renderer_names(text: str) -> list[str]:
+    """``--renderer``'s comma-separated names, each checked against the registry."""
+    from horizon_bench.render.base import renderer_class
+
+    names = [r.strip() for r in text.split(",") if r.strip()]
+    for r in names:
+        renderer_class(r)
+    return names
+
+
+def _sample_counts(text: str) -> list[int]:
+    """``--samples``'s comma-separated counts, each a whole number of at least 1."""
+    from horizon_bench.scenes.errors import InvalidParameterError
+
+    try:
+        counts = [int(x) for x in text.split(",")]
+    except ValueError:
+        counts = []
+    if not counts or min(counts) < 1:
+        raise InvalidParameterError("--samples", text, "comma-separated whole numbers of at least 1, like 1,4,16,64")
+    return counts
+
+
 @app.command("render")
 def bench_render(
     presets: list[str] = typer.Option([], "--preset", help="Presets to time (repeatable; default: all)."),
@@ -122,7 +145,7 @@ def bench_render(
     from horizon_bench.scenes.presets import preset_names
     from horizon_bench.scenes.spec import load_spec, parse_resolution, with_overrides
 
-    names = [r.strip() for r in renderers.split(",") if r.strip()]
+    names = _renderer_names(renderers)
     infos = {r: renderer_class(r).info() for r in names}
     w, h = parse_resolution(resolution)
     rows: dict[str, dict] = {r: {} for r in names}
@@ -176,12 +199,20 @@ def bench_quality(
     preset: str = typer.Option("paper-plains", "--preset", help="Preset to render."),
     samples: str = typer.Option("1,4,16,64", "--samples", help="Comma-separated counts; the last is the reference."),
     resolution: str = typer.Option("1280x960", "--resolution", help="WxH."),
+    renderer: str = typer.Option(
+        "blender", "--renderer", help="Comma-separated renderers (blender, mitsuba), each against its own reference."
+    ),
     out: str = typer.Option("render-quality.png", "--out", help="Figure to write (PNG)."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
 ) -> None:
     """What the sample count costs: one frame rendered at several sample counts, crops side by
-    side around the horizon, seconds per frame and the noise against the last (reference) count."""
+    side around the horizon, seconds per frame and the noise against the last (reference) count.
+
+    The noise is the rms difference of the final 16-bit images (sensor included, whose noise is
+    the same draw at every count) to the reference, in full-scale units, over the whole image and
+    on the ground alone (the sky mask's complement), where path-tracing noise lives."""
     import io
+    import shutil
     import tempfile
     from pathlib import Path
 
@@ -196,43 +227,68 @@ def bench_quality(
     from horizon_bench.scenes.sequence import read_sequence
     from horizon_bench.scenes.spec import load_spec, parse_resolution, with_overrides
 
-    counts = [int(x) for x in samples.split(",")]
+    counts = _sample_counts(samples)
+    renderers = _renderer_names(renderer)
     w, h = parse_resolution(resolution)
     spec = with_overrides(load_spec(preset), frames=1, resolution=(w, h))
     spec = spec.model_copy(update={"rig": spec.rig.model_copy(update={"cameras": spec.rig.cameras[:1]})})
-    info = renderer_info("blender")
-    images, seconds = [], []
-    for n in counts:
-        with tempfile.TemporaryDirectory(prefix="hb-quality-") as tmp:
-            root = Path(tmp)
-            create_or_open(root, spec, info, render_settings(info, n, False, False))
-            t0 = time.perf_counter()
-            render_pending(root, RenderJob(quality={"samples": n}, share=False))
-            seconds.append(time.perf_counter() - t0)
-            seq = read_sequence(root)
-            images.append(cv2.imread(str(root / seq.frames.image[0]), cv2.IMREAD_UNCHANGED).astype(float) / 65535.0)
-    ref = images[-1]
-    rms = [float(np.sqrt(np.mean((im - ref) ** 2))) for im in images]
+    figures: dict[str, dict] = {}
+    with tempfile.TemporaryDirectory(prefix="hb-quality-") as tmp:
+        for r in renderers:
+            info = renderer_info(r)
+            images, ground, seconds, extra = [], None, [], {}
+            baked = Path(tmp) / f"{r}-sky"
+            if r == "mitsuba":  # its sky bake depends on the spec alone: once, and not in the times
+                from horizon_bench.render.mitsuba.sky import load_sky
+
+                t_bake = time.perf_counter()
+                load_sky(baked, spec)
+                extra["sky_bake_s"] = time.perf_counter() - t_bake
+            for n in counts:
+                root = Path(tmp) / f"{r}-{n}"
+                create_or_open(root, spec, info, render_settings(info, n, False, False))
+                if (baked / "cache").is_dir():
+                    shutil.copytree(baked / "cache", root / "cache")
+                t0 = time.perf_counter()
+                render_pending(root, RenderJob(renderer=r, quality={"samples": n}, share=False))
+                seconds.append(time.perf_counter() - t0)
+                seq = read_sequence(root)
+                images.append(cv2.imread(str(root / seq.frames.image[0]), cv2.IMREAD_UNCHANGED).astype(float) / 65535.0)
+                ground = cv2.imread(str(root / seq.frames["mask"][0]), cv2.IMREAD_UNCHANGED) == 0
+            diffs = [im - images[-1] for im in images]
+            figures[r] = {"images": images, "seconds": seconds,
+                          "rms_vs_reference": [float(np.sqrt(np.mean(d**2))) for d in diffs],
+                          "ground_rms_vs_reference": [float(np.sqrt(np.mean(d[ground] ** 2))) for d in diffs],
+                          "renderer": info, **extra}  # fmt: skip
     _, v = seq.calibration(seq.camera_names[0]).camera.normalized_to_pixel(0.0, seq.frames.gt_d[0])
     row = int(np.clip(v, h / 4, 3 * h / 4))  # near the horizon at the centre column
     crop = (slice(max(0, row - h // 5), min(h, row + h // 5)), slice(w // 3, 2 * w // 3))
-    fig, ax = plt.subplots(1, len(counts), figsize=(4 * len(counts), 3.4), constrained_layout=True)
-    for a, im, n, s, e in zip(np.atleast_1d(ax), images, counts, seconds, rms, strict=True):
-        a.imshow(im[crop], cmap="gray", vmin=0, vmax=min(1.0, float(ref.max()) * 1.05))
-        a.set_title(f"{n} spp: {s:.1f} s, rms {e:.4f}")
-        a.axis("off")
-    fig.suptitle(f"{preset}, {w}x{h}, centre crop at the horizon (reference {counts[-1]} spp)")
+    fig, ax = plt.subplots(len(renderers), len(counts), figsize=(4 * len(counts), 3.4 * len(renderers)),
+                           constrained_layout=True, squeeze=False)  # fmt: skip
+    for axes, r in zip(ax, renderers, strict=True):
+        f = figures[r]
+        top = min(1.0, float(f["images"][-1].max()) * 1.05)
+        for a, im, n, s, e in zip(axes, f["images"], counts, f["seconds"], f["ground_rms_vs_reference"], strict=True):
+            a.imshow(im[crop], cmap="gray", vmin=0, vmax=top)
+            a.set_title(f"{r} {n} spp: {s:.1f} s, ground rms {e:.4f}")
+            a.axis("off")
+    fig.suptitle(f"{preset}, {w}x{h}, centre crop at the horizon (each renderer against its own {counts[-1]} spp)")
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=90)
     plt.close(fig)
     atomic_write_bytes(out, buf.getvalue())
-    result = {"machine": machine(), "preset": preset, "resolution": resolution, "figure": out,
-              "samples": counts, "seconds": seconds, "rms_vs_reference": rms}  # fmt: skip
+    result = {"machine": machine(), "preset": preset, "resolution": resolution, "figure": out, "samples": counts,
+              "renderers": {r: {k: v for k, v in f.items() if k != "images"} for r, f in figures.items()}}  # fmt: skip
+    if len(renderers) == 1:  # the single-renderer form earlier versions printed
+        result.update({k: figures[renderers[0]][k] for k in ("seconds", "rms_vs_reference")})
     if as_json:
         typer.echo(json.dumps(result))
         return
-    for n, s, e in zip(counts, seconds, rms, strict=True):
-        Console().print(f"{n:>5} spp  {s:6.1f} s per image (with start-up)  rms {e:.4f} of full scale")
+    for r, f in figures.items():
+        for n, s, e, g in zip(counts, f["seconds"], f["rms_vs_reference"], f["ground_rms_vs_reference"], strict=True):
+            Console().print(f"{r:8s} {n:>4} spp {s:6.1f} s (with start-up)  rms {e:.4f}, ground {g:.4f}")
+        if "sky_bake_s" in f:
+            Console().print(f"{r:8s} sky bake (once per sequence, not in the times above) {f['sky_bake_s']:.1f} s")
     Console().print(f"figure written to {out}")
 
 

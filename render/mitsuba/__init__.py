@@ -17,8 +17,9 @@ MIN_LLVM = 16
 # How this project builds Mitsuba's scene, in sequence.json's ``renderer`` (as Blender's): bumped
 # whenever a change alters the pixels. 2: distorted cameras trace their own pixels in the llvm
 # variants (render/mitsuba/camera.py). 3: the buildings' faces point outwards (they rendered
-# black from inside) and are shaded flat.
-SCENE_REVISION = "3"
+# black from inside) and are shaded flat. 4: the image pass samples pixels with the
+# low-discrepancy ldsampler (render/mitsuba/scene.py pixel_sampler).
+SCENE_REVISION = "4"
 FAST_VARIANT, FALLBACK_VARIANT = "llvm_ad_rgb", "scalar_rgb"
 INSTALL_HINT = (
     "the Mitsuba renderer needs the mitsuba module (Mitsuba 3.9): install it with"

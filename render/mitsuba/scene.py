@@ -41,6 +41,17 @@ ENVMAP_TO_WORLD = [[0.0, 0.0, 1.0, 0.0], [1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0
 NEAR_CLIP, FAR_CLIP = 0.05, 1e9
 
 
+def pixel_sampler(samples: int) -> dict:
+    """The image pass's sampler for ``samples`` per pixel: Mitsuba's low-discrepancy ``ldsampler``
+    where it keeps the count (powers of 4 from 4: it rounds others up), else independent samples.
+    At 4 per pixel it leaves 1.5 times less noise on the ground than independent ones, at 16 2.5
+    times, for the same time (README, "Renderers")."""
+    n = int(samples)
+    if n >= 4 and n & (n - 1) == 0 and (n.bit_length() - 1) % 2 == 0:
+        return {"type": "ldsampler", "sample_count": n}
+    return {"type": "independent", "sample_count": n}
+
+
 @dataclass(frozen=True)
 class Quality:
     """Render quality: samples per pixel and light bounces (``denoise`` is Blender's alone)."""
@@ -146,7 +157,7 @@ class MitsubaScene:
         when it has distortion, else pinholes of the overscan."""
         if over not in self._sensors:
             mi = self.mi
-            jittered = {"type": "independent", "sample_count": self.quality.samples}
+            jittered = pixel_sampler(self.quality.samples)
             centres = {"type": "stratified", "sample_count": 1, "jitter": False}
             if not over.is_identity and self.variant.startswith("llvm"):
                 from horizon_bench.render.mitsuba.camera import calibrated_sensor
