@@ -81,9 +81,9 @@ def _clear_spec(preset: str, earth: str):
 
 # The search at the paper's rotations, on the true attitude and mount, with 1 px shifts and a 1 px
 # gap: its centre candidate is the label, and an edge displaced by half a pixel in either picture
-# moves the answer by a step (0.4 deg of pitch, 1 deg of roll at 160x120). The paper's 5 px steps
-# would not do: there every candidate within a step of a clean edge scores the same within the
-# pixel noise, and the noise, different in any two renders, picks one of them.
+# moves the answer by a step (0.4 deg of pitch, 1 deg of roll at 160x120). The paper's own search
+# from the AHRS prior is checked for its pitch alone: its neighbouring 1 deg turns score alike
+# within the pixel noise, and the noise, different in any two renders, picks one of them.
 DECISIVE_SEARCH = {"shift_step_px": 1.0, "shift_range_px": 20.0}
 
 
@@ -94,7 +94,8 @@ def test_both_renderers_show_the_horizon_and_give_the_same_detection(tmp_path, p
     assert spec.rig.cameras[0].k1 != 0.0
     seqs = {r: _sequence(tmp_path / r, spec, r, 4) for r in ("blender", "mitsuba")}
     detector = make_detector("gradient-sampling", DECISIVE_SEARCH)
-    found = {}
+    paper = make_detector("gradient-sampling", {})
+    found, from_prior = {}, {}
     for renderer, seq in seqs.items():
         # The picture check (render.visibility), held to its clear-air bound on the flat earth too.
         assert visibility.summary(seq, seq.frames)["failures"] == [], renderer
@@ -106,10 +107,16 @@ def test_both_renderers_show_the_horizon_and_give_the_same_detection(tmp_path, p
             det = detector.detect(read_image(seq, row.image, row.camera), truth)
             assert det.valid, (renderer, row.camera, det.extra)
             found[renderer, row.camera] = det
+            prior = FrameInput(seq.calibration(row.camera), row.ahrs_yaw_deg, row.ahrs_pitch_deg, row.ahrs_roll_deg)
+            from_prior[renderer, row.camera] = paper.detect(read_image(seq, row.image, row.camera), prior)
     for cam in spec.rig.cameras:
         b, m = found["blender", cam.name], found["mitsuba", cam.name]
         assert abs(b.roll_deg - m.roll_deg) <= 0.1, (cam.name, b.roll_deg, m.roll_deg)
         assert abs(b.pitch_deg - m.pitch_deg) <= 0.1, (cam.name, b.pitch_deg, m.pitch_deg)
+        # The paper's own search from the AHRS prior: the same pitch on both (its roll moves in
+        # whole 1 deg turns, and neighbouring turns score alike within the pixel noise; README).
+        b, m = from_prior["blender", cam.name], from_prior["mitsuba", cam.name]
+        assert b.valid and m.valid and abs(b.pitch_deg - m.pitch_deg) <= 0.1, (cam.name, b.pitch_deg, m.pitch_deg)
 
 
 def test_mitsuba_images_are_reproducible(tmp_path):
