@@ -18,6 +18,7 @@ from horizon_bench.benchmark.publish import publish
 from horizon_bench.benchmark.report_html import SequenceSection, SweepSection, render_page
 from horizon_bench.benchmark.suite import Suite, sequence_dir
 from horizon_bench.benchmark.sweep import grid_table_markdown
+from horizon_bench.scenes.locking import output_lock
 from horizon_bench.scenes.sequence import read_sequence
 from horizon_bench.scenes.tables import detections_path, read_detections, read_scores, scores_path
 
@@ -162,9 +163,31 @@ def picture_check(seq) -> str | None:
     return text
 
 
+def sweeps_sections(folder: Path, suite_name: str) -> tuple[list[str], list[SweepSection]]:
+    """The sweeps published in ``folder``: Markdown lines (their plots, linked as ``sweeps/NAME.png``,
+    and tables) and the HTML report's sections. Read under the folder's lock, so a sweep that
+    publishes meanwhile is seen whole, before or after, in both."""
+    if not folder.is_dir():
+        return [], []
+    md: list[str] = []
+    parts: list[SweepSection] = []
+    with output_lock(folder, [], f"leaderboard {suite_name} reading"):
+        for p in sorted(folder.glob("*.png")):
+            csv = p.with_suffix(".csv")
+            md += [f"![{p.stem}](sweeps/{p.name})", ""]
+            grid = grid_table_markdown(csv)
+            if grid:
+                md += [f"The whole grid of `{p.stem}`:", "", grid, ""]
+            for section in (fixed_point_section(csv, level=3), hardware_section(csv, level=3)):
+                if section:
+                    md += [section, ""]
+            parts.append(SweepSection(p.stem, p.read_bytes(), display_grid(csv)))
+    return md, parts
+
+
 def write_leaderboard(suite: Suite, suite_path: Path, suite_sha: str, data: Path, out_dir: Path, machine: dict) -> Path:
     """Write LEADERBOARD.md, leaderboard.csv, leaderboard.html and the figures into ``out_dir``
-    (all made first, then published together under the folder's lock)."""
+    (all made first, then published together: ``benchmark.publish``)."""
     import cv2
 
     table = collect(suite, data)
@@ -220,23 +243,11 @@ def write_leaderboard(suite: Suite, suite_path: Path, suite_sha: str, data: Path
             frame_caption=f"Frame {mid}, camera `{cam}`: the true horizon (blue), the AHRS prior's (red) and"
             f" `{shown_det}`'s (cyan).",
         ))  # fmt: skip
-    sweeps = sorted((out_dir / "sweeps").glob("*.png")) if (out_dir / "sweeps").is_dir() else []
-    if sweeps:
-        md += ["## Sweeps", ""]
-        for p in sweeps:
-            grid = grid_table_markdown(p.with_suffix(".csv"))
-            md += [f"![{p.stem}](sweeps/{p.name})", ""]
-            if grid:
-                md += [f"The whole grid of `{p.stem}`:", "", grid, ""]
-            section = fixed_point_section(p.with_suffix(".csv"), level=3)
-            if section:
-                md += [section, ""]
-            hardware = hardware_section(p.with_suffix(".csv"), level=3)
-            if hardware:
-                md += [hardware, ""]
+    sweep_md, sweep_parts = sweeps_sections(out_dir / "sweeps", suite.name)
+    if sweep_md:
+        md += ["## Sweeps", "", *sweep_md]
     md += [f"Reproduce: `horizon-bench run {suite_path}` then `horizon-bench leaderboard {suite_path}`.", ""]
     files["LEADERBOARD.md"] = "\n".join(md).encode("utf-8")
-    sweep_parts = [SweepSection(p.stem, p.read_bytes(), display_grid(p.with_suffix(".csv"))) for p in sweeps]
     page = render_page(suite.name, suite.description, provenance, head, HEADLINE_NOTES, sections, sweep_parts,
                        table_columns(table), _fmt, reproduce=md[-2])  # fmt: skip
     files["leaderboard.html"] = page.encode("utf-8")

@@ -1,8 +1,11 @@
 """Writing results into folders that several commands share (``results/``, ``results/sweeps/``).
 
-Each file is replaced atomically, and all of one command's files are written under the folder's
-lock (``scenes.locking.output_lock``): two commands publishing at once take turns, and the
-temporaries of a write that was killed half way are deleted by the next publisher of that file.
+A command makes all its files first and then publishes them together, under the folder's lock
+(``scenes.locking.output_lock``): two commands publishing into one folder take turns, and the
+temporary of a write that was killed half way is deleted by the next publisher of that file.
+The files are replaced one after another, each in one rename (a reader never sees half a file);
+their folders are made before the first, so a folder that cannot be made leaves every file as
+it was.
 """
 
 from __future__ import annotations
@@ -11,7 +14,7 @@ from collections.abc import Mapping
 from pathlib import Path
 
 import pandas as pd
-from horizon_bench.scenes.files import atomic_write_bytes
+from horizon_bench.scenes.files import FileWriteError, atomic_write_bytes
 from horizon_bench.scenes.locking import output_lock
 
 
@@ -19,6 +22,11 @@ def publish(out_dir: Path, files: Mapping[str, bytes], what: str = "horizon-benc
     """Write ``files`` (path relative to ``out_dir`` -> bytes) into ``out_dir``; returns their paths."""
     out_dir = Path(out_dir)
     with output_lock(out_dir, files, what):
+        for folder in sorted({(out_dir / name).parent for name in files}):
+            try:
+                folder.mkdir(parents=True, exist_ok=True)
+            except OSError as exc:
+                raise FileWriteError(f"{folder}: cannot be made ({exc.strerror or exc})") from None
         return [atomic_write_bytes(out_dir / name, data) for name, data in files.items()]
 
 

@@ -1,11 +1,12 @@
-"""One writer per sequence directory: an advisory ``fcntl.flock`` on ``SEQ/.lock``.
+"""One writer per folder: an advisory ``fcntl.flock`` on ``FOLDER/.lock``.
 
-``generate``, ``detect``, ``score`` and the suite runner hold it for their whole run, so two
-runs into one directory cannot interleave their writes; ``leaderboard`` and the sweeps hold
-their output folder's while they write its files. The kernel drops the lock when its
-holder dies (even by SIGKILL), so a killed run never leaves a stale lock behind; the pid written
-into the file only names the holder in the refusal. Whoever takes the lock first deletes the
-temporaries of writes a killed holder left half done.
+``generate``, ``detect``, ``score`` and the suite runner hold a sequence directory's for their
+whole run, so two runs into one directory cannot interleave their writes; ``leaderboard`` and the
+sweeps hold their output folder's while they write its files (and ``leaderboard`` the sweeps
+folder's while it reads it). The kernel drops the lock when its holder dies (even by SIGKILL), so
+a killed run never leaves a stale lock behind; the pid written into the file only names the
+holder in a refusal or while another waits. Whoever takes the lock first deletes the temporaries
+of writes a killed holder left half done.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from __future__ import annotations
 import contextlib
 import fcntl
 import os
+import sys
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 
@@ -23,7 +25,7 @@ LOCK_NAME = ".lock"
 
 
 class SequenceBusyError(HorizonBenchError):
-    """Another process holds the sequence directory's lock."""
+    """Another process holds the lock of a sequence directory (or of another folder)."""
 
 
 def _holder(path: Path) -> str:
@@ -34,29 +36,48 @@ def _holder(path: Path) -> str:
     return text or "unknown"
 
 
+def _open_lock_file(path: Path) -> tuple[int, bool]:
+    """The lock file's descriptor, and whether the holder's pid can be written into it."""
+    try:
+        return os.open(path, os.O_RDWR | os.O_CREAT, 0o666), True
+    except PermissionError:
+        if not path.is_file():
+            raise
+        # Another user's lock file in a folder both may write: flock needs no write access.
+        return os.open(path, os.O_RDONLY), False
+
+
 @contextlib.contextmanager
-def _holding(r: Path, wait: bool, what: str, busy: str) -> Iterator[int]:
-    """Hold the flock of ``r/.lock`` (``r`` created if missing); ``busy``: the refusal's advice."""
+def _holding(r: Path, wait: bool, what: str, busy: str = "") -> Iterator[int]:
+    """Hold the flock of ``r/.lock`` (``r`` created if missing). Without ``wait`` a held lock
+    raises :class:`SequenceBusyError` (``busy``: its advice); with it, say on stderr whom this
+    waits for, then block until they finish."""
+    path = r / LOCK_NAME
     if r.exists() and not r.is_dir():
         raise HorizonBenchError(f"{r}: is a file, not a folder")
     try:
         r.mkdir(parents=True, exist_ok=True)
-        fd = os.open(r / LOCK_NAME, os.O_RDWR | os.O_CREAT, 0o666)
+        fd, writable = _open_lock_file(path)
     except OSError as exc:
         raise HorizonBenchError(f"{r}: cannot be locked for writing ({exc.strerror or exc})") from None
     try:
         try:
-            fcntl.flock(fd, fcntl.LOCK_EX | (0 if wait else fcntl.LOCK_NB))
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
-            raise SequenceBusyError(f"{r}: in use by another run (pid {_holder(r / LOCK_NAME)}); {busy}") from None
-        os.ftruncate(fd, 0)
-        os.write(fd, f"{os.getpid()} {what}\n".encode("ascii", "replace"))
+            if not wait:
+                raise SequenceBusyError(f"{r}: in use by another run (pid {_holder(path)}); {busy}") from None
+            print(f"{r}: waiting for another run to finish (pid {_holder(path)})", file=sys.stderr, flush=True)
+            fcntl.flock(fd, fcntl.LOCK_EX)
+        if writable:
+            os.ftruncate(fd, 0)
+            os.write(fd, f"{os.getpid()} {what}\n".encode("ascii", "replace"))
         try:
             yield fd
         finally:
             # Empty the file before unlocking so a later reader names no finished process.
-            with contextlib.suppress(OSError):
-                os.ftruncate(fd, 0)
+            if writable:
+                with contextlib.suppress(OSError):
+                    os.ftruncate(fd, 0)
     finally:
         os.close(fd)
 
@@ -82,6 +103,6 @@ def output_lock(folder: str | Path, targets: Iterable[str | Path], what: str = "
     what it guards is a few file writes. Other commands' files there, and their temporaries,
     are not touched: only the temporaries a killed writer of ``targets`` left are deleted."""
     r = Path(folder)
-    with _holding(r, True, what, "it will finish shortly"):
+    with _holding(r, True, what):
         remove_interrupted_writes_of(r / t for t in targets)
         yield r

@@ -97,27 +97,43 @@ def bench_detect(
     )
 
 
+MAX_SAMPLES = 4096  # as generate's --samples
+
+
 def _renderer_names(text: str) -> list[str]:
-    """``--renderer``'s comma-separated names, each checked against the registry."""
+    """``--renderer``'s comma-separated names, each registered and named once."""
     from horizon_bench.render.base import renderer_class
+    from horizon_bench.scenes.errors import InvalidParameterError
 
     names = [r.strip() for r in text.split(",") if r.strip()]
+    if not names or len(set(names)) != len(names):
+        raise InvalidParameterError("--renderer", text, "comma-separated renderer names, each once: blender,mitsuba")
     for r in names:
         renderer_class(r)
     return names
 
 
 def _sample_counts(text: str) -> list[int]:
-    """``--samples``'s comma-separated counts, each a whole number of at least 1."""
+    """``--samples``'s comma-separated counts: distinct whole numbers from 1 to ``MAX_SAMPLES``."""
     from horizon_bench.scenes.errors import InvalidParameterError
 
-    try:
-        counts = [int(x) for x in text.split(",")]
-    except ValueError:
-        counts = []
-    if not counts or min(counts) < 1:
-        raise InvalidParameterError("--samples", text, "comma-separated whole numbers of at least 1, like 1,4,16,64")
+    parts = [x.strip() for x in text.split(",")]
+    counts = [int(x) for x in parts if x.isascii() and x.isdigit()]
+    if len(counts) != len(parts) or len(set(counts)) != len(counts) or not all(1 <= n <= MAX_SAMPLES for n in counts):
+        raise InvalidParameterError(
+            "--samples", text, f"distinct comma-separated whole numbers from 1 to {MAX_SAMPLES}, like 1,4,16,64"
+        )
     return counts
+
+
+def _timed_sky_bake(root, spec) -> float:
+    """Bake Mitsuba's sky of ``spec`` into the sequence at ``root``; seconds taken (once per
+    sequence, so benchmarks report it apart from the renders)."""
+    from horizon_bench.render.mitsuba.sky import load_sky
+
+    t = time.perf_counter()
+    load_sky(root, spec)
+    return time.perf_counter() - t
 
 
 @app.command("render")
@@ -158,11 +174,7 @@ def bench_render(
                 create_or_open(root, one, infos[r], render_settings(infos[r], samples, False, False))
                 extra = {}
                 if r == "mitsuba":
-                    from horizon_bench.render.mitsuba.sky import load_sky
-
-                    t_bake = time.perf_counter()
-                    load_sky(root, one)
-                    extra["sky_bake_s"] = time.perf_counter() - t_bake
+                    extra["sky_bake_s"] = _timed_sky_bake(root, one)
                 stamps: list[float] = []
                 job = RenderJob(renderer=r, chunk_frames=frames + 1, quality={"samples": samples}, share=False)
                 t0 = time.perf_counter()
@@ -239,11 +251,7 @@ def bench_quality(
             images, ground, seconds, extra = [], None, [], {}
             baked = Path(tmp) / f"{r}-sky"
             if r == "mitsuba":  # its sky bake depends on the spec alone: once, and not in the times
-                from horizon_bench.render.mitsuba.sky import load_sky
-
-                t_bake = time.perf_counter()
-                load_sky(baked, spec)
-                extra["sky_bake_s"] = time.perf_counter() - t_bake
+                extra["sky_bake_s"] = _timed_sky_bake(baked, spec)
             for n in counts:
                 root = Path(tmp) / f"{r}-{n}"
                 create_or_open(root, spec, info, render_settings(info, n, False, False))

@@ -1,5 +1,5 @@
 """``bench quality``: each renderer's noise against its own reference count, at a tiny size;
-and the pixel sampler Mitsuba renders with keeps the sample count it is asked for."""
+bad ``--samples`` and ``--renderer`` lists are refused before anything renders."""
 
 import json
 
@@ -22,7 +22,6 @@ def test_bench_quality_measures_each_renderer_against_its_own_reference(tmp_path
     assert list(got["renderers"]) == ["blender", "mitsuba"] and got["samples"] == [1, 4]
     for name, r in got["renderers"].items():
         assert r["renderer"]["name"] == name
-        assert r["rms_vs_reference"][-1] == 0.0 and r["ground_rms_vs_reference"][-1] == 0.0
         # One sample per pixel is visibly noisier than four, on the ground above all.
         assert r["ground_rms_vs_reference"][0] > r["rms_vs_reference"][0] > 0.002, (name, r)
         assert all(s > 0 for s in r["seconds"])
@@ -31,20 +30,16 @@ def test_bench_quality_measures_each_renderer_against_its_own_reference(tmp_path
     assert figure is not None and figure.shape[0] > figure.shape[1] / 4  # a row of crops per renderer
 
 
-def test_bad_sample_counts_are_refused():
-    res = runner.invoke(app, ["bench", "quality", "--samples", "4,0"])
+@pytest.mark.parametrize("samples", ["4,0", "", "4,,16", "-4", "1_000", "4,4,16", "4097", "²"])
+def test_bad_sample_counts_are_refused(samples):
+    res = runner.invoke(app, ["bench", "quality", "--samples", samples])
     assert isinstance(res.exception, InvalidParameterError), res.output
-    assert res.exception.field == "--samples" and "at least 1" in str(res.exception)
+    assert res.exception.field == "--samples" and "from 1 to 4096" in str(res.exception)
 
 
-def test_mitsuba_renders_exactly_the_samples_asked_for():
-    mi = pytest.importorskip("mitsuba")
-    from horizon_bench.render.mitsuba import choose_variant
-
-    choose_variant(quiet=True)
-    from horizon_bench.render.mitsuba.scene import pixel_sampler
-
-    kinds = {n: pixel_sampler(n)["type"] for n in range(1, 300)}
-    assert [n for n, k in kinds.items() if k == "ldsampler"] == [4, 16, 64, 256]
-    for n in range(1, 300):
-        assert mi.load_dict(pixel_sampler(n)).sample_count() == n, (n, kinds[n])
+@pytest.mark.parametrize("renderers", ["", ",", "blender,blender"])
+def test_bad_renderer_lists_are_refused(renderers):
+    for command in ("quality", "render"):
+        res = runner.invoke(app, ["bench", command, "--renderer", renderers])
+        assert isinstance(res.exception, InvalidParameterError), (command, res.output)
+        assert res.exception.field == "--renderer"

@@ -1,7 +1,7 @@
 """Mitsuba against Blender on the same spec and seed (small images): the same sky mask up to the
 boundary, flat and spherical earth, with and without distortion; on clear presets both show their
 horizon at its label and the gradient-sampling search finds the same horizon on both; Mitsuba's
-images are reproducible."""
+images are reproducible and have exactly the samples per pixel asked for."""
 
 import json
 import math
@@ -148,3 +148,16 @@ def test_mitsuba_draws_the_urban_edge_buildings():
     nearer = ground & (depth[0.35] < 0.99 * depth[0.0])
     # The band of buildings ahead hides the ground behind it in a good share of the picture.
     assert nearer.mean() > 0.02, nearer.mean()
+
+
+def test_mitsuba_renders_exactly_the_samples_asked_for():
+    import mitsuba as mi
+    from horizon_bench.render.mitsuba import choose_variant
+
+    choose_variant(quiet=True)
+    from horizon_bench.render.mitsuba.scene import pixel_sampler
+
+    kinds = {n: pixel_sampler(n)["type"] for n in range(1, 300)}
+    assert [n for n, k in kinds.items() if k == "ldsampler"] == [4, 16, 64, 256]
+    for n in range(1, 300):
+        assert mi.load_dict(pixel_sampler(n)).sample_count() == n, (n, kinds[n])

@@ -1,10 +1,12 @@
 """Atomic writes and the clean-up of writes that a killed process left half done."""
 
+import fcntl
 import os
 import stat
 import threading
 import time
 
+import pytest
 from horizon_bench.scenes.files import atomic_write_bytes, remove_interrupted_writes, remove_interrupted_writes_of
 from horizon_bench.scenes.locking import LOCK_NAME, output_lock, sequence_lock
 
@@ -80,3 +82,42 @@ def test_an_output_folder_lock_waits_for_its_holder(tmp_path):
     t.join()
     assert order == ["first done", "second in"]
     assert (tmp_path / LOCK_NAME).read_text() == ""  # no finished process named
+
+
+def test_a_waiting_run_says_whom_it_waits_for(tmp_path, capsys):
+    held, go = threading.Event(), threading.Event()
+
+    def holder():
+        with sequence_lock(tmp_path, what="first"):
+            held.set()
+            go.wait(5)
+            time.sleep(0.3)
+
+    t = threading.Thread(target=holder)
+    t.start()
+    held.wait(5)
+    go.set()
+    with sequence_lock(tmp_path, wait=True):
+        pass
+    t.join()
+    assert f"waiting for another run to finish (pid {os.getpid()} first)" in capsys.readouterr().err
+
+
+def test_a_lock_file_this_user_cannot_write_still_locks(tmp_path, monkeypatch):
+    (tmp_path / LOCK_NAME).write_text("")
+    real_open = os.open
+
+    def no_write(path, flags, *mode):  # another user's file: as root the test cannot make one
+        if str(path).endswith(LOCK_NAME) and flags & (os.O_RDWR | os.O_WRONLY):
+            raise PermissionError(13, "Permission denied", str(path))
+        return real_open(path, flags, *mode)
+
+    monkeypatch.setattr(os, "open", no_write)
+    with output_lock(tmp_path, ["a.csv"]):
+        assert (tmp_path / LOCK_NAME).read_text() == ""  # the pid is not written, the lock is held
+        other = real_open(tmp_path / LOCK_NAME, os.O_RDONLY)
+        try:
+            with pytest.raises(BlockingIOError):
+                fcntl.flock(other, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        finally:
+            os.close(other)
