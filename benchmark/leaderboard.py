@@ -163,6 +163,15 @@ def picture_check(seq) -> str | None:
     return text
 
 
+def ranked(rows: pd.DataFrame) -> pd.DataFrame:
+    """One sequence's rows, best AUC HLW first. AUCs equal to the CSV's 6 significant digits are
+    a tie, broken by the detector's name: the last digits of a float differ between CPU kinds,
+    and must not reorder a published ranking."""
+    key = rows.auc_hlw.map(lambda v: -math.inf if math.isnan(v) else float(f"{v:.6g}"))
+    order = sorted(range(len(rows)), key=lambda i: (-key.iloc[i], rows.detector.iloc[i]))
+    return rows.iloc[order]
+
+
 def sweeps_sections(folder: Path, suite_name: str) -> tuple[list[str], list[SweepSection]]:
     """The sweeps published in ``folder``: Markdown lines (their plots, linked as ``sweeps/NAME.png``,
     and tables) and the HTML report's sections. Read under the folder's lock, so a sweep that
@@ -202,16 +211,17 @@ def write_leaderboard(suite: Suite, suite_path: Path, suite_sha: str, data: Path
     provenance = (f"Suite file `{suite_path}` (sha256 `{suite_sha[:16]}`); timings measured on {machine['cpu']}"
               f" ({machine['cores']} cores). Mean absolute errors over the frames where the true horizon is visible"
               " and the picture shows it (frames it cannot be seen in are counted under `unseen`); detectors ranked"
-              " by AUC of the HLW edge error within each sequence. `AUC HLW` is the exact area under the empirical"
-              " error curve up to 0.25; `AUC HLW pub.` follows the published HLW evaluation procedure (sorted"
-              " errors, trapezoids, the curve closed at the cut-off; benchmark/published_metrics.py).")  # fmt: skip
+              " by AUC of the HLW edge error within each sequence (equal AUCs by name). `AUC HLW` is the exact"
+              " area under the empirical error curve up to 0.25; `AUC HLW pub.` follows the published HLW"
+              " evaluation procedure (sorted errors, trapezoids, the curve closed at the cut-off;"
+              " benchmark/published_metrics.py).")  # fmt: skip
     md += [provenance, ""]
     head = headline(table)
     if head:
         md += ["## The paper's headline", "", head, "", HEADLINE_NOTES, ""]
     sections = []
     for entry in suite.sequences:
-        sub = table[table.sequence == entry.key].sort_values("auc_hlw", ascending=False)
+        sub = ranked(table[table.sequence == entry.key])
         seed = "none" if pd.isna(sub.seed.iloc[0]) else int(sub.seed.iloc[0])  # imported sequences have none
         preset = entry.preset or "imported"
         seq = read_sequence(sequence_dir(data, entry))

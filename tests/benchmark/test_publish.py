@@ -1,12 +1,13 @@
-"""Publishing into shared output folders: folders are made before any file is replaced, and the
-leaderboard reads a sweeps folder only while no sweep is publishing into it."""
+"""Publishing into shared output folders: folders are made before any file is replaced, the
+leaderboard reads a sweeps folder only while no sweep is publishing into it, and its ranking is
+the same on any CPU."""
 
 import threading
 import time
 
 import pandas as pd
 import pytest
-from horizon_bench.benchmark.leaderboard import sweeps_sections
+from horizon_bench.benchmark.leaderboard import ranked, sweeps_sections
 from horizon_bench.benchmark.publish import publish, publish_table
 from horizon_bench.scenes.files import FileWriteError
 from horizon_bench.scenes.locking import output_lock
@@ -40,3 +41,11 @@ def test_the_leaderboard_reads_a_sweep_whole(tmp_path):
     t.join()
     assert order == ["sweep published", "leaderboard read"]
     assert [p.png for p in parts] == [b"\x89PNG new"] and "![s](sweeps/s.png)" in md
+
+
+def test_a_ranking_does_not_depend_on_digits_the_csv_does_not_print():
+    rows = pd.DataFrame({"detector": ["undistort-then-search", "hough", "gradient-sampling", "broken"],
+                         "auc_hlw": [0.95612345678901, 0.999, 0.95612345678902, float("nan")]})  # fmt: skip
+    assert list(ranked(rows).detector) == ["hough", "gradient-sampling", "undistort-then-search", "broken"]
+    rows.loc[0, "auc_hlw"] = 0.95612345678903  # the other CPU's last digits
+    assert list(ranked(rows).detector) == ["hough", "gradient-sampling", "undistort-then-search", "broken"]
