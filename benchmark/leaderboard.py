@@ -167,9 +167,8 @@ def ranked(rows: pd.DataFrame) -> pd.DataFrame:
     """One sequence's rows, best AUC HLW first. AUCs equal to the CSV's 6 significant digits are
     a tie, broken by the detector's name: the last digits of a float differ between CPU kinds,
     and must not reorder a published ranking."""
-    key = rows.auc_hlw.map(lambda v: -math.inf if math.isnan(v) else float(f"{v:.6g}"))
-    order = sorted(range(len(rows)), key=lambda i: (-key.iloc[i], rows.detector.iloc[i]))
-    return rows.iloc[order]
+    shown = rows.auc_hlw.map(lambda v: float(f"{v:.6g}"))
+    return rows.assign(_auc=shown).sort_values(["_auc", "detector"], ascending=[False, True]).drop(columns="_auc")
 
 
 def sweeps_sections(folder: Path, suite_name: str) -> tuple[list[str], list[SweepSection]]:

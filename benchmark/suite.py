@@ -12,6 +12,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
+from horizon_bench.render.settings import MAX_SAMPLES
 from horizon_bench.scenes.errors import HorizonBenchError
 from horizon_bench.scenes.names import check_name
 from horizon_bench.scenes.spec import (
@@ -41,7 +42,7 @@ class SequenceEntry(_Model):
     resolution: str | None = None
     renderer: Literal["blender", "mitsuba", "analytic"] = "blender"
     ahrs: AhrsTierName | None = None
-    samples: Annotated[int, Field(ge=1, le=4096)] = 4
+    samples: Annotated[int, Field(ge=1, le=MAX_SAMPLES)] = 4
     # Frames per render task (a worker process, or a Dask task): bounds memory, never the pixels.
     chunk_frames: Annotated[int, Field(ge=1, le=100_000)] = 40
 

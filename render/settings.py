@@ -3,12 +3,15 @@ never mixes images made with other settings (4-spp frames beside 1-spp frames)."
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import pandas as pd
 from horizon_bench.scenes.errors import HorizonBenchError
 
+if TYPE_CHECKING:
+    import pandas as pd
+
 SETTINGS_KEY = "render_settings"
+MAX_SAMPLES = 4096  # samples per pixel that generate, a suite entry and bench quality accept
 
 
 def render_settings(renderer: dict[str, str], samples: int, denoise: bool, exr: bool) -> dict[str, Any]:

@@ -16,8 +16,7 @@ from horizon_bench.scenes.errors import HorizonBenchError
 _UMASK_LOCK = threading.Lock()
 TEMP_SUFFIX = ".tmp"
 # What ``tempfile.mkstemp(prefix=".NAME.", suffix=TEMP_SUFFIX)`` makes: a hidden name, eight random characters.
-_TEMP_NAME = re.compile(r"^\..+\.[a-z0-9_]{8}" + re.escape(TEMP_SUFFIX) + "$")
-_TEMP_TAIL = re.compile(r"^[a-z0-9_]{8}" + re.escape(TEMP_SUFFIX) + "$")
+_TEMP_NAME = re.compile(r"^\.(?P<target>.+)\.[a-z0-9_]{8}" + re.escape(TEMP_SUFFIX) + "$")
 
 
 class FileWriteError(HorizonBenchError):
@@ -66,10 +65,9 @@ def remove_interrupted_writes_of(targets: Iterable[str | os.PathLike]) -> list[P
     for target in map(Path, targets):
         if not target.parent.is_dir():
             continue
-        prefix = f".{target.name}."
         for path in target.parent.iterdir():
-            tail = path.name[len(prefix) :]
-            if path.name.startswith(prefix) and _TEMP_TAIL.match(tail):
+            found = _TEMP_NAME.match(path.name)
+            if found and found["target"] == target.name:
                 path.unlink(missing_ok=True)
                 removed.append(path)
     return removed

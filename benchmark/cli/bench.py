@@ -97,9 +97,6 @@ def bench_detect(
     )
 
 
-MAX_SAMPLES = 4096  # as generate's --samples
-
-
 def _renderer_names(text: str) -> list[str]:
     """``--renderer``'s comma-separated names, each registered and named once."""
     from horizon_bench.render.base import renderer_class
@@ -115,6 +112,7 @@ def _renderer_names(text: str) -> list[str]:
 
 def _sample_counts(text: str) -> list[int]:
     """``--samples``'s comma-separated counts: distinct whole numbers from 1 to ``MAX_SAMPLES``."""
+    from horizon_bench.render.settings import MAX_SAMPLES
     from horizon_bench.scenes.errors import InvalidParameterError
 
     parts = [x.strip() for x in text.split(",")]

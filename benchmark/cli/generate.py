@@ -8,6 +8,7 @@ from pathlib import Path
 import typer
 from horizon_bench.benchmark.cli.progress import progress_bar
 from horizon_bench.render.cluster import SCHEDULER_ENV, scheduler_address
+from horizon_bench.render.settings import MAX_SAMPLES
 from horizon_bench.scenes.locking import sequence_lock
 from horizon_bench.scenes.presets import preset_names
 from horizon_bench.scenes.spec import AHRS_TIERS, load_spec, parse_resolution, with_overrides
@@ -40,7 +41,7 @@ def generate(
         envvar=SCHEDULER_ENV,
         help="Render on the Dask cluster of this scheduler (tcp://HOST:PORT).",
     ),
-    samples: int = typer.Option(4, "--samples", min=1, max=4096, help="Path-tracing samples per pixel."),
+    samples: int = typer.Option(4, "--samples", min=1, max=MAX_SAMPLES, help="Path-tracing samples per pixel."),
     denoise: bool = typer.Option(False, "--denoise/--no-denoise", help="Denoise renders (OpenImageDenoise)."),
     chunk_frames: int = typer.Option(40, "--chunk-frames", min=1, help="Frames per worker process (bounds memory)."),
     exr: bool = typer.Option(False, "--exr", help="Also write a float EXR per image: linear RGB, Y, mask, depth."),
