@@ -28,6 +28,7 @@ import pandas as pd
 from horizon_bench.benchmark.fxp_compare import Agreement, tally
 from horizon_bench.benchmark.publish import publish_table
 from horizon_bench.benchmark.suite import DEFAULT_DATA, SequenceEntry, generate_sequence, sequence_dir
+from horizon_bench.benchmark.sweep import Distinct, SweepFileError, read_sweep_csv
 from horizon_bench.detector.fpga.formats import MAX_WORD, Design, design_from_dict, load_design, validated_design_name
 from horizon_bench.scenes.errors import HorizonBenchError, InvalidParameterError
 from horizon_bench.scenes.sequence import Sequence
@@ -54,10 +55,10 @@ class _Model(BaseModel):
 class Words(_Model):
     """Word lengths (bits) to try per group; an empty list leaves the group at the base."""
 
-    coordinates: list[Word] = []
-    trig: list[Word] = []
-    distortion: list[Word] = []
-    accumulator: list[Word] = []
+    coordinates: Annotated[list[Word], Distinct] = []
+    trig: Annotated[list[Word], Distinct] = []
+    distortion: Annotated[list[Word], Distinct] = []
+    accumulator: Annotated[list[Word], Distinct] = []
 
 
 class FixedPointSweep(_Model):
@@ -104,6 +105,7 @@ def load_fixed_point_sweep(path: str | Path) -> FixedPointSweep:
         make_detector("gradient-sampling", sweep.params)
     except HorizonBenchError as exc:
         raise HorizonBenchError(f"{p}: params: {exc}") from None
+    check_cameras(p, sweep.sequence, {**sweep.params, "formats": sweep.formats})
     base = load_design(sweep.formats)
     for group, words in sweep.words.model_dump().items():
         lo, hi = word_range(base, group)
@@ -117,6 +119,27 @@ def load_fixed_point_sweep(path: str | Path) -> FixedPointSweep:
     if runs > MAX_RUNS:
         raise HorizonBenchError(f"{p}: grid = 'full' gives {runs} runs, more than {MAX_RUNS}; use 'one-at-a-time'")
     return sweep
+
+
+def check_cameras(path: Path, entry: SequenceEntry, params: dict[str, Any]) -> None:
+    """Refuse, naming the sweep file at ``path`` and the camera, a synthetic sequence ``entry`` whose
+    cameras' constants do not fit the base design of ``params`` (an image too narrow for the
+    formats, say): before any rendering or float run rather than after."""
+    from horizon_bench.detector.base import make_detector
+
+    if entry.imported:
+        return  # its cameras are known once the directory is read
+    try:
+        cameras = entry.spec().rig.model().cameras
+    except HorizonBenchError as exc:
+        raise HorizonBenchError(f"{path}: sequence: {exc}") from None
+    det = make_detector("gradient-sampling-fxp", params)
+    for cal in cameras:
+        try:
+            det.prepare(cal)
+        except HorizonBenchError as exc:
+            where = f"camera {cal.name}, {cal.camera.width}x{cal.camera.height}"
+            raise HorizonBenchError(f"{path}: sequence ({where}): {exc}") from None
 
 
 def vary(base: Design, words: dict[str, int], name: str | None = None) -> Design:
@@ -361,14 +384,22 @@ def smallest_keeping(table: pd.DataFrame, group: str, fallback: int) -> int:
     return best
 
 
+# The columns the leaderboard's section computes with.
+SECTION_NUMBERS = ("roll_mae_deg", "pitch_mae_deg", "same_pct", "tolerance_deg", "float_roll_mae_deg",
+                   "float_pitch_mae_deg")  # fmt: skip
+SECTION_COUNTS = ("total_bits", "valid_frames", "frames", "overflow_total", *GROUPS)
+
+
 def fixed_point_section(csv_path: Path, level: int = 2) -> str:
     """The leaderboard's Markdown section "Fixed point: what each bit costs" (a heading of ``level``)
-    from a fixed-point sweep's CSV; "" when there is no such CSV or it is another sweep's."""
-    if not Path(csv_path).is_file():
+    from a fixed-point sweep's CSV; "" when there is no such CSV or it is another sweep's, a
+    :class:`~horizon_bench.benchmark.sweep.SweepFileError` when it is not a readable one."""
+    t = read_sweep_csv(csv_path, {"total_bits", "keeps_float", "varied", *GROUPS}, SECTION_NUMBERS, SECTION_COUNTS,
+                       ("config", "formats", "sequence"))  # fmt: skip
+    if t is None:
         return ""
-    t = pd.read_csv(csv_path)
-    if not {"total_bits", "keeps_float", "varied", *GROUPS} <= set(t.columns):
-        return ""
+    if not (t.varied == "base").any():
+        raise SweepFileError(f"{csv_path}: the fixed-point sweep table has no row of its base design (varied = base)")
     first = t.iloc[0]
     tol, fr, fp = float(first.tolerance_deg), float(first.float_roll_mae_deg), float(first.float_pitch_mae_deg)
     base = t[t.varied == "base"].iloc[0]

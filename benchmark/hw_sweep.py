@@ -23,6 +23,7 @@ import numpy as np
 import pandas as pd
 from horizon_bench.benchmark.publish import publish_table
 from horizon_bench.benchmark.suite import DEFAULT_DATA, SequenceEntry
+from horizon_bench.benchmark.sweep import Distinct, read_sweep_csv
 from horizon_bench.scenes.errors import HorizonBenchError
 from horizon_bench.scenes.spec import load_toml_model
 from pydantic import BaseModel, ConfigDict, Field, field_validator
@@ -62,7 +63,7 @@ class HardwareSweep(_Model):
     # paper: the paper's Table 1 clock for the core's strategy and distortion (an ECP5 result if cached)
     clock: Literal["ecp5", "paper"] = "ecp5"
     designs: dict[str, dict[str, int]]  # name -> {group: word bits}; {} is the base design
-    searches: list[Search]
+    searches: Annotated[list[Search], Field(min_length=1), Distinct]
 
     @field_validator("designs")
     @classmethod
@@ -75,6 +76,12 @@ class HardwareSweep(_Model):
             bad = sorted(set(words) - set(GROUPS))
             if bad:
                 raise ValueError(f"design {name!r}: unknown group(s) {', '.join(bad)} (groups: {', '.join(GROUPS)})")
+        seen: dict[tuple, str] = {}
+        for name, words in v.items():
+            # Two names for one design would be the same runs twice (``distinct`` for the lists).
+            same = seen.setdefault(tuple(sorted(words.items())), name)
+            if same != name:
+                raise ValueError(f"designs {same!r} and {name!r} are the same design; every design must differ")
         return v
 
 
@@ -88,7 +95,7 @@ def is_hardware_sweep(path: str | Path) -> bool:
 
 def load_hardware_sweep(path: str | Path) -> HardwareSweep:
     """Read and check a hardware sweep file (designs buildable, at most :data:`MAX_CONFIGS` runs)."""
-    from horizon_bench.benchmark.fxp_sweep import vary
+    from horizon_bench.benchmark.fxp_sweep import check_cameras, vary
     from horizon_bench.detector.base import make_detector
     from horizon_bench.detector.fpga.formats import load_design
 
@@ -108,6 +115,7 @@ def load_hardware_sweep(path: str | Path) -> HardwareSweep:
             make_detector("gradient-sampling-fxp", {**sweep.params, **s.model_dump(), "formats": sweep.formats})
         except HorizonBenchError as exc:
             raise HorizonBenchError(f"{p}: searches ({s.label}): {exc}") from None
+    check_cameras(p, sweep.sequence, {**sweep.params, "formats": sweep.formats})
     return sweep
 
 
@@ -204,12 +212,18 @@ def _n(v, fmt: str = ",.0f") -> str:
     return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else format(v, fmt)
 
 
+# The columns the leaderboard's table and section compute with (the synthesis counts may be empty).
+TABLE_NUMBERS = ("deg_step", "shift_step_px", "roll_mae_deg", "pitch_mae_deg", "error_deg", "clock_mhz", "latency_ms",
+                 "LUT", "FF", "DSP")  # fmt: skip
+TABLE_COUNTS = ("total_bits", "samples", "frames", "cycles", "lanes")
+
+
 def _read(csv_path: Path) -> pd.DataFrame | None:
-    """A hardware sweep's table, or None when there is no such CSV or it is another sweep's."""
-    if not Path(csv_path).is_file():
-        return None
-    t = pd.read_csv(csv_path)
-    return t if {"latency_ms", "LUT", "pareto_front", "cycles"} <= set(t.columns) else None
+    """A hardware sweep's table, or None when there is no such CSV or it is another sweep's (a
+    :class:`~horizon_bench.benchmark.sweep.SweepFileError` when it is not a readable one)."""
+    marks = {"latency_ms", "LUT", "pareto_front", "cycles"}
+    texts = ("config", "design", "clock_source", "sequence", "images", "formats", "strategy")
+    return read_sweep_csv(csv_path, marks, TABLE_NUMBERS, TABLE_COUNTS, texts)
 
 
 def hardware_table(csv_path: Path) -> pd.DataFrame | None:

@@ -6,6 +6,8 @@ which come from the suite file and its seeds; rerunning reproduces every number 
 from __future__ import annotations
 
 import math
+import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -17,11 +19,14 @@ from horizon_bench.benchmark.metrics import summarize
 from horizon_bench.benchmark.publish import publish
 from horizon_bench.benchmark.report_html import SequenceSection, SweepSection, render_page
 from horizon_bench.benchmark.suite import Suite, sequence_dir
-from horizon_bench.benchmark.sweep import grid_table_markdown
+from horizon_bench.benchmark.sweep import SweepFileError, grid_table_markdown
+from horizon_bench.scenes.errors import HorizonBenchError
+from horizon_bench.scenes.images import decode_image
 from horizon_bench.scenes.locking import output_lock
 from horizon_bench.scenes.sequence import read_sequence
 from horizon_bench.scenes.tables import detections_path, read_detections, read_scores, scores_path
 
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 PAPER = {"ahrs-only": (4.01, 6.75), "gradient-sampling": (1.73, 1.08)}
 COLUMNS = [
     ("valid", "valid"), ("unseen_frames", "unseen"), ("roll_mae_deg", "roll MAE deg"),
@@ -171,25 +176,63 @@ def ranked(rows: pd.DataFrame) -> pd.DataFrame:
     return rows.assign(_auc=shown).sort_values(["_auc", "detector"], ascending=[False, True]).drop(columns="_auc")
 
 
-def sweeps_sections(folder: Path, suite_name: str) -> tuple[list[str], list[SweepSection]]:
+def warning(message: str) -> None:
+    """One warning line on stderr (a file the leaderboard leaves out, and why)."""
+    print(f"warning: {message}", file=sys.stderr, flush=True)
+
+
+def sweep_section(png: Path) -> tuple[list[str], SweepSection]:
+    """One published sweep, its plot ``png`` and the table beside it (``NAME.csv``): its Markdown lines
+    and the HTML report's section. A plot that is not a PNG image, a missing table, or a table that is
+    not a grid, fixed-point or hardware sweep's, is a :class:`SweepFileError` naming the file."""
+    csv = png.with_suffix(".csv")
+    try:
+        image = png.read_bytes()
+    except OSError as exc:
+        raise SweepFileError(f"{png}: unreadable ({exc.strerror or exc})") from None
+    if not image.startswith(PNG_SIGNATURE):
+        raise SweepFileError(f"{png}: not a PNG image")
+    try:
+        decode_image(image, str(png))  # a truncated or corrupt PNG is no plot either
+    except HorizonBenchError as exc:
+        raise SweepFileError(str(exc)) from None
+    if not csv.is_file():
+        raise SweepFileError(f"{png}: no sweep table {csv.name} beside it")
+    md = [f"![{png.stem}](sweeps/{png.name})", ""]
+    grid = grid_table_markdown(csv)
+    if grid:
+        md += [f"The whole grid of `{png.stem}`:", "", grid, ""]
+    sections = [s for s in (fixed_point_section(csv, level=3), hardware_section(csv, level=3)) if s]
+    if not grid and not sections:
+        raise SweepFileError(f"{csv}: not a grid, fixed-point or hardware sweep's table")
+    for section in sections:
+        md += [section, ""]
+    return md, SweepSection(png.stem, image, display_grid(csv))
+
+
+def sweeps_sections(
+    folder: Path, suite_name: str, warn: Callable[[str], None] = warning
+) -> tuple[list[str], list[SweepSection]]:
     """The sweeps published in ``folder``: Markdown lines (their plots, linked as ``sweeps/NAME.png``,
     and tables) and the HTML report's sections. Read under the folder's lock, so a sweep that
-    publishes meanwhile is seen whole, before or after, in both."""
+    publishes meanwhile is seen whole, before or after, in both. A corrupt or foreign file is left
+    out, with one ``warn`` line naming it: the other sweeps' sections stay true without it."""
     if not folder.is_dir():
         return [], []
     md: list[str] = []
     parts: list[SweepSection] = []
     with output_lock(folder, [], f"leaderboard {suite_name} reading"):
         for p in sorted(folder.glob("*.png")):
-            csv = p.with_suffix(".csv")
-            md += [f"![{p.stem}](sweeps/{p.name})", ""]
-            grid = grid_table_markdown(csv)
-            if grid:
-                md += [f"The whole grid of `{p.stem}`:", "", grid, ""]
-            for section in (fixed_point_section(csv, level=3), hardware_section(csv, level=3)):
-                if section:
-                    md += [section, ""]
-            parts.append(SweepSection(p.stem, p.read_bytes(), display_grid(csv)))
+            try:
+                lines, part = sweep_section(p)
+            except SweepFileError as exc:
+                warn(f"{exc}; sweep {p.stem} is left out of the leaderboard")
+                continue
+            md += lines
+            parts.append(part)
+        for csv in sorted(folder.glob("*.csv")):
+            if not csv.with_suffix(".png").is_file():
+                warn(f"{csv}: no plot {csv.stem}.png beside it; sweep {csv.stem} is left out of the leaderboard")
     return md, parts
 
 

@@ -15,8 +15,10 @@ against the renderer's mask when the sequence has one and the analytic truth oth
 from __future__ import annotations
 
 import functools
+import hashlib
 import math
 from collections.abc import Mapping
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -24,7 +26,8 @@ from horizon_bench.benchmark.kernels import mask_mismatch_analytic, mask_mismatc
 from horizon_bench.benchmark.published_metrics import auc_published
 from horizon_bench.scenes.attitude import world_down_in_camera, world_from_body
 from horizon_bench.scenes.camera import Camera
-from horizon_bench.scenes.images import decode_mask, read_mask
+from horizon_bench.scenes.errors import SequenceError
+from horizon_bench.scenes.images import decode_mask
 from horizon_bench.scenes.lines import wrap_deg
 from horizon_bench.scenes.sequence import Sequence
 
@@ -69,13 +72,35 @@ def attitude_from_line(nx, ny, d, body_from_camera: np.ndarray) -> tuple[np.ndar
 def _truth_ground_from_masks(
     seq: Sequence, rows: pd.DataFrame, camera: Camera, masks: Mapping[str, bytes] | None
 ) -> np.ndarray:
+    """Per row, the true class (ground) at the mask grid, from the renderer's masks, each checked
+    against the SHA-256 frames.parquet records (``mask_sha256``) before it is used."""
     _, vv, uu = mask_grid(camera)
     size = (camera.width, camera.height)
     out = np.zeros((len(rows), len(vv)), dtype=np.bool_)
-    for i, rel in enumerate(rows["mask"]):
-        sky = read_mask(seq.root / rel, size) if masks is None else decode_mask(masks[rel], rel, size)
-        out[i] = ~sky[vv, uu]
+    recorded = rows["mask_sha256"] if "mask_sha256" in rows else [None] * len(rows)
+    for i, (row, want) in enumerate(zip(rows.itertuples(index=False), recorded, strict=True)):
+        sent = None if masks is None else masks.get(row.mask)
+        data = checked_mask(seq.root, row.mask, want, f"frame {row.frame}, camera {row.camera}", sent)
+        out[i] = ~decode_mask(data, str(seq.root / row.mask), size)[vv, uu]
     return out
+
+
+def checked_mask(root: Path, rel: str, want: str | None, which: str, data: bytes | None = None) -> bytes:
+    """The bytes of the mask ``root/rel`` (read here, or ``data`` as sent to a worker) after checking
+    them against ``want``, the SHA-256 frames.parquet records for it (None: nothing recorded);
+    a missing or different mask is one :class:`SequenceError` line naming ``which`` row."""
+    path = Path(root) / rel
+    if data is None:
+        try:
+            data = path.read_bytes()
+        except OSError as exc:
+            raise SequenceError(f"{path}: the mask of {which} cannot be read ({exc.strerror or exc})") from None
+    if isinstance(want, str) and hashlib.sha256(data).hexdigest() != want:
+        raise SequenceError(
+            f"{path}: the mask of {which} differs from the SHA-256 frames.parquet records (replaced, truncated or"
+            " corrupt); rerun  horizon-bench generate  on the sequence to render it again"
+        )
+    return data
 
 
 def score_detections(seq: Sequence, detections: pd.DataFrame, masks: Mapping[str, bytes] | None = None) -> pd.DataFrame:

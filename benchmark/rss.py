@@ -11,13 +11,13 @@ miss a spike shorter than the interval.
 
 from __future__ import annotations
 
-import json
 import subprocess
 import sys
 import time
 from pathlib import Path
 
 import psutil
+from horizon_bench.scenes.jsontext import json_text
 
 INTERVAL_S = 0.2
 REPORT_S = 30.0
@@ -74,11 +74,11 @@ def main(argv: list[str]) -> int:
     out = Path(argv[0])
 
     def write(figures: dict) -> None:
-        out.write_text(json.dumps(figures, indent=2) + "\n", encoding="utf-8")
+        out.write_text(json_text(figures, indent=2) + "\n", encoding="utf-8")
 
     result = measure(argv[2:], write)
     write(result)
-    print(json.dumps(result))
+    print(json_text(result))
     return 0 if result["returncode"] == 0 else 1
 
 

@@ -3,17 +3,26 @@
 from __future__ import annotations
 
 import json
+import math
+import sys
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
-from horizon_bench.benchmark.metrics import score_detections, summarize
-from horizon_bench.scenes.errors import HorizonBenchError
+from horizon_bench.benchmark.metrics import checked_mask, score_detections, summarize
+from horizon_bench.scenes.errors import HorizonBenchError, SequenceError
 from horizon_bench.scenes.files import sha256_file
 from horizon_bench.scenes.names import check_name
-from horizon_bench.scenes.sequence import Sequence, write_json
-from horizon_bench.scenes.tables import detections_path, frames_path, read_detections, scores_path, write_scores
+from horizon_bench.scenes.sequence import Sequence, read_json_object, write_json
+from horizon_bench.scenes.tables import (
+    RowValueError,
+    detections_path,
+    frames_path,
+    read_detections,
+    scores_path,
+    write_scores,
+)
 
 
 def detection_names(seq: Sequence) -> list[str]:
@@ -40,10 +49,105 @@ def _previous(seq: Sequence, name: str, inputs: dict) -> dict | None:
     try:
         summary = json.loads(meta.read_text(encoding="utf-8"))
         if summary.get("inputs") == inputs and summary.get("table_sha256") == sha256_file(table):
-            return summary
+            return _nan_for_null(summary)
     except (OSError, UnicodeDecodeError, ValueError, AttributeError):
         pass
     return None
+
+
+# Parts of a summary that are not metrics: their nulls are values, not numbers without a value.
+NOT_METRICS = ("params", "inputs", "hardware")
+
+
+def _nan_for_null(summary: dict) -> dict:
+    """A summary read back from JSON as :func:`compute_scores` returns it: the metrics that JSON
+    holds as ``null`` (no value; ``scenes.jsontext``) are NaN again, so reuse and recomputation agree."""
+
+    def back(v):
+        if isinstance(v, dict):
+            return {k: back(x) for k, x in v.items()}
+        if isinstance(v, list):
+            return [back(x) for x in v]
+        return math.nan if v is None else v
+
+    return {k: v if k in NOT_METRICS else back(v) for k, v in summary.items()}
+
+
+def _detect_again(seq: Sequence, name: str) -> str:
+    """What makes the detections ``name`` anew: the detect command, with the detector NAME.json names."""
+    try:
+        detector = json.loads((seq.root / "detections" / f"{name}.json").read_text(encoding="utf-8"))["detector"]
+    except (OSError, UnicodeDecodeError, ValueError, TypeError, KeyError):
+        detector = None
+    option = f" --detector {detector}" if isinstance(detector, str) else ""
+    return f"rerun  horizon-bench detect {seq.root}{option} --name {name}"
+
+
+def check_detections(seq: Sequence, name: str, table: pd.DataFrame) -> None:
+    """Refuse, in one line naming the detections, a table that was not made on this sequence's
+    images: a row of a frame and camera frames.parquet lacks, a row missing, or a row whose
+    ``image_sha256`` differs from the image's checksum in frames.parquet."""
+    where = detections_path(seq.root, name)
+    keys = list(zip(seq.frames["frame"].astype(int), seq.frames["camera"].astype(str), strict=True))
+    theirs = list(zip(table["frame"].astype(int), table["camera"].astype(str), strict=True))
+    stray = sorted(set(theirs) - set(keys))
+    if stray:
+        raise SequenceError(
+            f"{where}: detector {name} has a row of frame {stray[0][0]}, camera {stray[0][1]}, which frames.parquet"
+            f" does not have ({len(stray)} such rows): made on another sequence; {_detect_again(seq, name)}"
+        )
+    have = set(theirs)
+    absent = [k for k in keys if k not in have]
+    if absent:
+        raise SequenceError(
+            f"{where}: detector {name} has no row of frame {absent[0][0]}, camera {absent[0][1]}"
+            f" ({len(absent)} missing); {_detect_again(seq, name)}"
+        )
+    if "image_sha256" not in table or "image_sha256" not in seq.frames:
+        return
+    recorded = dict(zip(keys, seq.frames["image_sha256"], strict=True))
+    for key, used in zip(theirs, table["image_sha256"], strict=True):
+        want, used = recorded[key], used if isinstance(used, str) else None  # null: pandas' NA or None
+        if isinstance(want, str) and used != want:  # a row made before its image existed too (used null)
+            made = f"SHA-256 {used[:12]}..." if isinstance(used, str) else "no image"
+            raise SequenceError(
+                f"{where}: detector {name} ran on another image at frame {key[0]}, camera {key[1]}"
+                f" ({made}, frames.parquet records {want[:12]}...); {_detect_again(seq, name)}"
+            )
+
+
+def read_checked_detections(seq: Sequence, name: str) -> pd.DataFrame:
+    """``detections/NAME.parquet`` read through its schema (``tables.DETECTIONS``); a valid row
+    without a finite line is one line ending with the detect command that remakes the table."""
+    try:
+        return read_detections(detections_path(seq.root, name))
+    except RowValueError as exc:
+        raise SequenceError(f"{exc}; {_detect_again(seq, name)}") from None
+
+
+def _warn_unrecorded(seq: Sequence, name: str) -> None:
+    """One line on stderr for a detection table without its ``NAME.json``: a table made elsewhere
+    (allowed: docs/design.md) or a detect interrupted between its two writes; its score has no params."""
+    if not (seq.root / "detections" / f"{name}.json").is_file():
+        print(
+            f"warning: {detections_path(seq.root, name)}: no {name}.json beside it (a table made outside"
+            f" horizon-bench detect, or an interrupted detect): scored without its detector's parameters;"
+            f" {_detect_again(seq, name)} to record them",
+            file=sys.stderr,
+            flush=True,
+        )
+
+
+def _params(seq: Sequence, name: str) -> Any:
+    """The detector's parameters as ``detections/NAME.json`` records them; a corrupt file is one line."""
+    path = seq.root / "detections" / f"{name}.json"
+    meta = read_json_object(path, _detect_again(seq, name))
+    params = meta.get("params")
+    if not isinstance(params, dict):
+        raise SequenceError(
+            f"{path}: 'params' must be a table (JSON object) of the detector's parameters; {_detect_again(seq, name)}"
+        )
+    return params
 
 
 def score_one(seq: Sequence, name: str) -> dict:
@@ -58,12 +162,26 @@ def score_one(seq: Sequence, name: str) -> dict:
 def score_all(seq: Sequence, names: list[str], client: Any = None) -> dict[str, dict]:
     """:func:`score_one` for each of ``names``; the ones whose inputs changed are computed here, or
     as Dask tasks on ``client`` (each gets the tables and sky masks it reads, so workers need no
-    view of the sequence directory), and written here."""
+    view of the sequence directory), and written here. Refused in one line, before anything is
+    written: an unfinished render, detections not made on the sequence's images
+    (:func:`check_detections`), a corrupt ``detections/NAME.json``, a mask unlike its checksum."""
     names = [check_name("detection name", n) for n in names]
     for n in names:
         if not detections_path(seq.root, n).is_file():
             have = ", ".join(detection_names(seq)) or "none"
             raise HorizonBenchError(f"{seq.root}: no detections named {n} (have: {have})")
+    pending = int(seq.frames["image"].isna().sum())
+    if 0 < pending < len(seq.frames):  # an unfinished render: its missing pictures would count as misses
+        raise SequenceError(
+            f"{frames_path(seq.root)}: {pending} of {len(seq.frames)} rows have no image yet (an unfinished render);"
+            f" finish it with  horizon-bench generate  (or run), then detect and score"
+        )
+    # Every table is checked against this sequence's images, up to date or not: a score means
+    # nothing unless its detections were made on these pictures.
+    tables = {n: read_checked_detections(seq, n) for n in names}
+    for n, table in tables.items():
+        check_detections(seq, n, table)
+        _warn_unrecorded(seq, n)
     out: dict[str, dict] = {}
     todo: dict[str, dict] = {}
     for n in names:
@@ -76,8 +194,12 @@ def score_all(seq: Sequence, names: list[str], client: Any = None) -> dict[str, 
     if not todo:
         return out
     # Agreement over unlabelled frames reads every detector's table; otherwise a score reads its own.
-    reads = detection_names(seq) if _has_unlabelled(seq) else list(todo)
-    tables = {n: read_detections(detections_path(seq.root, n)) for n in dict.fromkeys([*todo, *reads])}
+    for n in detection_names(seq) if _has_unlabelled(seq) else []:
+        if n not in tables:
+            tables[n] = read_checked_detections(seq, n)
+            check_detections(seq, n, tables[n])
+    # What NAME.json says of the detector, read before anything is computed or written.
+    params = {n: _params(seq, n) for n in todo if (seq.root / "detections" / f"{n}.json").is_file()}
     if client is None:
         computed = {n: compute_scores(seq, n, tables) for n in todo}
     else:
@@ -85,9 +207,8 @@ def score_all(seq: Sequence, names: list[str], client: Any = None) -> dict[str, 
     for n, inputs in todo.items():
         scores, summary = computed[n]
         table_path = write_scores(scores_path(seq.root, n), scores)
-        meta_path = seq.root / "detections" / f"{n}.json"
-        if meta_path.is_file():
-            summary["params"] = json.loads(meta_path.read_text())["params"]
+        if n in params:
+            summary["params"] = params[n]
         summary["inputs"] = inputs
         summary["table_sha256"] = sha256_file(table_path)
         summary = _with_hardware(summary, seq, n)
@@ -115,7 +236,13 @@ def detached(seq: Sequence) -> tuple[Sequence, dict[str, bytes] | None]:
     and frame table (its root only names it), and its sky masks' bytes by path (None without masks)."""
     masks = None
     if "mask" in seq.frames and seq.frames["mask"].notna().any():
-        masks = {rel: (seq.root / rel).read_bytes() for rel in seq.frames["mask"].dropna()}
+        rows = seq.frames[seq.frames["mask"].notna()]
+        want = rows["mask_sha256"] if "mask_sha256" in rows else [None] * len(rows)
+        # Checked here, before anything is sent, and again by the task that decodes them (metrics).
+        masks = {
+            rel: checked_mask(seq.root, rel, w, f"frame {f}, camera {c}")
+            for rel, w, f, c in zip(rows["mask"], want, rows["frame"], rows["camera"], strict=True)
+        }
     return Sequence(Path(seq.root.name), seq.meta, seq.frames), masks
 
 

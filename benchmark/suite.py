@@ -119,6 +119,16 @@ def load_suite(path: str | Path) -> tuple[Suite, str]:
     for s in suite.sequences:
         if not s.imported:
             s.spec()  # validates preset names and overrides now, not halfway through a run
+    # Results, the leaderboard's sections and its figures are keyed by the sequence's folder name.
+    seen: dict[str, int] = {}
+    for i, s in enumerate(suite.sequences):
+        j = seen.setdefault(s.key, i)
+        if j != i:
+            first, again = (f"path {e.path}" if e.imported else f"preset {e.preset}" for e in (suite.sequences[j], s))
+            raise HorizonBenchError(
+                f"{p}: sequences[{j}] ({first}) and sequences[{i}] ({again}) share the name {s.key!r}, which keys"
+                " their results and the leaderboard; give each sequence its own folder name"
+            )
     for i, d in enumerate(suite.detectors):
         try:
             make_detector(d.detector, d.params)

@@ -11,7 +11,7 @@ import hashlib
 import itertools
 import json
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -20,23 +20,62 @@ from horizon_bench.benchmark.figures import png_bytes
 from horizon_bench.benchmark.publish import publish, publish_table
 from horizon_bench.benchmark.suite import DEFAULT_DATA, SequenceEntry, generate_sequence, sequence_dir
 from horizon_bench.detector.base import make_detector
+from horizon_bench.scenes.errors import HorizonBenchError, InvalidParameterError
 from horizon_bench.scenes.spec import AhrsTierName, load_toml_model
 from horizon_bench.scenes.tables import detections_path, read_detections
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field
+
+
+def distinct(values: list) -> list:
+    """``values`` if no two are equal; a swept list with a repeated value would give the same run
+    twice, as two rows of which one may sit on a Pareto front and the other not."""
+    for i, v in enumerate(values):
+        # Pairwise ==, not a set: grid values need not be hashable, and 1 == 1.0 is the same run.
+        if any(v == w for w in values[:i]):
+            raise ValueError(f"{v!r} is repeated; every value of a swept list must be distinct")
+    return values
+
+
+# A swept list (of the grid, the AHRS tiers, the fixed-point word lengths, the hardware searches).
+Distinct = AfterValidator(distinct)
 
 
 class Sweep(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
     name: str = Field(pattern=r"^[A-Za-z0-9_.-]{1,64}$")
     description: str = ""
-    sequence: dict[str, Any]
-    ahrs: list[AhrsTierName] = Field(min_length=1)
+    sequence: SequenceEntry
+    ahrs: Annotated[list[AhrsTierName], Field(min_length=1), Distinct]
     detector: str = "gradient-sampling"
-    grid: dict[str, list[Any]] = Field(min_length=1)
+    grid: dict[str, Annotated[list[Any], Field(min_length=1), Distinct]] = Field(min_length=1)
+
+    def entry(self, tier: str) -> SequenceEntry:
+        """The suite entry of the sweep's sequence with AHRS tier ``tier``."""
+        return SequenceEntry(**{**self.sequence.model_dump(exclude_unset=True), "ahrs": tier})
 
 
 def load_sweep(path: str | Path) -> Sweep:
-    return load_toml_model(path, Sweep, "sweep")[0]
+    """Read and check a parameter sweep file; every error is one line naming the file and the key."""
+    p = Path(path)
+    sweep = load_toml_model(p, Sweep, "sweep")[0]
+    seq = sweep.sequence
+    if seq.imported:
+        allowed = "a parameter sweep renders its sequence once per tier of ahrs: give sequence.preset"
+        raise HorizonBenchError(f"{p}: {InvalidParameterError('sequence.path', str(seq.path), allowed)}")
+    if seq.ahrs is not None:
+        # Both set would leave one silently overridden by the other.
+        allowed = f"the sweep runs every tier of ahrs = {sweep.ahrs}; name the tiers there only"
+        raise HorizonBenchError(f"{p}: {InvalidParameterError('sequence.ahrs', seq.ahrs, allowed)}")
+    try:
+        seq.spec()  # the preset and its overrides, now rather than after rendering
+    except HorizonBenchError as exc:
+        raise HorizonBenchError(f"{p}: sequence: {exc}") from None
+    for params in grid_points(sweep.grid):
+        try:
+            make_detector(sweep.detector, params)
+        except HorizonBenchError as exc:
+            raise HorizonBenchError(f"{p}: grid: {exc}") from None
+    return sweep
 
 
 def grid_points(grid: dict[str, list[Any]]) -> list[dict[str, Any]]:
@@ -92,7 +131,7 @@ def _run_tier(sweep: Sweep, tier: str, points: list[dict], data: Path, progress,
     from horizon_bench.scenes.locking import sequence_lock
     from horizon_bench.scenes.sequence import read_sequence
 
-    entry = SequenceEntry(**{**sweep.sequence, "ahrs": tier})
+    entry = sweep.entry(tier)
     root = sequence_dir(data, entry)
     rows = []
     with sequence_lock(root, wait, f"sweep {sweep.name}"):
@@ -123,13 +162,62 @@ RESULT_COLUMNS = ("ahrs", "roll_mae_deg", "pitch_mae_deg", "mask_error_pct", "au
                   "ms_per_frame", "error_deg", "pareto")  # fmt: skip
 
 
+# The result columns a grid table's readers compute with.
+GRID_NUMBERS = ("roll_mae_deg", "pitch_mae_deg", "mask_error_pct", "auc_hlw", "ms_per_frame", "error_deg")
+
+
 def grid_keys(table: pd.DataFrame) -> list[str]:
     """The grid's parameter names in a sweep table (every column that is not a result)."""
     return sorted(c for c in table.columns if c not in RESULT_COLUMNS)
 
 
+class SweepFileError(HorizonBenchError):
+    """A file in a sweeps folder that is not what a sweep publishes (corrupt, truncated, foreign)."""
+
+
+def read_sweep_csv(
+    csv_path: Path,
+    marks: set[str],
+    numbers: tuple[str, ...],
+    counts: tuple[str, ...] = (),
+    columns: tuple[str, ...] = (),
+) -> pd.DataFrame | None:
+    """The published sweep table at ``csv_path`` if it is of the kind whose columns include ``marks``;
+    None when there is no such file or it is another kind's. A file that is not a CSV table, has no
+    rows, lacks one of the ``numbers`` columns (NaN allowed), ``counts`` (no value missing: a
+    truncated file) or ``columns`` (any), or holds other than numbers in the first two, is a
+    :class:`SweepFileError` naming the file (and the column)."""
+    p = Path(csv_path)
+    if not p.is_file():
+        return None
+    try:
+        t = pd.read_csv(p)
+    except (OSError, ValueError) as exc:  # pandas' parser errors and undecodable bytes are ValueErrors
+        why = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+        raise SweepFileError(f"{p}: not a sweep table ({why})") from None
+    if not marks <= set(t.columns):
+        return None
+    if t.empty:
+        raise SweepFileError(f"{p}: a sweep table without rows")
+    for c in (*numbers, *counts, *columns):
+        if c not in t.columns:
+            raise SweepFileError(f"{p}: the sweep table has no column {c!r}")
+        if c not in columns and not pd.api.types.is_numeric_dtype(t[c]):
+            bad = t[c][pd.to_numeric(t[c], errors="coerce").isna() & t[c].notna()]
+            shown = repr(bad.iloc[0]) if len(bad) else str(t[c].dtype)
+            raise SweepFileError(f"{p}: column {c!r} of the sweep table holds {shown}, must be numbers")
+        if c in counts and t[c].isna().any():
+            raise SweepFileError(f"{p}: column {c!r} of the sweep table misses values (a truncated file?)")
+    return t
+
+
+def _g(v: Any) -> str:
+    """A grid parameter's value for display: a number in its shortest form, anything else as it is."""
+    return f"{v:g}" if isinstance(v, int | float) and not isinstance(v, bool) else str(v)
+
+
 def _point_label(r: pd.Series, keys: list[str]) -> str:
-    return ", ".join(f"{k}={r[k]:g}" for k in keys) + f": {r.error_deg:.2f} deg, {r.ms_per_frame:.2f} ms"
+    return ", ".join(f"{k}={_g(r[k])}" for k in keys) + f": {r.error_deg:.2f} deg, {r.ms_per_frame:.2f} ms"
 
 
 def _label_front(a, front: pd.DataFrame, keys: list[str]) -> None:
@@ -193,17 +281,16 @@ def plot_sweep(csv_path: Path, png_path: Path, detector: str | None = None) -> P
 
 def grid_table(csv_path: Path) -> pd.DataFrame | None:
     """A sweep's whole grid as display strings, one row per tier and grid point, cheapest first
-    within a tier; None when there is no such CSV or it is not a grid sweep's (no ``pareto`` column)."""
-    if not Path(csv_path).is_file():
-        return None
-    t = pd.read_csv(csv_path)
-    if "pareto" not in t.columns or "ahrs" not in t.columns:
+    within a tier; None when there is no such CSV or it is not a grid sweep's (no ``pareto`` column),
+    a :class:`SweepFileError` when it is not a readable one."""
+    t = read_sweep_csv(csv_path, {"pareto", "ahrs"}, GRID_NUMBERS, ("valid_frames", "frames"))
+    if t is None:
         return None
     keys = grid_keys(t)
     t = t.sort_values(["ahrs", "ms_per_frame"], kind="stable")
     out = pd.DataFrame({"AHRS": t.ahrs.astype(str)})
     for k in keys:
-        out[k] = [f"{v:g}" for v in t[k]]
+        out[k] = [_g(v) for v in t[k]]
     out["roll MAE deg"] = [f"{v:.2f}" for v in t.roll_mae_deg]
     out["pitch MAE deg"] = [f"{v:.2f}" for v in t.pitch_mae_deg]
     out["mean MAE deg"] = [f"{v:.2f}" for v in t.error_deg]

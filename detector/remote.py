@@ -44,5 +44,5 @@ def detect_chunk_task(
             prepared.add(r["camera"])
         image = decode_image(data, r["image"], (cal.camera.width, cal.camera.height))
         frame = FrameInput(cal, r["ahrs_yaw_deg"], r["ahrs_pitch_deg"], r["ahrs_roll_deg"])
-        out.append(detection_row(SimpleNamespace(**r), det.run(image, frame), digest))
+        out.append(detection_row(SimpleNamespace(**r), det.run(image, frame), digest, detector))
     return out

@@ -3,9 +3,12 @@
 Results go to ``SEQ/detections/NAME.parquet`` (the columns of docs/design.md, "The sequence
 directory", plus the distorted polyline as JSON), with ``NAME.json`` beside it recording the
 detector, its parameters, the project version and the SHA-256 of every image read (each row
-also carries its image's checksum). While running, finished rows are flushed to
-``NAME.partial.parquet`` every ``flush_every`` rows; a rerun with the same detector and
-parameters continues from there, and recomputes only the rows whose image changed.
+also carries its image's checksum). The table is written first and its JSON last, once, so a
+``NAME.json`` always describes the ``NAME.parquet`` beside it (its ``table_sha256``), and a run that
+fails leaves the earlier pair, if any, as it was. While running, finished rows are flushed to
+``NAME.partial.parquet`` every ``flush_every`` rows, with ``NAME.partial.json`` (what they belong
+to) beside it; a rerun with the same detector and parameters continues from there, and
+recomputes only the rows whose image changed.
 """
 
 from __future__ import annotations
@@ -24,8 +27,8 @@ from horizon_bench.scenes import images
 from horizon_bench.scenes.errors import HorizonBenchError
 from horizon_bench.scenes.files import sha256_file
 from horizon_bench.scenes.names import check_name
-from horizon_bench.scenes.sequence import Sequence, write_json
-from horizon_bench.scenes.tables import detections_path, read_detections, write_detections
+from horizon_bench.scenes.sequence import Sequence, verify_files, write_json
+from horizon_bench.scenes.tables import DETECTIONS, detections_path, read_detections, write_detections
 
 
 @dataclass(frozen=True)
@@ -78,27 +81,13 @@ def _identity(detector: Detector, seq: Sequence) -> dict:
 def image_checksums(seq: Sequence) -> dict[tuple[int, str], str | None]:
     """The SHA-256 of every row's image (None where the row has none yet), checked against the
     checksums frames.parquet records, so a half-written or replaced image is reported, not detected."""
-    recorded = seq.frames["image_sha256"] if "image_sha256" in seq.frames else None
-    out: dict[tuple[int, str], str | None] = {}
-    bad: list[str] = []
-    for i, row in enumerate(seq.frames.itertuples(index=False)):
-        key = (int(row.frame), str(row.camera))
-        if pd.isna(row.image):
-            out[key] = None
-            continue
-        path = seq.root / row.image
-        if not path.is_file():
-            raise HorizonBenchError(f"{path}: missing image of frame {key[0]}, camera {key[1]}")
-        out[key] = sha256_file(path)
-        want = recorded.iloc[i] if recorded is not None else None
-        if isinstance(want, str) and want != out[key]:
-            bad.append(f"{row.image} (frame {key[0]}, {key[1]})")
-    if bad:
+    sums, problems = verify_files(seq, "image")
+    if problems:
         raise HorizonBenchError(
-            f"{seq.root}: {len(bad)} image(s) differ from the SHA-256 recorded in frames.parquet, first"
-            f" {bad[0]}; rerun  horizon-bench generate  on it to render them again"
+            f"{seq.root}: {len(problems)} image(s) missing or unlike the SHA-256 recorded in frames.parquet, first"
+            f" {problems[0]}; rerun  horizon-bench generate  on it to render them again"
         )
-    return out
+    return sums
 
 
 def _read_meta(path: Path) -> dict | None:
@@ -113,15 +102,15 @@ def _same(meta: dict | None, ident: dict) -> bool:
     return meta is not None and all(meta.get(k) == v for k, v in ident.items())
 
 
-def _earlier_rows(final: Path, partial: Path, meta: dict | None, ident: dict) -> tuple[list[dict], bool]:
+def _earlier_rows(
+    final: Path, partial: Path, meta: dict | None, partial_meta: dict | None, ident: dict
+) -> tuple[list[dict], bool]:
     """Rows of an earlier run with the same detector, parameters and version, and whether they
     come from an intact finished table (its checksum as recorded); corrupt files give nothing."""
-    if not _same(meta, ident):
-        return [], False
-    for path, finished in ((final, True), (partial, False)):
-        if not path.is_file():
+    for path, finished, about in ((final, True, meta), (partial, False, partial_meta)):
+        if not _same(about, ident) or not path.is_file():
             continue
-        if finished and meta.get("table_sha256") != sha256_file(path):
+        if finished and about.get("table_sha256") != sha256_file(path):
             continue  # edited or corrupted since it was written
         try:
             table = read_detections(path)
@@ -132,8 +121,26 @@ def _earlier_rows(final: Path, partial: Path, meta: dict | None, ident: dict) ->
     return [], False
 
 
-def detection_row(row, det, image_sha256: str | None = None) -> dict:
+LINE_COLUMNS = DETECTIONS.finite_when[1]  # nx, ny, d, roll_deg, pitch_deg: finite on a valid row
+
+
+def detection_row(row, det, image_sha256: str | None = None, detector: str = "the detector") -> dict:
+    """The detection table's row of ``det`` on frame row ``row``. A valid detection without a
+    finite line is a bug of ``detector`` (it must say valid=False): refused in one line."""
     line = det.line if det.valid else None
+    if det.valid:
+        values = (
+            dict(zip(LINE_COLUMNS, (line.nx, line.ny, line.d, det.roll_deg, det.pitch_deg), strict=True))
+            if line
+            else {}
+        )
+        bad = next((c for c in LINE_COLUMNS if not np.isfinite(values.get(c, np.nan))), None)
+        if bad is not None:
+            raise HorizonBenchError(
+                f"detector {detector}: frame {int(row.frame)}, camera {row.camera}: returned valid=True with"
+                f" {bad} = {values.get(bad, 'no line')}; a detection without a finite line must be valid=False"
+                " (a bug in the detector)"
+            )
     return {
         "frame": int(row.frame),
         "camera": str(row.camera),
@@ -171,17 +178,18 @@ def run_on_sequence(
     """
     out_dir = seq.root / "detections"
     name = check_name("detection name", name or detector.name)
-    final, meta_path, partial = (
+    final, meta_path, partial, partial_meta = (
         detections_path(seq.root, name),
         out_dir / f"{name}.json",
         out_dir / f"{name}.partial.parquet",
+        out_dir / f"{name}.partial.json",
     )
     frames = seq.frames
     if frames["image"].isna().all():
         raise HorizonBenchError(f"{seq.root}: the sequence has no images (made with --labels-only?); render it first")
     ident = _identity(detector, seq)
     checksums = image_checksums(seq)
-    earlier, finished_before = _earlier_rows(final, partial, _read_meta(meta_path), ident)
+    earlier, finished_before = _earlier_rows(final, partial, _read_meta(meta_path), _read_meta(partial_meta), ident)
     reusable = {
         (int(r["frame"]), str(r["camera"])): r
         for r in earlier
@@ -190,13 +198,22 @@ def run_on_sequence(
     missing = sum(v is None for v in checksums.values())
     if finished_before and len(reusable) == len(frames) == len(earlier):
         return RunResult(final, len(frames), len(frames), True, missing)
-    write_json(meta_path, ident)  # what the partial rows below belong to
+    partial_of = _read_meta(partial_meta)
+    if partial_of is not None and not _same(partial_of, ident):  # another run's rows: of no use now
+        partial.unlink(missing_ok=True)
+        partial_meta.unlink(missing_ok=True)
+
+    def flush(rows: list[dict]) -> None:
+        """The rows so far to the partial table, then what they belong to (its JSON after it)."""
+        write_detections(partial, pd.DataFrame(rows))
+        write_json(partial_meta, ident)
+
     skipped = len(reusable)
     if progress and skipped:
         progress(skipped)
     rows: list[dict] = []
     if client is not None:
-        rows = _run_on_cluster(client, seq, detector, frames, reusable, checksums, partial, progress, flush_every)
+        rows = _run_on_cluster(client, seq, detector, frames, reusable, checksums, flush, progress, flush_every)
     prepared: set[str] = set()
     for row in frames.itertuples(index=False) if client is None else ():
         key = (int(row.frame), str(row.camera))
@@ -214,27 +231,32 @@ def run_on_sequence(
                 image = read_image(seq, row.image, row.camera)
             except HorizonBenchError as exc:
                 if rows:
-                    write_detections(partial, pd.DataFrame(rows))  # keep what is done
+                    flush(rows)  # keep what is done
                 raise HorizonBenchError(f"frame {key[0]}, camera {key[1]}: {exc}") from None
             frame = FrameInput(cal, row.ahrs_yaw_deg, row.ahrs_pitch_deg, row.ahrs_roll_deg)
-            det_row = detection_row(row, detector.run(image, frame), checksums[key])
+            try:
+                det_row = detection_row(row, detector.run(image, frame), checksums[key], detector.name)
+            except HorizonBenchError:
+                if rows:
+                    flush(rows)  # keep what is done
+                raise
         rows.append(det_row)
         if progress:
             progress(1)
         if len(rows) % flush_every == 0:
-            write_detections(partial, pd.DataFrame(rows))
+            flush(rows)
     table = pd.DataFrame(rows).sort_values(["frame", "camera"], kind="stable").reset_index(drop=True)
     table["image_sha256"] = table["image_sha256"].astype("string")
-    write_detections(final, table)
-    write_json(
-        meta_path,
-        {**ident, "table_sha256": sha256_file(final), "images": {f"{f}/{c}": v for (f, c), v in checksums.items()}},
-    )
-    partial.unlink(missing_ok=True)
     describe = getattr(detector, "describe_cost", None)  # a hardware detector's cost (cycles, LUT, ...)
-    if describe is not None:
-        cost = describe({c: seq.calibration(c) for c in sorted(set(frames["camera"].astype(str)))}, meta_path)
-        write_json(meta_path, {**(_read_meta(meta_path) or {}), "hardware": cost})
+    cameras = sorted(set(frames["camera"].astype(str)))
+    hardware = {} if describe is None else {"hardware": describe({c: seq.calibration(c) for c in cameras}, meta_path)}
+    # The table first, its JSON last and whole: a reader never finds a JSON without its table
+    # (a table newer than its JSON, for the moment between the renames, fails its table_sha256).
+    write_detections(final, table)
+    images = {f"{f}/{c}": v for (f, c), v in checksums.items()}
+    write_json(meta_path, {**ident, "table_sha256": sha256_file(final), "images": images, **hardware})
+    partial.unlink(missing_ok=True)
+    partial_meta.unlink(missing_ok=True)
     return RunResult(final, len(table), skipped, False, missing)
 
 
@@ -242,7 +264,7 @@ CHUNK_ROWS = 32  # rows per detection task
 IN_FLIGHT_PER_WORKER = 2  # tasks queued per worker: bounds the image bytes held here at once
 
 
-def _run_on_cluster(client, seq, detector, frames, reusable, checksums, partial, progress, flush_every) -> list[dict]:
+def _run_on_cluster(client, seq, detector, frames, reusable, checksums, flush, progress, flush_every) -> list[dict]:
     """The rows of the detection table, the missing ones computed as Dask tasks on ``client``."""
     from distributed import as_completed
     from horizon_bench.detector.remote import ROW_COLUMNS, detect_chunk_task
@@ -284,7 +306,7 @@ def _run_on_cluster(client, seq, detector, frames, reusable, checksums, partial,
         if progress:
             progress(len(got))
         if len(rows) // flush_every > before // flush_every:
-            write_detections(partial, pd.DataFrame(rows))
+            flush(rows)
         fut.release()
         nxt = next(queue, None)
         if nxt is not None:

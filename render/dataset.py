@@ -10,7 +10,10 @@ temporary directory on its worker and returns its files as bytes with their chec
 renderer's own console output goes to ``SEQ/logs/render-<first frame>.log``, whose last lines a
 failure shows. Every finished item is recorded in the journal (``render.journal``) as it arrives
 and frames.parquet is rebuilt from it, so an interrupted run resumes: items whose files exist and
-match their checksums are skipped.
+match their checksums are skipped. A worker dies with this process (``render.protocol``), so
+nothing is written once the lock is gone; its job files and its private ``TMPDIR`` live in
+``SEQ/.work/``, removed when the run ends, by the worker if this process is killed, and by the
+next run under the lock if both are.
 """
 
 from __future__ import annotations
@@ -30,7 +33,7 @@ import pandas as pd
 from horizon_bench.render.base import REGISTRY
 from horizon_bench.render.cluster import open_client
 from horizon_bench.render.journal import Journal, replay, with_result_columns
-from horizon_bench.render.protocol import Job, RecordReader
+from horizon_bench.render.protocol import Job, RecordReader, scratch_folder, worker_env
 from horizon_bench.scenes.errors import HorizonBenchError
 from horizon_bench.scenes.sequence import read_sequence
 
@@ -62,8 +65,10 @@ def _file_ok(root: Path, rel, digest) -> bool:
 
 def pending(root: Path) -> list[tuple[int, str]]:
     """(frame, camera) items whose image or mask is missing or does not match its checksum
-    (the journal of an interrupted run is folded into frames.parquet first)."""
+    (the journal of an interrupted run is folded into frames.parquet first, and its job files
+    are removed: the caller holds the sequence's lock)."""
     replay(root)
+    clear_work(root)
     seq = read_sequence(root)
     f = seq.frames
     todo = []
@@ -91,11 +96,10 @@ def chunks(items: list[tuple[int, str]], frames_per_chunk: int) -> list[list[tup
     return out
 
 
-def _worker_env() -> dict:
-    env = dict(os.environ)
-    root = str(Path(__file__).resolve().parents[1])
-    env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
-    return env
+def clear_work(root: Path) -> None:
+    """Remove ``SEQ/.work/``: the job files and worker temporary folders of runs killed before
+    they could (only while holding the sequence's lock, so that none of it is in use)."""
+    shutil.rmtree(Path(root) / WORK_DIR, ignore_errors=True)
 
 
 def log_path(root: str | Path, items: list) -> Path:
@@ -121,16 +125,20 @@ def run_chunk_streaming(root: str, items: list, job: dict) -> Iterator[dict]:
     fd, path = tempfile.mkstemp(suffix=".json", dir=work)
     os.close(fd)
     results = Path(path).with_suffix(".jsonl")
+    # The worker's TMPDIR: what its renderer leaves in a temporary folder (bpy's blender_XXXXXX,
+    # which bpy removes only at an orderly exit) goes with this one, here or by the next run.
+    scratch = scratch_folder(path)
     Job(seq=str(root), items=[(int(f), str(c)) for f, c in items], **job).write(Path(path))
     expected = {(int(f), str(c)) for f, c in items}
     try:
+        scratch.mkdir()
         with open(log, "w", encoding="utf-8") as log_fh:
             proc = subprocess.Popen(
                 [sys.executable, "-m", WORKER, path, str(results)],
                 stdin=subprocess.DEVNULL,
                 stdout=log_fh,
                 stderr=subprocess.STDOUT,
-                env=_worker_env(),
+                env=worker_env(scratch),
             )
         reader = RecordReader(results)
         try:
@@ -158,6 +166,7 @@ def run_chunk_streaming(root: str, items: list, job: dict) -> Iterator[dict]:
     finally:
         Path(path).unlink(missing_ok=True)
         results.unlink(missing_ok=True)
+        shutil.rmtree(scratch, ignore_errors=True)
 
 
 def _chunk_rows(frames: pd.DataFrame, items: list[tuple[int, str]]) -> pd.DataFrame:
@@ -210,8 +219,7 @@ def render_pending(
     todo = pending(root) if todo is None else todo
     if not todo:
         return 0
-    # Job files left by a killed run (the caller holds the sequence's lock, so none is in use).
-    shutil.rmtree(root / WORK_DIR, ignore_errors=True)
+    clear_work(root)  # a killed run's job files (the caller holds the sequence's lock)
     journal = Journal(root)
     done = 0
 
@@ -252,6 +260,7 @@ def render_pending(
     finally:
         journal.close()
         replay(root)
+        clear_work(root)
     return done
 
 

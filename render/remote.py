@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 import pandas as pd
+from horizon_bench.render.protocol import process_temp_folder
 from horizon_bench.scenes.errors import HorizonBenchError
 from horizon_bench.scenes.files import atomic_write_bytes, atomic_write_text
 from horizon_bench.scenes.sequence import write_json
@@ -50,7 +51,9 @@ def render_chunk_task(meta: dict[str, Any], rows: pd.DataFrame, items: list, job
     from horizon_bench.render.dataset import log_path, run_chunk_streaming
 
     base = Path(tempfile.gettempdir())
-    work = Path(tempfile.mkdtemp(prefix="horizon-bench-chunk-", dir=base))
+    # In a folder of this worker process's own: if it is killed (with its client), the next
+    # worker process on this machine removes what the chunk left.
+    work = Path(tempfile.mkdtemp(prefix="chunk-", dir=process_temp_folder("horizon-bench-chunks")))
     try:
         write_json(work / "sequence.json", meta)
         write_frames(work / "frames.parquet", rows)

@@ -23,6 +23,7 @@ from horizon_bench.scenes.attitude import Mount
 from horizon_bench.scenes.camera import Camera
 from horizon_bench.scenes.errors import CalibrationFileError, HorizonBenchError, InvalidParameterError
 from horizon_bench.scenes.files import atomic_write_text
+from horizon_bench.scenes.jsontext import json_text
 
 # OpenCV's order of distortion coefficients after k1, k2.
 _EXTRA_TERMS = ("p1", "p2", "k3", "k4", "k5", "k6", "s1", "s2", "s3", "s4", "tau_x", "tau_y")
@@ -222,5 +223,5 @@ def save_calibration(cal: Calibration, path: str | Path) -> Path:
     if suffix == ".toml":
         return atomic_write_text(p, tomli_w.dumps(calibration_to_dict(cal)))
     if suffix == ".json":
-        return atomic_write_text(p, json.dumps(calibration_to_dict(cal), indent=2) + "\n")
+        return atomic_write_text(p, json_text(calibration_to_dict(cal), indent=2) + "\n")
     raise CalibrationFileError(f"{p}: unknown calibration format '{suffix}' (use .yaml/.yml, .toml or .json)")

@@ -44,11 +44,7 @@ def remove_interrupted_writes(root: str | os.PathLike, skip_below: str | None = 
     file named ``skip_below`` (a nested lock) belong to another lock and are left alone.
     """
     removed = []
-    top = Path(root)
-    for folder, dirs, names in os.walk(top):
-        if skip_below is not None and Path(folder) != top and skip_below in names:
-            dirs[:] = []
-            continue
+    for folder, _dirs, names in _walk(Path(root), skip_below):
         for name in names:
             if _TEMP_NAME.match(name):
                 path = Path(folder) / name
@@ -71,6 +67,66 @@ def remove_interrupted_writes_of(targets: Iterable[str | os.PathLike]) -> list[P
                 path.unlink(missing_ok=True)
                 removed.append(path)
     return removed
+
+
+def require_folder_of(path: str | os.PathLike, option: str) -> Path:
+    """``path`` (a file the user named with ``option``) as a Path, refused in one line unless the
+    folder it goes into exists: a typo in a folder's name must not make new folders."""
+    p = Path(path)
+    folder = p.parent
+    if not folder.is_dir():
+        what = "is not a folder" if folder.exists() else "does not exist"
+        raise FileWriteError(f"{option} {p}: the folder {folder} {what}; make it first, or name another")
+    return p
+
+
+def _link_out_of(top: Path, path: Path) -> Path | None:
+    """Where ``path`` leads if it is a symbolic link whose target (followed to the end, existing
+    or not) lies outside the resolved folder ``top``; else None."""
+    if not path.is_symlink():
+        return None
+    dest = Path(os.path.realpath(path))  # unlike Path.resolve, no error on a loop of links
+    return None if dest.is_relative_to(top) else dest
+
+
+def refuse_links_out(
+    root: str | os.PathLike, paths: Iterable[str | os.PathLike] | None = None, skip_below: str | None = None
+) -> None:
+    """Refuse (:class:`FileWriteError`, one line) a symbolic link under the folder ``root`` that
+    leads out of it, since a write there would land outside: with ``paths`` None every link found
+    walking ``root`` (folders holding ``skip_below`` left out, as in
+    :func:`remove_interrupted_writes`), else the links on the way to each of ``paths`` (under
+    ``root``) and the paths themselves. Links that stay inside ``root``, and hard links, are fine.
+    """
+    top = Path(root)
+    real = Path(os.path.realpath(top))
+    if paths is None:
+        found: Iterable[Path] = (
+            Path(folder) / name
+            for folder, dirs, names in _walk(top, skip_below)
+            for name in (*dirs, *names)  # os.walk lists a link to a folder among the folders
+        )
+    else:
+        found = (
+            p for target in map(Path, paths) for p in (target, *target.parents) if p != top and p.is_relative_to(top)
+        )
+    for p in found:
+        dest = _link_out_of(real, p)
+        if dest is not None:
+            raise FileWriteError(
+                f"{p}: is a symbolic link to {dest}, outside {top}; horizon-bench does not write through it:"
+                " remove the link (or put a real folder or file there)"
+            )
+
+
+def _walk(top: Path, skip_below: str | None) -> Iterator[tuple[str, list[str], list[str]]]:
+    """``os.walk(top)`` (links not followed), leaving out the folders below ``top`` that hold a
+    file named ``skip_below`` (a nested lock: another writer's)."""
+    for folder, dirs, names in os.walk(top):
+        if skip_below is not None and Path(folder) != top and skip_below in names:
+            dirs[:] = []
+            continue
+        yield folder, dirs, names
 
 
 @contextlib.contextmanager

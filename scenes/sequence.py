@@ -13,13 +13,15 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 from horizon_bench.scenes.attitude import Mount
 from horizon_bench.scenes.calibration import Calibration
 from horizon_bench.scenes.camera import Camera
 from horizon_bench.scenes.errors import SequenceError
-from horizon_bench.scenes.files import atomic_write_text
+from horizon_bench.scenes.files import atomic_write_text, sha256_file
 from horizon_bench.scenes.horizon import Earth
+from horizon_bench.scenes.jsontext import json_text
 from horizon_bench.scenes.rig import Rig
 from horizon_bench.scenes.tables import DETECTIONS, FRAMES, read_frames
 
@@ -29,8 +31,8 @@ DETECTION_COLUMNS = DETECTIONS.names
 
 
 def write_json(path: str | Path, data: dict[str, Any]) -> Path:
-    """Pretty JSON, written atomically."""
-    return atomic_write_text(path, json.dumps(data, indent=2, sort_keys=False) + "\n")
+    """Pretty JSON (non-finite numbers as ``null``, ``scenes.jsontext``), written atomically."""
+    return atomic_write_text(path, json_text(data, indent=2) + "\n")
 
 
 def camera_entry(cal: Calibration, mount_true: Mount | None = None) -> dict[str, Any]:
@@ -117,8 +119,152 @@ def _check_tables(path: Path, meta: dict[str, Any]) -> None:
                 )
 
 
-def read_sequence(root: str | Path) -> Sequence:
-    """Read ``root/sequence.json`` and ``root/frames.parquet``, checking schema and columns."""
+# The truth of a labelled row (labels are exact: a NaN there is corruption, not a missing value);
+# the line's columns only where the horizon is in the frame (docs/design.md: NaN when undefined).
+TRUTH_ATTITUDE = ("yaw_deg", "pitch_deg", "roll_deg")
+TRUTH_LINE = ("gt_nx", "gt_ny", "gt_d", "gt_roll_deg", "gt_pitch_deg")
+REBUILD = "make the sequence again (generate --restart, or import it again)"
+
+
+def _key(row: Any) -> str:
+    return f"frame {int(row.frame)}, camera {row.camera}"
+
+
+def check_frames(path: Path, meta: dict[str, Any], frames: pd.DataFrame, whole: bool = True) -> None:
+    """Refuse, in one line, a frame table that does not hold the rows sequence.json promises
+    (``whole``; otherwise only rows of listed cameras and frames) or whose labels are not numbers.
+
+    A synthetic sequence has one row per frame ``0 .. frames - 1`` and camera; an imported one
+    (``truth`` in sequence.json) at least one row per frame, each of a listed camera. A sequence's
+    table is complete from the moment it is written (a render's results wait in the journal,
+    which only fills in columns), so a difference is never a run in progress; only a render
+    task's copy of its chunk holds fewer rows. Duplicated rows are refused by the reader itself
+    (``tables.FRAMES``).
+    """
+    cams = list(meta["cameras"])
+    stray = frames[~frames["camera"].astype(str).isin(cams)]
+    if len(stray):
+        raise SequenceError(
+            f"{path}: row {_key(stray.iloc[0])} names a camera sequence.json does not list (has {', '.join(cams)});"
+            f" {REBUILD}"
+        )
+    promised = meta.get("frames")
+    # Every writer (render/create.py, the importers) writes a whole number: anything else is damage.
+    if not (isinstance(promised, int) and not isinstance(promised, bool) and promised >= 1):
+        raise SequenceError(
+            f"{path.with_name('sequence.json')}: frames"
+            f" {f'= {json.dumps(promised)} is not allowed' if 'frames' in meta else 'is missing'}:"
+            f" must be a whole number >= 1 (the frames of each camera); {REBUILD}"
+        )
+    numbers = frames["frame"].astype(int)
+    outside = frames[(numbers < 0) | (numbers >= promised)]
+    if len(outside):
+        raise SequenceError(
+            f"{path}: row {_key(outside.iloc[0])} lies outside the {promised} frames (0 to {promised - 1})"
+            f" sequence.json promises; {REBUILD}"
+        )
+    if whole:
+        _check_count(path, meta, frames, promised)
+    _check_inputs(path, meta, frames)
+    labelled = frames["labelled"].astype(bool) if "labelled" in frames else pd.Series(True, index=frames.index)
+    visible = labelled & frames["visible"].astype(bool)
+    for cols, rows in ((TRUTH_ATTITUDE, labelled), (TRUTH_LINE, visible)):
+        for col in cols:
+            values = frames[col].to_numpy(float)
+            bad = rows.to_numpy() & ~np.isfinite(values)
+            if bad.any():
+                row = frames[bad].iloc[0]
+                raise SequenceError(
+                    f"{path}: label column '{col}' is {float(row[col])!r}, not a finite number, at {_key(row)}"
+                    f"{f' and {int(bad.sum()) - 1} more row(s)' if bad.sum() > 1 else ''};"
+                    f" labels are exact, so the table is corrupt: {REBUILD}"
+                )
+
+
+# The AHRS prior a detector gets: given on every row, or NaN on every row (a source without AHRS,
+# such as the public datasets' importers write); all cameras of a sequence share one log.
+AHRS_PRIOR = ("ahrs_yaw_deg", "ahrs_pitch_deg", "ahrs_roll_deg")
+
+
+def _first_bad(path: Path, frames: pd.DataFrame, col: str, bad: np.ndarray, rule: str) -> SequenceError:
+    row = frames[bad].iloc[0]
+    more = f" and {int(bad.sum()) - 1} more row(s)" if bad.sum() > 1 else ""
+    return SequenceError(f"{path}: column '{col}' is {float(row[col])!r} at {_key(row)}{more}; {rule}: {REBUILD}")
+
+
+def _check_inputs(path: Path, meta: dict[str, Any], frames: pd.DataFrame) -> None:
+    """Refuse the non-label columns every writer fills: ``t_s`` finite on every row (seconds),
+    ``altitude_m`` finite on every row of a synthetic sequence (an import may not know it), and
+    the AHRS prior given on every row or on none."""
+    finite = [("t_s", "the time must be a finite number on every row")]
+    if "truth" not in meta:  # synthetic: scenes/labels.py writes the flown altitude on every row
+        finite.append(("altitude_m", "a rendered sequence's altitude must be a finite number on every row"))
+    for col, rule in finite:
+        bad = ~np.isfinite(frames[col].to_numpy(float))
+        if bad.any():
+            raise _first_bad(path, frames, col, bad, rule)
+    values = frames[list(AHRS_PRIOR)].to_numpy(float)
+    given, absent = np.isfinite(values), np.isnan(values)
+    if not (given.all() or absent.all()):
+        j = int(np.flatnonzero(~given.all(axis=0))[0]) if given.any() else int(np.flatnonzero(~absent.all(axis=0))[0])
+        bad = ~given[:, j] if given.any() else ~absent[:, j]
+        raise _first_bad(
+            path, frames, AHRS_PRIOR[j], bad,
+            "the AHRS prior must be finite on every row, or NaN on every row (no AHRS), not a mix",
+        )  # fmt: skip
+
+
+def _check_count(path: Path, meta: dict[str, Any], frames: pd.DataFrame, promised: int) -> None:
+    numbers = frames["frame"].astype(int)
+    if "truth" in meta:  # imported: a camera may lack frames, but no frame lacks every camera
+        absent = sorted(set(range(promised)) - set(numbers))
+        expected = f"every frame 0 to {promised - 1}"
+        first = f"no row of frame {absent[0]}" if absent else ""
+    else:
+        cams = list(meta["cameras"])
+        have = set(zip(numbers, frames["camera"].astype(str), strict=True))
+        absent = [(f, c) for f in range(promised) for c in cams if (f, c) not in have]
+        expected = f"{promised * len(cams)} rows ({promised} frames x {len(cams)} cameras)"
+        first = f"no row of frame {absent[0][0]}, camera {absent[0][1]}" if absent else ""
+    if absent:
+        raise SequenceError(
+            f"{path}: {len(frames)} rows, sequence.json promises {expected}; {first} ({len(absent)} missing); {REBUILD}"
+        )
+
+
+def verify_files(seq: Sequence, column: str = "image") -> tuple[dict[tuple[int, str], str | None], list[str]]:
+    """The SHA-256 of each row's file in ``column`` (``image`` or ``mask``; None where the row has
+    none) and one line per problem: a file that is missing, or whose bytes differ from the
+    checksum frames.parquet records in ``COLUMN_sha256``."""
+    recorded = seq.frames[f"{column}_sha256"] if f"{column}_sha256" in seq.frames else None
+    sums: dict[tuple[int, str], str | None] = {}
+    problems: list[str] = []
+    for i, row in enumerate(seq.frames.itertuples(index=False)):
+        key = (int(row.frame), str(row.camera))
+        rel = getattr(row, column)
+        if pd.isna(rel):
+            sums[key] = None
+            continue
+        path = seq.root / str(rel)
+        if not path.is_file():
+            sums[key] = None
+            problems.append(f"{_key(row)}: {column} {rel} is missing")
+            continue
+        sums[key] = sha256_file(path)
+        want = recorded.iloc[i] if recorded is not None else None
+        if isinstance(want, str) and want != sums[key]:
+            problems.append(
+                f"{_key(row)}: {column} {rel} differs from the SHA-256 frames.parquet records"
+                f" ({sums[key][:12]}..., recorded {want[:12]}...): replaced, truncated or corrupt"
+            )
+    return sums, problems
+
+
+def read_sequence(root: str | Path, whole: bool = True) -> Sequence:
+    """Read ``root/sequence.json`` and ``root/frames.parquet``, checking schema and columns, and
+    (:func:`check_frames`) that the table holds the rows sequence.json promises, with labels that
+    are numbers. ``whole=False`` skips the count alone: for a render task's private copy of its
+    chunk, which holds only the chunk's rows (``render.remote``)."""
     r = Path(root)
     meta_path, frames_path = r / "sequence.json", r / "frames.parquet"
     if not meta_path.is_file():
@@ -132,7 +278,9 @@ def read_sequence(root: str | Path) -> Sequence:
     _check_tables(meta_path, meta)
     if not frames_path.is_file():
         raise SequenceError(f"{r}: frames.parquet is missing")
-    return Sequence(r, meta, read_frames(frames_path))
+    frames = read_frames(frames_path)
+    check_frames(frames_path, meta, frames, whole)
+    return Sequence(r, meta, frames)
 
 
 # What a sequence directory holds that a fresh start replaces (the lock file stays: it is held).

@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import tomllib
 from pathlib import Path
-from typing import Annotated, Any, Literal, TypeVar, get_args
+from types import UnionType
+from typing import Annotated, Any, Literal, TypeVar, Union, get_args, get_origin
 
 from horizon_bench.scenes.attitude import Mount
 from horizon_bench.scenes.calibration import Calibration
@@ -18,6 +19,7 @@ from horizon_bench.scenes.errors import HorizonBenchError, InvalidParameterError
 from horizon_bench.scenes.horizon import EARTH_RADIUS_M, Earth
 from horizon_bench.scenes.rig import Rig
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic.fields import FieldInfo
 
 # The named AHRS tiers (their parameters are in scenes.ahrs_model.TIERS); the one list of them.
 AhrsTierName = Literal["good", "typical", "poor", "paper-like"]
@@ -230,15 +232,70 @@ class SequenceSpec(_Model):
         return self.model_dump(mode="json")
 
 
-def format_validation_error(exc: ValidationError, source: str) -> str:
-    """One line naming every bad field, its value and what is allowed."""
+def _unwrap(t: Any, limits: list) -> Any:
+    """``t`` without ``Annotated`` and ``| None``; the constraints met on the way go to ``limits``."""
+    while True:
+        if get_origin(t) is Annotated:
+            t, *extra = get_args(t)
+            limits += [m for e in extra for m in (e.metadata if isinstance(e, FieldInfo) else [e])]
+        elif get_origin(t) in (Union, UnionType) and len(kept := [a for a in get_args(t) if a is not type(None)]) == 1:
+            t = kept[0]
+        else:
+            return t
+
+
+def _type_at(model: type[BaseModel] | None, loc: tuple, limits: list) -> Any:
+    """The annotated type at ``loc`` inside ``model`` (its constraints into ``limits``); None where the
+    path leaves what the annotations say."""
+    t: Any = model
+    for part in loc:
+        t = _unwrap(t, [])
+        if isinstance(t, type) and issubclass(t, BaseModel) and part in t.model_fields:
+            field = t.model_fields[part]
+            t, limits[:] = field.annotation, list(field.metadata)
+        elif (get_origin(t) is list and isinstance(part, int)) or get_origin(t) is dict:
+            t, limits[:] = get_args(t)[-1], []
+        else:
+            return None
+    return _unwrap(t, limits)
+
+
+_BOUNDS = {"ge": ">=", "gt": ">", "le": "<=", "lt": "<"}
+
+
+def _allowed(model: type[BaseModel] | None, err: dict) -> str:
+    """What the model allows where ``err`` lies, as far as pydantic's message does not say it: the
+    keys of the table that holds an unknown one, or the range of a value of the wrong type."""
+    limits: list = []
+    if err["type"] == "extra_forbidden":
+        parent = _type_at(model, tuple(err["loc"][:-1]), limits)
+        if isinstance(parent, type) and issubclass(parent, BaseModel):
+            return f"; allowed keys: {', '.join(parent.model_fields)}"
+    elif err["type"].endswith(("_type", "_parsing")) and _type_at(model, tuple(err["loc"]), limits) is not None:
+        bounds = [f"{op} {getattr(m, k)}" for m in limits for k, op in _BOUNDS.items() if hasattr(m, k)]
+        if bounds:
+            return f" ({', '.join(bounds)})"
+    return ""
+
+
+def format_validation_error(exc: ValidationError, source: str, model: type[BaseModel] | None = None) -> str:
+    """One line naming every bad field, its value and what is allowed (with ``model``, the one
+    validated: the keys allowed beside an unknown one and the range of a value of the wrong type)."""
     parts = []
     for err in exc.errors():
+        error = (err.get("ctx") or {}).get("error")
+        if isinstance(error, InvalidParameterError) and error.field.isidentifier():
+            # A validator's own error names a key: say it under the table that holds it.
+            parent = [str(p) for p in err["loc"]]
+            if parent and parent[-1] == error.field:
+                parent.pop()
+            parts.append(".".join([*parent, str(error)]))
+            continue
         where = ".".join(str(p) for p in err["loc"]) or "(spec)"
         value = err.get("input")
         shown = "" if isinstance(value, dict | list) else f" = {value!r}"
         msg = err["msg"].removeprefix("Value error, ")
-        parts.append(f"{where}{shown}: {msg}")
+        parts.append(f"{where}{shown}: {msg}{_allowed(model, err)}")
     return f"{source}: " + "; ".join(parts)
 
 
@@ -274,7 +331,7 @@ def load_toml_model(
     try:
         return model.model_validate(data), raw
     except ValidationError as exc:
-        raise error(format_validation_error(exc, str(p))) from None
+        raise error(format_validation_error(exc, str(p), model)) from None
     except InvalidParameterError as exc:
         raise error(f"{p}: {exc}") from None
 

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
+import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
@@ -26,6 +27,10 @@ Kind = Literal["integer", "number", "boolean", "text"]
 
 class TableError(SequenceError):
     """A sequence table that cannot be read, or lacks a column, or holds one of the wrong kind."""
+
+
+class RowValueError(TableError):
+    """A table of the right columns with a row whose values break its schema (``finite_when``)."""
 
 
 @dataclass(frozen=True)
@@ -51,11 +56,15 @@ def _is_kind(t: pa.DataType, kind: Kind) -> bool:
 
 @dataclass(frozen=True)
 class TableSchema:
-    """The columns a table must have (``required``) and those checked only when present."""
+    """The columns a table must have (``required``), those checked only when present, the
+    columns whose values name a row (``key``: no two rows may share them), and ``finite_when``:
+    a boolean column and the number columns that must be finite on each row where it is true."""
 
     what: str
     required: tuple[Column, ...]
     optional: tuple[Column, ...] = ()
+    key: tuple[str, ...] = ("frame", "camera")
+    finite_when: tuple[str, tuple[str, ...]] | None = None
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -76,6 +85,36 @@ class TableSchema:
                 raise TableError(f"{where}: column '{col.name}' of the {self.what} table is {t}, must be {col.kind}")
             if not col.nullable and col.kind != "number" and table.column(col.name).null_count:
                 raise TableError(f"{where}: column '{col.name}' of the {self.what} table has missing values")
+
+    def check_key(self, df: pd.DataFrame, where: str | Path) -> None:
+        """Raise :class:`TableError` naming ``where`` and the first row whose key another row repeats
+        (a duplicated row would be counted twice)."""
+        twice = df.duplicated(list(self.key), keep=False)
+        if twice.any():
+            first = df[twice].iloc[0]
+            shared = ", ".join(f"{k} {first[k]}" for k in self.key)
+            raise TableError(
+                f"{where}: {shared} appears more than once in the {self.what} table ({int(twice.sum())} rows"
+                f" share their {' and '.join(self.key)}); each must appear once"
+            )
+
+    def check_rows(self, df: pd.DataFrame, where: str | Path) -> None:
+        """Raise :class:`RowValueError` naming ``where``, the first row and the column where
+        ``finite_when``'s flag is true and a value it requires is NaN or infinite."""
+        if self.finite_when is None:
+            return
+        flag, cols = self.finite_when
+        on = df[flag].to_numpy(dtype=bool, na_value=False)
+        for col in cols:
+            bad = on & ~np.isfinite(df[col].to_numpy(dtype=float, na_value=np.nan))
+            if bad.any():
+                first = df[bad].iloc[0]
+                shared = ", ".join(f"{k} {first[k]}" for k in self.key)
+                raise RowValueError(
+                    f"{where}: row {shared} is {flag} but its '{col}' is {float(first[col])!r}, not a finite number"
+                    f" ({int(bad.sum())} such row(s)); a {flag} row of the {self.what} table needs finite"
+                    f" {', '.join(cols)}"
+                )
 
 
 def _numbers(*names: str) -> tuple[Column, ...]:
@@ -105,6 +144,8 @@ DETECTIONS = TableSchema(
         *_numbers("nx", "ny", "d", "roll_deg", "pitch_deg", "score", "runtime_s"),
     ),
     (Column("polyline_px", "text"), Column("image_sha256", "text", nullable=True)),
+    # A valid detection is a line: NaN there is a broken table or detector, never "no horizon".
+    finite_when=("valid", ("nx", "ny", "d", "roll_deg", "pitch_deg")),
 )
 SCORES = TableSchema(
     "scores",
@@ -149,7 +190,10 @@ def read_checked(path: str | Path, schema: TableSchema) -> pd.DataFrame:
     except (OSError, ValueError, pa.ArrowException) as exc:  # pyarrow's ArrowInvalid is a ValueError
         raise TableError(f"{p}: not a readable Parquet table ({_first_line(exc)})") from None
     schema.check(table, p)
-    return table.to_pandas()
+    df = table.to_pandas()
+    schema.check_key(df, p)
+    schema.check_rows(df, p)
+    return df
 
 
 def write_checked(path: str | Path, df: pd.DataFrame, schema: TableSchema) -> Path:
@@ -159,6 +203,8 @@ def write_checked(path: str | Path, df: pd.DataFrame, schema: TableSchema) -> Pa
     except (pa.ArrowException, ValueError, TypeError) as exc:  # a column of mixed Python objects
         raise TableError(f"{path}: cannot be stored as a {schema.what} table ({_first_line(exc)})") from None
     schema.check(table, path)
+    schema.check_key(df, path)
+    schema.check_rows(df, path)
     buf = io.BytesIO()
     pq.write_table(table, buf, compression="snappy")  # what pandas' to_parquet writes
     return atomic_write_bytes(path, buf.getvalue())

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import json
 import statistics
 import time
 
 import numpy as np
 import typer
 from horizon_bench.benchmark.machine import machine
+from horizon_bench.scenes.jsontext import json_text
 from rich.console import Console
 from rich.table import Table
 
@@ -82,7 +82,7 @@ def bench_detect(
         "ratio_remap": detect_ms / remap_ms,
     }
     if as_json:
-        typer.echo(json.dumps(result))
+        typer.echo(json_text(result))
         return
     t = Table(title=f"detect on {result['machine']['cpu']} ({result['machine']['host']}), one core")
     t.add_column("measurement")
@@ -187,7 +187,7 @@ def bench_render(
     if len(names) == 1:  # the single-renderer form earlier versions printed
         result.update({"renderer": " ".join(infos[names[0]].values()), "presets": rows[names[0]]})
     if as_json:
-        typer.echo(json.dumps(result))
+        typer.echo(json_text(result))
         return
     label = ", ".join(" ".join(infos[r].values()) for r in names)
     t = Table(title=f"render {resolution}, {samples} spp, {label} on {result['machine']['cpu']}")
@@ -288,7 +288,7 @@ def bench_quality(
     if len(renderers) == 1:  # the single-renderer form earlier versions printed
         result.update({k: figures[renderers[0]][k] for k in ("seconds", "rms_vs_reference")})
     if as_json:
-        typer.echo(json.dumps(result))
+        typer.echo(json_text(result))
         return
     for r, f in figures.items():
         for n, s, e, g in zip(counts, f["seconds"], f["rms_vs_reference"], f["ground_rms_vs_reference"], strict=True):
@@ -340,7 +340,7 @@ def bench_score(
     result = {"machine": machine(), "pairs": len(detections), "score_s": score_s, "setup_s": setup_s,
               "roll_mae_deg": summary["roll_mae_deg"], "pitch_mae_deg": summary["pitch_mae_deg"]}  # fmt: skip
     if as_json:
-        typer.echo(json.dumps(result))
+        typer.echo(json_text(result))
         return
     Console().print(
         f"scored {len(detections)} frame-camera pairs in {score_s:.2f} s on {result['machine']['cpu']}"
@@ -388,7 +388,7 @@ def bench_fxp(
               "compare_formats": compare_formats, "agreement": agreement, "agreement_total": total,
               "same_pct": 100.0 * total["same"] / total["pairs"] if total["pairs"] else None}  # fmt: skip
     if as_json:
-        typer.echo(json.dumps(result))
+        typer.echo(json_text(result))
         return
     Console().print(
         f"gradient-sampling-fxp ({formats}) on {result['machine']['cpu']}, one core: {ms:.2f} ms per frame,"
@@ -456,7 +456,7 @@ def bench_fpga(
     result = {"machine": machine(), "camera": "1928x1208", "search": "20 samples, +-15 deg / 1 deg, +-120 px / 5 px",
               "configs": cols, "notes": notes}  # fmt: skip
     if as_json:
-        typer.echo(json.dumps(result, default=str))
+        typer.echo(json_text(result, default=str))
         return
 
     def fmt(v, digits=0):

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
 import typer
 from horizon_bench.scenes import distortion
 from horizon_bench.scenes.calibration import load_calibration
+from horizon_bench.scenes.jsontext import json_text
 from rich.console import Console
 from rich.table import Table
 
@@ -49,7 +49,7 @@ def check(
         "valid": True,
     }
     if as_json:
-        typer.echo(json.dumps(info))
+        typer.echo(json_text(info))
         return
     table = Table(title=f"{calib} ({cal.name}): valid", show_header=False)
     table.add_row("resolution", f"{cam.width} x {cam.height} px")

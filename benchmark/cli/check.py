@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -49,24 +48,39 @@ def check(
     from the label (pixels, positive towards the ground). Frames in clear air (the haze lets at
     least 5% of the horizon's ground radiance through) must show it within 1 px of the label; if any does
     not, the check fails with exit status 1. Values come from frames.parquet, where rendering
-    stores them; sequences without them are measured from their images.
+    stores them; sequences without them are measured from their images. First every image and
+    mask is checked against the SHA-256 frames.parquet records: a missing, replaced or truncated
+    file is listed (one line each) and fails the check, and nothing is measured.
     """
     from horizon_bench.render import visibility
-    from horizon_bench.scenes.sequence import read_sequence
+    from horizon_bench.scenes.jsontext import json_text
+    from horizon_bench.scenes.locking import sequence_lock
+    from horizon_bench.scenes.sequence import read_sequence, verify_files
     from horizon_bench.scenes.tables import frames_path, write_frames
 
-    s = read_sequence(seq)
+    s = read_sequence(seq)  # the rows sequence.json promises, unique, with labels that are numbers
     frames = s.frames
-    if remeasure_images or "horizon_contrast" not in frames or frames["horizon_contrast"].isna().all():
-        with progress_bar("images") as bar:
+    images = int(frames["image"].notna().sum())
+    # Every picture is checked against its recorded checksum before anything is read from it:
+    # a deleted, replaced or truncated file is a fault of its own, whatever its stored columns say.
+    problems = verify_files(s, "image")[1] + verify_files(s, "mask")[1]
+    if (
+        not problems
+        and images
+        and (remeasure_images or "horizon_contrast" not in frames or frames["horizon_contrast"].isna().all())
+    ):
+        # It writes frames.parquet: under the sequence's lock, as every writer, on the table as it
+        # is once the lock is held.
+        with sequence_lock(s.root, what="check"), progress_bar("images") as bar:
+            s = read_sequence(s.root)
             frames = remeasure(s, bar)
-        write_frames(frames_path(s.root), frames)
-    result = visibility.summary(s, frames)
+            write_frames(frames_path(s.root), frames)
+    result = {"images": images, "problems": problems, "imported": "truth" in s.meta, **visibility.summary(s, frames)}
     if as_json:
-        typer.echo(json.dumps({"sequence": str(seq), **result}))
+        typer.echo(json_text({"sequence": str(seq), **result}))
     else:
         _print(seq, result)
-    if result["failures"]:
+    if result["failures"] or problems:
         raise typer.Exit(1)
 
 
@@ -76,6 +90,23 @@ def _f(x: float, digits: int = 3) -> str:
 
 def _print(seq: Path, r: dict) -> None:
     con = Console()
+    if r["problems"]:
+        con.print(
+            f"[bold red]FAILED[/]: {len(r['problems'])} file(s) are not what frames.parquet records;"
+            " render them again (rerun  horizon-bench generate  on the sequence) or import it again:",
+            soft_wrap=True,
+        )
+        for line in r["problems"]:
+            con.print(f"  {line}", soft_wrap=True, markup=False, highlight=False)
+        return
+    if not r["images"]:
+        con.print(
+            f"{seq}: no images to check (a labels-only sequence): checked only that frames.parquet holds the"
+            f" {r['rows']} rows sequence.json promises, each once, with finite labels, a finite time"
+            f"{'' if r['imported'] else ' and altitude'} on every row, and an AHRS prior on every row or on none",
+            soft_wrap=True,
+        )
+        return
     t = Table(title=f"{seq}: the horizon in the pictures")
     t.caption = "contrast, offset and noise are medians; offset > 0: the step lies below the label"
     for col in ("in frame", "measured", "seen", "clear air", "contrast", "offset px", "|offset| px", "noise"):
@@ -86,6 +117,7 @@ def _print(seq: Path, r: dict) -> None:
         _f(r["median_noise"], 4),
     )  # fmt: skip
     con.print(t)
+    con.print(f"every image ({r['images']}) matches the SHA-256 frames.parquet records")
     if r["failures"]:
         con.print(
             f"[bold red]FAILED[/]: {len(r['failures'])} clear-air frame(s) do not show their horizon at the label"
@@ -96,5 +128,7 @@ def _print(seq: Path, r: dict) -> None:
                 f"  frame {f['frame']} {f['camera']}: contrast {f['contrast']:.3f},"
                 f" offset {f['edge_offset_px']:+.2f} px"
             )
+    elif not r["clear_air"]:
+        con.print(f"no clear-air frame to hold to its label ({r['measured']} measured; no haze model, or all hazy)")
     else:
-        con.print("every clear-air frame shows its horizon at the label")
+        con.print(f"every clear-air frame ({r['clear_air']}) shows its horizon at the label")

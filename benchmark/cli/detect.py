@@ -7,6 +7,7 @@ from pathlib import Path
 import typer
 from horizon_bench.benchmark.cli.progress import progress_bar
 from horizon_bench.detector.base import available, make_detector
+from horizon_bench.scenes.files import require_folder_of
 from horizon_bench.scenes.locking import sequence_lock
 from horizon_bench.scenes.names import check_name
 from rich.console import Console
@@ -64,6 +65,8 @@ def show(
     from horizon_bench.scenes.sequence import read_sequence
 
     check_name("--detector", detector)
+    if out is not None:
+        require_folder_of(out, "--out")  # a typo must not make folders
     s = read_sequence(seq)
     canvas, found = frame_figure(s, frame, camera, detector)
     path = out or s.root / f"show-{frame:05d}-{camera}.png"

@@ -9,6 +9,7 @@ import typer
 from horizon_bench.benchmark.cli.progress import progress_bar
 from horizon_bench.render.cluster import SCHEDULER_ENV, scheduler_address
 from horizon_bench.render.settings import MAX_SAMPLES
+from horizon_bench.scenes.errors import HorizonBenchError
 from horizon_bench.scenes.locking import sequence_lock
 from horizon_bench.scenes.presets import preset_names
 from horizon_bench.scenes.spec import AHRS_TIERS, load_spec, parse_resolution, with_overrides
@@ -59,10 +60,15 @@ def generate(
     only what is missing (files that exist and match their checksums are kept). A directory
     holding another spec's sequence is refused rather than overwritten.
     """
+    from horizon_bench.render.cluster import open_client
     from horizon_bench.render.create import create_or_open
     from horizon_bench.render.dataset import RenderJob, pending, render_pending
     from horizon_bench.render.settings import render_settings
 
+    if labels_only and exr:
+        raise HorizonBenchError(
+            "--exr cannot be combined with --labels-only: --labels-only writes no images, so no EXR; drop one of them"
+        )
     s = load_spec(spec)
     s = with_overrides(
         s,
@@ -74,7 +80,9 @@ def generate(
     con = Console(stderr=True)
     renderer_info = None if labels_only else _renderer_info(renderer)
     settings = None if labels_only else render_settings(renderer_info, samples, denoise, exr)
-    with sequence_lock(out, wait, "generate"):
+    address = None if labels_only else scheduler_address(scheduler)
+    # Connect (or fail) before anything is written: an unreachable scheduler leaves --out as it was.
+    with open_client(1, address) as client, sequence_lock(out, wait, "generate"):
 
         def removed(gone: list[str]) -> None:
             con.print(f"{out}: removed {', '.join(gone)} (--restart)")
@@ -98,10 +106,10 @@ def generate(
             con.print(f"{out}: every image is rendered and matches its checksum; nothing to do")
             return
         job = RenderJob(renderer.value, workers, chunk_frames, exr, {"samples": samples, "denoise": denoise},
-                        scheduler=scheduler_address(scheduler))  # fmt: skip
+                        scheduler=address)  # fmt: skip
         with progress_bar("images") as bar:
             task = bar.add_task(f"render ({renderer.value})", total=len(todo))
-            n = render_pending(out, job, progress=lambda k: bar.advance(task, k), todo=todo)
+            n = render_pending(out, job, progress=lambda k: bar.advance(task, k), todo=todo, client=client)
         con.print(f"{out}: rendered {n} image(s) with {renderer_info['name']} {renderer_info['version']}")
         report_visibility(out, con)
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 from enum import StrEnum
 from pathlib import Path
@@ -10,8 +9,10 @@ from pathlib import Path
 import typer
 from horizon_bench.scenes.attitude import Attitude, camera_down
 from horizon_bench.scenes.calibration import load_calibration
+from horizon_bench.scenes.files import require_folder_of
 from horizon_bench.scenes.horizon import EARTH_RADIUS_M, Earth, sky_mask, true_horizon
 from horizon_bench.scenes.images import write_png
+from horizon_bench.scenes.jsontext import json_text
 from rich.console import Console
 
 
@@ -43,6 +44,8 @@ def horizon(
     ground); its roll is atan2(nx, ny) and its pitch atan(d). The distorted curve is given as
     pixel polylines, one per piece inside the image.
     """
+    if mask is not None:
+        require_folder_of(mask, "--mask")  # before the work, and no folder is made for it
     cal = load_calibration(calib, camera)
     att = Attitude(yaw, pitch, roll)
     world = Earth(earth.value, radius, refraction)
@@ -70,7 +73,7 @@ def horizon(
         "mask": str(mask) if mask else None,
     }
     if as_json:
-        typer.echo(json.dumps(result))
+        typer.echo(json_text(result))
         return
     con = Console()
     if line is None:

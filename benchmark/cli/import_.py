@@ -47,6 +47,9 @@ def flight(
     from horizon_bench.benchmark.importers.ahrs_log import AhrsColumns
     from horizon_bench.benchmark.importers.common import ImportInputError
     from horizon_bench.benchmark.importers.flight import CameraSource, import_flight, load_flight_config
+    from horizon_bench.benchmark.importers.frames import check_frame_rate
+    from horizon_bench.scenes.errors import require_finite
+    from horizon_bench.scenes.names import check_name
 
     columns = AhrsColumns(ahrs_time, ahrs_yaw, ahrs_pitch, ahrs_roll, ahrs_units, ahrs_time_unit)
     if config is not None:
@@ -58,6 +61,12 @@ def flight(
     else:
         if ahrs is None or calib is None:
             raise ImportInputError("--ahrs LOG.csv and --calib CALIB are required (or --config FLIGHT.toml)")
+        # The same rules as a flight TOML's camera table, named by the options.
+        if frame_rate is not None:
+            check_frame_rate("--frame-rate", frame_rate)
+        if name is not None:
+            check_name("--name", name)
+        require_finite("--time-offset", time_offset)
         sources = [
             CameraSource(
                 name=name,

@@ -89,6 +89,11 @@ def sweep(
 
     cluster = {"workers": workers, "scheduler": scheduler_address(scheduler), "wait": wait}
     if is_fixed_point_sweep(sweep_file):
+        from horizon_bench.benchmark.fxp_sweep import load_fixed_point_sweep
+        from horizon_bench.benchmark.hw_sweep import is_hardware_sweep, load_hardware_sweep
+
+        # A bad file is its one error line, before a progress bar starts (and writes to stderr).
+        (load_hardware_sweep if is_hardware_sweep(sweep_file) else load_fixed_point_sweep)(sweep_file)
         with progress_bar("runs") as bar:
             csv = run_fixed_point_sweep(sweep_file, _progress(bar), data, out, **cluster)
         Console().print(f"{csv} and {csv.with_suffix('.png')} written")

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
@@ -30,6 +29,7 @@ def score(
     Writes SEQ/scores/NAME.parquet (one row of errors per frame and camera) and NAME.json.
     """
     from horizon_bench.benchmark.scoring import score_sequence
+    from horizon_bench.scenes.jsontext import json_text
     from horizon_bench.scenes.sequence import read_sequence
 
     for n in detector:
@@ -38,7 +38,7 @@ def score(
     with sequence_lock(seq, wait, "score"):
         results = score_sequence(seq, detector or None)
     if as_json:
-        typer.echo(json.dumps({"sequence": str(seq), "detectors": results}))
+        typer.echo(json_text({"sequence": str(seq), "detectors": results}))
         return
     t = Table(title=f"{seq}: mean absolute errors over frames with a visible horizon")
     for col in ("detector", "valid", "roll deg", "pitch deg", "mask %", "AUC HLW", "<=1 deg", "att roll", "att pitch"):

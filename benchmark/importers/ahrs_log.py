@@ -20,7 +20,7 @@ from typing import Literal
 
 import numpy as np
 import pandas as pd
-from horizon_bench.benchmark.importers.common import ImportInputError
+from horizon_bench.benchmark.importers.common import ImportInputError, read_csv_table
 from horizon_bench.scenes.attitude import euler_from_matrix, world_from_body
 from pydantic import ConfigDict
 from scipy.spatial.transform import Rotation, Slerp
@@ -136,10 +136,7 @@ def read_ahrs_log(path: str | Path, columns: AhrsColumns = AhrsColumns()) -> Ahr
     p = Path(path)
     if not p.is_file():
         raise ImportInputError(f"{p}: no such AHRS log")
-    try:
-        table = pd.read_csv(p, sep=None, engine="python")
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError, ValueError) as exc:
-        raise ImportInputError(f"{p}: not a readable CSV file ({str(exc).splitlines()[0]})") from None
+    table = read_csv_table(p, "AHRS log", sep=None)
     cols = [str(c) for c in table.columns]
     table.columns = cols
     names = {role: _pick(cols, role, getattr(columns, role, None), p) for role in ("time", "yaw", "pitch", "roll")}

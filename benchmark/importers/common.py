@@ -1,18 +1,26 @@
 """What every importer shares: the truth from two labelled image points, the frame rows, the
 monochrome conversion and the atomic writing of a whole sequence directory.
 
-A label is two points on the visible horizon in (distorted) image pixels, the first the left end
-and the second the right end as seen with the sky up: the ground lies to the right of the walk from
-the first point to the second (below a level horizon). Both are undistorted through the
-calibration, and the truth is the line through them in undistorted normalized coordinates, exact
-for a straight (flat-earth) horizon. The "true attitude" columns of a labelled frame hold the
-attitude whose flat-earth horizon is that line (yaw from the AHRS, or 0), so the analytic mask and
-the attitude-domain errors of the scorer refer to the label.
+A label is two points on the visible horizon in (distorted) image pixels. Two points carry no side,
+and none of the formats read here says which side of its line is the ground: in all of them the
+sky is above the horizon, so the ground is taken to lie below the line (towards larger image rows)
+whichever point comes first; a label written right to left gives the same truth as one written left
+to right. (A two-point label therefore cannot describe a view with the ground above the horizon.)
+Both points are undistorted through the calibration, and the truth is the line through them in
+undistorted normalized coordinates, exact for a straight (flat-earth) horizon. The "true attitude"
+columns of a labelled frame hold the attitude whose flat-earth horizon is that line (yaw from the
+AHRS, or 0), so the analytic mask and the attitude-domain errors of the scorer refer to the label.
+
+The readers of the input files (:func:`read_text`, :func:`read_csv_table`, :func:`read_csv_rows`,
+:func:`numeric_array`) are the one place where a file that is not text, not CSV or holds the wrong
+kind of value becomes one line naming the file and the field, whatever the importer.
 """
 
 from __future__ import annotations
 
+import csv
 import hashlib
+import io
 import math
 import os
 import shutil
@@ -26,6 +34,7 @@ import numpy as np
 import pandas as pd
 from horizon_bench.scenes.calibration import Calibration
 from horizon_bench.scenes.errors import HorizonBenchError
+from horizon_bench.scenes.files import current_umask
 from horizon_bench.scenes.horizon import EARTH_RADIUS_M
 from horizon_bench.scenes.images import write_png
 from horizon_bench.scenes.lines import HorizonLine
@@ -39,15 +48,84 @@ class ImportInputError(HorizonBenchError):
     """Input to an importer that cannot be used: one line naming the file, the field and what is allowed."""
 
 
+def read_text(path: str | Path, what: str) -> str:
+    """The UTF-8 text of the ``what`` file at ``path`` (a byte-order mark allowed), or one line saying
+    that it is missing or not a text file."""
+    p = Path(path)
+    if not p.is_file():
+        raise ImportInputError(f"{what} {p}: no such file")
+    try:
+        text = p.read_bytes().decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise ImportInputError(f"{what} {p}: not a UTF-8 text file (byte {exc.start} cannot be decoded)") from None
+    except OSError as exc:
+        raise ImportInputError(f"{what} {p}: cannot be read ({exc.strerror or exc})") from None
+    if "\x00" in text:
+        raise ImportInputError(f"{what} {p}: not a text file (it holds NUL bytes)")
+    return text
+
+
+def read_csv_table(path: str | Path, what: str, sep: str | None = ",") -> pd.DataFrame:
+    """The ``what`` CSV at ``path`` with its header row (``sep=None``: the delimiter is guessed), or
+    one line saying why it cannot be read; a file without a header is refused as empty."""
+    p = Path(path)
+    text = read_text(p, what)
+    if not text.strip():
+        raise ImportInputError(f"{what} {p}: the file is empty (it needs a header row and data rows)")
+    try:
+        return pd.read_csv(io.StringIO(text), sep=sep, engine="python" if sep is None else "c")
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, csv.Error, ValueError) as exc:
+        raise ImportInputError(f"{what} {p}: not a readable CSV file ({str(exc).splitlines()[0]})") from None
+
+
+def read_csv_rows(path: str | Path, what: str) -> list[list[str]]:
+    """The non-empty rows of the ``what`` CSV at ``path``, each field stripped, or one line naming the file."""
+    p = Path(path)
+    try:
+        rows = list(csv.reader(io.StringIO(read_text(p, what), newline="")))
+    except csv.Error as exc:
+        raise ImportInputError(f"{what} {p}: not a readable CSV file ({exc})") from None
+    return [[c.strip() for c in r] for r in rows if r and any(c.strip() for c in r)]
+
+
+def numeric_array(
+    value: Any, where: str, field: str, shape: tuple[int | None, ...] | int | None = None, finite: bool = True
+) -> np.ndarray:
+    """``value`` as a float array, or one line naming ``where`` and ``field``.
+
+    ``shape`` is the array's shape (``None`` on an axis: any length), or, as an int, the number of
+    values, which are then returned flat; ``finite`` refuses NaN and infinities.
+    """
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ImportInputError(f"{where}: {field} must hold numbers, got {type(value).__name__}") from None
+    if isinstance(shape, int):
+        if arr.size != shape:
+            raise ImportInputError(f"{where}: {field} must hold {shape} numbers, got {arr.size}")
+        arr = arr.ravel()
+    elif shape is not None and (
+        arr.ndim != len(shape) or any(n is not None and a != n for a, n in zip(arr.shape, shape, strict=True))
+    ):
+        want = " x ".join("N" if n is None else str(n) for n in shape) if shape else "a single number"
+        raise ImportInputError(f"{where}: {field} must be {want}, got shape {arr.shape}")
+    if finite and not np.all(np.isfinite(arr)):
+        raise ImportInputError(f"{where}: {field} must hold finite numbers, got NaN or infinity")
+    return arr
+
+
 def line_from_points(cal: Calibration, left_px, right_px) -> HorizonLine | None:
     """The horizon through two image points (pixels, distorted), in undistorted normalized
-    coordinates, its normal to the right of the walk from ``left_px`` to ``right_px``; None if the
-    points coincide or lie past the lens model's fold."""
+    coordinates, its normal pointing below the line (the ground side: positive y, whichever point
+    comes first; for an exactly vertical line, to the right of the walk from ``left_px`` to
+    ``right_px``); None if the points coincide or lie past the lens model's fold."""
     x, y = cal.camera.pixel_to_undistorted(
         np.array([left_px[0], right_px[0]], float), np.array([left_px[1], right_px[1]], float)
     )
     if not np.all(np.isfinite(x)) or not np.all(np.isfinite(y)):
         return None
+    if x[1] < x[0]:  # a label written right to left: the sky is above the horizon in every format read
+        x, y = x[::-1], y[::-1]
     dx, dy = float(x[1] - x[0]), float(y[1] - y[0])
     norm = math.hypot(dx, dy)
     if norm < 1e-12:
@@ -166,11 +244,20 @@ class SequenceWriter:
         self.out = Path(out)
         if self.out.exists():
             raise ImportInputError(f"--out {self.out}: already exists; remove it or choose another directory")
-        self.out.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            self.out.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:  # a plain file where a folder belongs, no permission
+            raise ImportInputError(f"--out {self.out}: its folder cannot be made ({exc.strerror or exc})") from None
         self.tmp: Path | None = None
 
     def __enter__(self) -> SequenceWriter:
-        self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.out.name}.", suffix=".importing", dir=self.out.parent))
+        try:
+            tmp = Path(tempfile.mkdtemp(prefix=f".{self.out.name}.", suffix=".importing", dir=self.out.parent))
+        except OSError as exc:
+            raise ImportInputError(f"--out {self.out}: cannot be written ({exc.strerror or exc})") from None
+        # mkdtemp makes it 0700; the sequence gets the mode of any made folder, as a generated one does.
+        os.chmod(tmp, 0o777 & ~current_umask())
+        self.tmp = tmp
         return self
 
     def image(self, camera: str, frame: int, image: np.ndarray) -> tuple[str, str]:

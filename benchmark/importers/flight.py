@@ -18,7 +18,6 @@ Several cameras are described by a small TOML file (paths relative to it)::
 from __future__ import annotations
 
 import math
-import tomllib
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -41,8 +40,10 @@ from horizon_bench.benchmark.importers.frames import (
 )
 from horizon_bench.benchmark.importers.labels import PointLabel, match_labels, read_point_labels
 from horizon_bench.scenes.calibration import Calibration, load_calibration
-from horizon_bench.scenes.spec import format_validation_error
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from horizon_bench.scenes.errors import InvalidParameterError
+from horizon_bench.scenes.names import check_name
+from horizon_bench.scenes.spec import load_toml_model
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 
 class _Model(BaseModel):
@@ -52,15 +53,26 @@ class _Model(BaseModel):
 class CameraSource(_Model):
     """One camera of a recording: its frames, calibration, optional labels and clock offset."""
 
-    name: str | None = Field(default=None, pattern=r"^[A-Za-z0-9_.-]{1,32}$")
+    name: str | None = None
     calib: Path
     camera: str | None = None  # which camera of a calibration file that holds several
     video: Path | None = None
     images: Path | None = None
-    frame_rate_hz: float | None = Field(default=None, gt=0)
+    frame_rate_hz: float | None = Field(default=None, gt=0, allow_inf_nan=False)
     times: Path | None = None
     labels: Path | None = None
-    time_offset_s: float = 0.0
+    time_offset_s: float = Field(default=0.0, allow_inf_nan=False)
+
+    @field_validator("name")
+    @classmethod
+    def _one_path_component(cls, value: str | None) -> str | None:
+        # The name becomes images/NAME/: the project's one rule for names that become folders.
+        if value is not None:
+            try:
+                check_name("name", value)
+            except InvalidParameterError as exc:
+                raise ValueError(exc.allowed) from None
+        return value
 
 
 class FlightConfig(_Model):
@@ -72,14 +84,7 @@ class FlightConfig(_Model):
 def load_flight_config(path: str | Path) -> tuple[list[CameraSource], Path, AhrsColumns]:
     """Read a flight TOML; relative paths are resolved against its folder."""
     p = Path(path)
-    if not p.is_file():
-        raise ImportInputError(f"{p}: no such flight file")
-    try:
-        cfg = FlightConfig.model_validate(tomllib.loads(p.read_text(encoding="utf-8")))
-    except tomllib.TOMLDecodeError as exc:
-        raise ImportInputError(f"{p}: malformed TOML: {exc}") from None
-    except ValidationError as exc:
-        raise ImportInputError(format_validation_error(exc, str(p))) from None
+    cfg = load_toml_model(p, FlightConfig, "flight", ImportInputError)[0]
     base = p.parent
 
     def rel(x: Path | None) -> Path | None:
@@ -177,7 +182,7 @@ def import_flight(sources: list[CameraSource], ahrs: str | Path, columns: AhrsCo
     cals: dict[str, Calibration] = {}
     for src in sources:
         cal = load_calibration(src.calib, src.camera)
-        name = src.name or src.camera or cal.name
+        name = check_name("camera name (set it with --name)", src.name or src.camera or cal.name)
         if name in cals:
             raise ImportInputError(f"camera name {name!r} is used twice; give each camera its own name")
         cals[name] = Calibration(cal.camera, cal.mount, name)

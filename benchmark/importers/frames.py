@@ -9,7 +9,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pandas as pd
-from horizon_bench.benchmark.importers.common import ImportInputError
+from horizon_bench.benchmark.importers.common import ImportInputError, read_csv_table
+from horizon_bench.scenes.errors import InvalidParameterError
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".pgm", ".ppm")
 
@@ -71,28 +72,56 @@ def read_image_file(path: Path) -> np.ndarray:
 
 
 def times_from_csv(path: str | Path, names: list[str]) -> np.ndarray:
-    """Frame times (seconds) from a CSV with columns ``image`` (file name) and ``t_s`` (or ``time``, ``t``)."""
+    """Frame times (seconds) from a CSV with columns ``image`` (file name) and ``t_s`` (or ``time``, ``t``).
+
+    Each image is listed once, and the times increase strictly in the images' (name) order.
+    """
     p = Path(path)
     if not p.is_file():
         raise ImportInputError(f"--times {p}: no such file")
-    table = pd.read_csv(p)
+    table = read_csv_table(p, "--times")
     cols = {str(c).strip().lower(): c for c in table.columns}
     name_col = next((cols[c] for c in ("image", "name", "file") if c in cols), None)
     time_col = next((cols[c] for c in ("t_s", "time_s", "time", "t") if c in cols), None)
     if name_col is None or time_col is None:
         raise ImportInputError(f"--times {p}: needs columns image and t_s (has {', '.join(map(str, table.columns))})")
-    by_name = dict(zip(table[name_col].astype(str), pd.to_numeric(table[time_col], errors="coerce"), strict=True))
-    missing = [n for n in names if n not in by_name]
+    listed = table[name_col].astype(str).str.strip()
+    repeated = listed.duplicated(keep=False)
+    if repeated.any():
+        rows = [int(i) + 1 for i in np.flatnonzero(repeated & (listed == listed[repeated].iloc[0]))]
+        raise ImportInputError(
+            f"--times {p}: image {listed[repeated].iloc[0]!r} is listed twice (data rows {rows[0]} and {rows[1]});"
+            " each image must have one time"
+        )
+    row_of = {n: k for k, n in enumerate(listed)}
+    missing = [n for n in names if n not in row_of]
     if missing:
         raise ImportInputError(f"--times {p}: no time for {len(missing)} image(s), e.g. {missing[0]!r}")
-    t = np.array([by_name[n] for n in names], float)
+    values = pd.to_numeric(table[time_col], errors="coerce").to_numpy(float)
+    t = np.array([values[row_of[n]] for n in names], float)
     if not np.all(np.isfinite(t)):
-        raise ImportInputError(f"--times {p}: a time is missing or not a number")
+        bad = names[int(np.flatnonzero(~np.isfinite(t))[0])]
+        raise ImportInputError(
+            f"--times {p}: the time of {bad!r} (data row {row_of[bad] + 1}) is missing or not a number"
+        )
+    step = np.diff(t)
+    if np.any(step <= 0):
+        i = int(np.flatnonzero(step <= 0)[0])
+        a, b = names[i], names[i + 1]
+        raise ImportInputError(
+            f"--times {p}: times must increase strictly in the images' name order; {b!r} (data row {row_of[b] + 1},"
+            f" {t[i + 1]:g} s) does not follow {a!r} (data row {row_of[a] + 1}, {t[i]:g} s)"
+        )
     return t
+
+
+def check_frame_rate(field: str, frame_rate_hz: float) -> float:
+    """``frame_rate_hz`` (frames per second) if it is a finite number > 0, else one line naming ``field``."""
+    if not (isinstance(frame_rate_hz, int | float) and math.isfinite(frame_rate_hz) and frame_rate_hz > 0):
+        raise InvalidParameterError(field, frame_rate_hz, "must be a finite number > 0 (frames per second)")
+    return float(frame_rate_hz)
 
 
 def regular_times(count: int, frame_rate_hz: float, where: str) -> np.ndarray:
     """``count`` times at ``frame_rate_hz`` from 0 s."""
-    if not (isinstance(frame_rate_hz, int | float) and math.isfinite(frame_rate_hz) and frame_rate_hz > 0):
-        raise ImportInputError(f"{where}: frame rate {frame_rate_hz!r} is not allowed: give --frame-rate HZ > 0")
-    return np.arange(count) / float(frame_rate_hz)
+    return np.arange(count) / check_frame_rate(f"{where}: frame rate", frame_rate_hz)

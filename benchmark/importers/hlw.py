@@ -1,7 +1,8 @@
 """Horizon Lines in the Wild (Workman, Zhai, Jacobs, BMVC 2016) as a sequence directory.
 
 The dataset's folder holds ``images/`` (sub-folders by model), ``split/{train,val,test,...}.txt``
-(image paths relative to ``images/``, one per line) and ``metadata.csv`` (per image: name, then the
+(image paths relative to ``images/``, one per line; a path that leads out of ``images/``, through
+``..`` or a symbolic link, is refused) and ``metadata.csv`` (per image: name, then the
 left and right horizon points in pixels relative to the image centre, y up; see
 :mod:`benchmark.importers.labels`). HLW has no camera model and no AHRS: each image size becomes
 one camera (``hlw-WxH``) with square pixels, the principal point at the centre and a nominal
@@ -20,22 +21,24 @@ from horizon_bench.benchmark.importers.common import (
     SequenceWriter,
     frame_row,
     line_from_points,
+    read_text,
     sequence_meta,
 )
 from horizon_bench.benchmark.importers.labels import read_point_labels
 from horizon_bench.scenes.calibration import Calibration
 from horizon_bench.scenes.camera import Camera
+from horizon_bench.scenes.names import check_name
 
 
 def split_names(root: Path, split: str | None, labels: dict) -> list[str]:
     """Image names of a split (all labelled images without one), in the split file's order."""
     if split is None:
         return list(labels)
-    path = root / "split" / f"{split}.txt"
+    path = root / "split" / f"{check_name('--split', split)}.txt"
     if not path.is_file():
         have = sorted(p.stem for p in (root / "split").glob("*.txt")) if (root / "split").is_dir() else []
         raise ImportInputError(f"--split {split!r}: no {path} (splits here: {', '.join(have) or 'none'})")
-    names = [line.strip() for line in path.read_text(encoding="utf-8").splitlines() if line.strip()]
+    names = [line.strip() for line in read_text(path, "--split").splitlines() if line.strip()]
     missing = [n for n in names if n not in labels]
     if missing:
         raise ImportInputError(
@@ -45,6 +48,18 @@ def split_names(root: Path, split: str | None, labels: dict) -> list[str]:
     return names
 
 
+def inside_images(root: Path, names: list[str], listed_in: Path) -> None:
+    """Refuse (one line naming ``listed_in``) an image name that leads out of ``root/images`` once
+    ``..`` and symbolic links are followed: a dataset's list must not import other files."""
+    images = (root / "images").resolve()
+    for name in names:
+        if not (images / name).resolve().is_relative_to(images):
+            raise ImportInputError(
+                f"{listed_in}: image {name!r} lies outside {root / 'images'} (after '..' and symbolic links);"
+                " HLW names images by their path inside images/"
+            )
+
+
 def import_hlw(
     root: str | Path, out: str | Path, split: str | None = "test", hfov_deg: float = 60.0, limit: int | None = None
 ) -> Path:
@@ -52,6 +67,7 @@ def import_hlw(
     r = Path(root)
     labels = read_point_labels(r / "metadata.csv")
     names = split_names(r, split, labels)[:limit]
+    inside_images(r, names, r / "split" / f"{split}.txt" if split else r / "metadata.csv")
     missing = [n for n in names if not (r / "images" / n).is_file()]
     if missing:
         raise ImportInputError(f"{r / 'images'}: {len(missing)} labelled image(s) are missing, e.g. {missing[0]!r}")

@@ -26,6 +26,7 @@ from horizon_bench.benchmark.importers.common import (
     SequenceWriter,
     frame_row,
     line_from_points,
+    numeric_array,
     sequence_meta,
 )
 from horizon_bench.scenes.calibration import Calibration
@@ -64,15 +65,15 @@ def read_frame(path: Path) -> dict:
 
 
 def _camera(data: dict, scale: float, path: Path) -> Camera:
-    k = np.asarray(data["K"], float)
-    w1, _, h1, _ = (float(v) for v in data["padding"])
-    img = np.asarray(data["image"])
-    if img.ndim != 3 or img.shape[0] not in (1, 3):
-        raise ImportInputError(f"{path}: 'image' must be 3 x H x W (or 1 x H x W), got {img.shape}")
+    k = numeric_array(data["K"], str(path), "K", (3, 3))
+    w1, _, h1, _ = numeric_array(data["padding"], str(path), "padding", 4)
+    img = numeric_array(data["image"], str(path), "image", (None, None, None))
+    if img.shape[0] not in (1, 3):
+        raise ImportInputError(f"{path}: image must be 3 x H x W (or 1 x H x W), got shape {img.shape}")
     h, w = img.shape[1:]
-    p1 = np.asarray(data["horizon_p1"], float).ravel()
+    p1 = numeric_array(data["horizon_p1"], str(path), "horizon_p1", 3)
     # The left border point sits at x = (0 + left padding) * scale: a check on the scale.
-    if w1 > 0 and abs(p1[0] / p1[2] - w1 * scale) > 1e-3 * max(1.0, w1 * scale):
+    if w1 > 0 and p1[2] != 0 and abs(p1[0] / p1[2] - w1 * scale) > 1e-3 * max(1.0, w1 * scale):
         raise ImportInputError(
             f"{path}: horizon_p1 lies at x = {p1[0] / p1[2]:g}, not at the scaled left padding {w1 * scale:g};"
             f" the scale {scale:g} is wrong: give --scale"
@@ -98,17 +99,24 @@ def import_kitti_horizon(root: str | Path, date: str, drive: str, out: str | Pat
     files = sorted(folder.glob("*.pkl"))
     if not files:
         raise ImportInputError(f"{folder}: holds no frame pickles (expected ROOT/DATE/DRIVE/000000.pkl ...)")
-    stems = [f.stem for f in files]
-    if not all(s.isdigit() for s in stems):
-        bad = next(s for s in stems if not s.isdigit())
-        raise ImportInputError(f"{folder}: frame file {bad}.pkl is not named by its frame number")
+    by_frame: dict[int, Path] = {}
+    for f in files:
+        if not (f.stem.isascii() and f.stem.isdigit()):
+            raise ImportInputError(f"{folder}: frame file {f.name} is not named by its frame number")
+        k = int(f.stem)
+        if k in by_frame:  # 0.pkl and 000000.pkl: two files of one frame
+            raise ImportInputError(
+                f"{folder}: {by_frame[k].name} and {f.name} are both frame {k}; keep one file per frame"
+            )
+        by_frame[k] = f
     rows = []
     cal = None
     with SequenceWriter(out) as writer:
         for f in files:
             k = int(f.stem)
             data = read_frame(f)
-            s = float(data.get("scale", scale if scale is not None else DEFAULT_SCALE))
+            given = data.get("scale", scale if scale is not None else DEFAULT_SCALE)
+            s = float(numeric_array(given, str(f), "scale", ()))
             if not (math.isfinite(s) and s > 0):
                 raise ImportInputError(f"{f}: scale {s!r} is not allowed: must be > 0")
             camera = _camera(data, s, f)
@@ -118,7 +126,9 @@ def import_kitti_horizon(root: str | Path, date: str, drive: str, out: str | Pat
                 raise ImportInputError(f"{f}: its camera (K, padding, scale, size) differs from the first frame's")
             pts = []
             for key in ("horizon_p1", "horizon_p2"):
-                p = np.asarray(data[key], float).ravel()
+                p = numeric_array(data[key], str(f), key, 3)
+                if p[2] == 0:
+                    raise ImportInputError(f"{f}: {key} is a point at infinity (its third coordinate is 0)")
                 pts.append(np.array([p[0] / p[2] - 0.5, p[1] / p[2] - 0.5]))  # edges at 0 -> OpenCV pixels
             line = line_from_points(cal, *pts)
             if line is None:

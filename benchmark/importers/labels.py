@@ -11,16 +11,19 @@ Two layouts are read:
 
 HLW's centred coordinates address the continuous image whose edges are at 0 and the width, so a
 point ``(x, y)`` is the OpenCV pixel ``(W / 2 + x - 0.5, H / 2 - y - 0.5)``.
+
+Neither layout says on which side of the two points the ground lies; the sky is above the horizon,
+so the ground is taken to be below the line whichever point is written first (a label written right
+to left is the same label; :func:`benchmark.importers.common.line_from_points`).
 """
 
 from __future__ import annotations
 
-import csv
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from horizon_bench.benchmark.importers.common import ImportInputError
+from horizon_bench.benchmark.importers.common import ImportInputError, read_csv_rows
 
 NAME_COLUMNS = ("image", "name", "frame", "file")
 POINT_COLUMNS = (("x1", "y1", "x2", "y2"), ("left_x", "left_y", "right_x", "right_y"))
@@ -67,11 +70,9 @@ def read_point_labels(path: str | Path) -> dict[str, PointLabel]:
     p = Path(path)
     if not p.is_file():
         raise ImportInputError(f"{p}: no such label file")
-    with p.open(newline="", encoding="utf-8-sig") as fh:
-        rows = [r for r in csv.reader(fh) if r and any(c.strip() for c in r)]
+    rows = read_csv_rows(p, "label file")
     if not rows:
         raise ImportInputError(f"{p}: the label file is empty")
-    rows = [[c.strip() for c in r] for r in rows]
     header = None
     try:
         [float(v) for v in rows[0][1:]]

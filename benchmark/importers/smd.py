@@ -22,6 +22,7 @@ from horizon_bench.benchmark.importers.common import (
     SequenceWriter,
     frame_row,
     line_from_points,
+    numeric_array,
     sequence_meta,
 )
 from horizon_bench.benchmark.importers.frames import video_frames
@@ -49,7 +50,7 @@ def read_horizon_gt(path: str | Path) -> np.ndarray:
         if not all(hasattr(e, f) for f in FIELDS):
             raise ImportInputError(f"{p}: structXML({i + 1}) lacks one of the fields {', '.join(FIELDS)}")
         for j, f in enumerate(FIELDS):
-            v = np.asarray(getattr(e, f), float).ravel()
+            v = numeric_array(getattr(e, f), str(p), f"structXML({i + 1}).{f}", finite=False).ravel()
             out[i, j] = v[0] if v.size else np.nan
     return out
 

@@ -73,18 +73,50 @@ class Roms:
     endpoint_samples: int = ENDPOINT_SAMPLES
 
 
-def rom_word(x: float, design: Design, signal: str, what: str) -> int:
-    """One constant as a code of ``signal``'s format; refuses a constant that overflows."""
+def _fitting_width(x: float, design: Design, signal: str, width: int, power: int) -> int | None:
+    """The smallest (``power`` < 0) or largest (``power`` > 0) image width (px) at which a constant,
+    ``x`` at ``width`` and growing as width**power at a fixed field of view, fits ``signal``'s
+    format; None where none does."""
+    f = design[signal]
+    bound = f.value(f.max_code) if x > 0 else f.value(f.min_code)
+    if x == 0 or bound == 0 or (bound > 0) != (x > 0):
+        return None
+    estimate = width * (bound / x) ** (1.0 / power)
+    w, step = (max(1, math.ceil(estimate)), 1) if power < 0 else (math.floor(estimate), -1)
+    while 1 <= w <= 1 << 20:  # the estimate is the exact width but for rounding: a step or two
+        if not from_double(x * (w / width) ** power, f)[1]:
+            return w
+        w += step
+    return None
+
+
+def rom_word(x: float, design: Design, signal: str, what: str, size: tuple[int, int] | None = None) -> int:
+    """One constant as a code of ``signal``'s format; refuses a constant that overflows.
+
+    ``size``: (image width in px, power) for a constant that grows as the image's width**power at a
+    fixed field of view (a focal length: 1, its inverse: -1), so that the refusal says the image is
+    too narrow or too wide for the format, and which width the format takes."""
     code, over = from_double(float(x), design[signal])
     if over:
         f = design[signal]
         lo, hi = f.value(f.min_code), f.value(f.max_code)
-        raise InvalidParameterError(f"formats.{signal}", f"{what} = {x:g}", f"{f.hls} holds [{lo:g}, {hi:g}]")
+        allowed = f"{f.hls} holds [{lo:g}, {hi:g}]"
+        if size is not None:
+            width, power = size
+            fits = _fitting_width(float(x), design, signal, width, power)
+            # A constant that falls as the image grows (1/focal length) overflows on small images.
+            too, bound = ("narrow", "at least") if power < 0 else ("wide", "at most")
+            allowed += f"; the image, {width} px wide, is too {too} for the {design.name} formats"
+            if fits is not None:
+                allowed += f": at its field of view, its {what} fits images {bound} {fits} px wide"
+            allowed += f" (or give {signal} more integer bits)"
+        raise InvalidParameterError(f"formats.{signal}", f"{what} = {x:g}", allowed)
     return code
 
 
-def _words(xs, design: Design, signal: str, what: str) -> np.ndarray:
-    return np.array([rom_word(x, design, signal, what) for x in np.ravel(xs)], dtype=np.int64).reshape(np.shape(xs))
+def _words(xs, design: Design, signal: str, what: str, size: tuple[int, int] | None = None) -> np.ndarray:
+    codes = [rom_word(x, design, signal, what, size) for x in np.ravel(xs)]
+    return np.array(codes, dtype=np.int64).reshape(np.shape(xs))
 
 
 @functools.lru_cache(maxsize=64)
@@ -99,6 +131,7 @@ def build_roms(design: Design, camera: Camera, mount: Mount, spec: SearchSpec) -
     half = 0.5 * spec.length_factor * camera.width
     k = spec.shift_steps + spec.gap_steps
     radius_px = camera.undistorted_corner_radius() * camera.fy
+    w = camera.width  # the constants that scale with the image say so when they overflow
     return Roms(
         design=design,
         camera=camera,
@@ -108,17 +141,17 @@ def build_roms(design: Design, camera: Camera, mount: Mount, spec: SearchSpec) -
         btoc=_words(mount.body_from_camera().T, design, "btoc", "body-to-camera entry"),
         aspect=rom_word(camera.fy / camera.fx, design, "btoc", "fy/fx"),
         tstep=rom_word(2.0 / (ENDPOINT_SAMPLES - 1), design, "btoc", "end-point step"),
-        focal=_words([camera.fx, camera.fy], design, "focal", "focal length"),
-        inv_focal=_words([1.0 / camera.fx, 1.0 / camera.fy], design, "inv_focal", "1/focal length"),
+        focal=_words([camera.fx, camera.fy], design, "focal", "focal length", (w, 1)),
+        inv_focal=_words([1.0 / camera.fx, 1.0 / camera.fy], design, "inv_focal", "1/focal length", (w, -1)),
         kcoef=_words([camera.k1, camera.k2], design, "kcoef", "k1/k2"),
         poly_one=rom_word(1.0, design, "poly", "1"),
         rsqrt_three=rom_word(3.0, design, "rsqrt", "3"),
-        principal=_words([camera.cx, camera.cy], design, "coord", "principal point"),
-        box=_words(ideal_extent(camera, spec.distort), design, "coord", "ideal extent"),
-        radius_sq=rom_word(radius_px * radius_px, design, "dist_sq", "corner radius^2"),
+        principal=_words([camera.cx, camera.cy], design, "coord", "principal point", (w, 1)),
+        box=_words(ideal_extent(camera, spec.distort), design, "coord", "ideal extent", (w, 1)),
+        radius_sq=rom_word(radius_px * radius_px, design, "dist_sq", "corner radius^2", (w, 2)),
         rsqrt_seed=_words(seed, design, "rsqrt", "rsqrt seed"),
         rot_cos=_words(np.cos(np.radians(spec.angles_deg)), design, "rot_trig", "cos"),
         rot_sin=_words(np.sin(np.radians(spec.angles_deg)), design, "rot_trig", "sin"),
-        offsets=_words(np.linspace(-half, half, spec.samples), design, "coord", "base point offset"),
+        offsets=_words(np.linspace(-half, half, spec.samples), design, "coord", "base point offset", (w, 1)),
         shifts=_words(np.arange(-k, k + 1) * spec.shift_step_px, design, "coord", "shift"),
     )

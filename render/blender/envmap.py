@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 from horizon_bench.render.exr import find_channel, read_layers
+from horizon_bench.render.protocol import die_with_parent, while_parent_lives
 from horizon_bench.scenes.files import atomic_write_bytes
 from horizon_bench.scenes.spec import SequenceSpec, parse_spec
 
@@ -63,6 +64,9 @@ def save(path: str | Path, maps: dict[str, np.ndarray]) -> None:
 
 
 if __name__ == "__main__":
+    die_with_parent()  # started by render.mitsuba.sky: a bake of a killed run stops with it
     spec_path, out_path = sys.argv[1:3]
     width = int(sys.argv[3]) if len(sys.argv) > 3 else WIDTH
-    save(out_path, bake_sky(parse_spec(json.loads(Path(spec_path).read_text())), width))
+    maps = bake_sky(parse_spec(json.loads(Path(spec_path).read_text())), width)
+    with while_parent_lives():  # an orphan writes nothing
+        save(out_path, maps)

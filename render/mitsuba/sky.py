@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import subprocess
 import sys
 import tempfile
@@ -18,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 from horizon_bench.render.blender import envmap
+from horizon_bench.render.protocol import worker_env
 from horizon_bench.scenes.errors import HorizonBenchError
 from horizon_bench.scenes.spec import SequenceSpec
 
@@ -37,12 +37,10 @@ def load_sky(root: Path, spec: SequenceSpec) -> dict[str, np.ndarray]:
     if not path.is_file():
         with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as fh:
             json.dump(spec.resolved(), fh)
-        env = dict(os.environ)
-        src = str(Path(__file__).resolve().parents[2])
-        env["PYTHONPATH"] = src + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
         try:
+            # A worker of the dataset writer's protocol: it dies with this process (render.protocol).
             proc = subprocess.run([sys.executable, "-m", "horizon_bench.render.blender.envmap", fh.name, str(path)],
-                                  capture_output=True, text=True, env=env)  # fmt: skip
+                                  capture_output=True, text=True, env=worker_env())  # fmt: skip
         finally:
             Path(fh.name).unlink(missing_ok=True)
         if proc.returncode != 0:

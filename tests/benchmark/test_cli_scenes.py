@@ -55,6 +55,7 @@ def test_the_commands_take_the_tiers_from_scenes():
     assert tuple(t.value for t in Tier) == AHRS_TIERS
     for tier in AHRS_TIERS:
         assert SequenceEntry(preset="sea", ahrs=tier).ahrs == tier
-    assert Sweep(name="s", sequence={}, ahrs=list(AHRS_TIERS), grid={"samples": [8]}).ahrs == list(AHRS_TIERS)
+    sweep = Sweep(name="s", sequence={"preset": "sea"}, ahrs=list(AHRS_TIERS), grid={"samples": [8]})
+    assert sweep.ahrs == list(AHRS_TIERS)
     res = runner.invoke(app, ["generate", "sea", "--labels-only", "--out", "unused", "--ahrs", "custom"])
     assert res.exit_code == 2 and "paper-like" in res.output

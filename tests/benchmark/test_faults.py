@@ -238,6 +238,25 @@ def test_sweep_takes_the_sequence_lock(tmp_path):
     assert not (root / "sequence.json").exists() and not (tmp_path / "out").exists()
 
 
+def test_check_remeasure_writes_only_under_the_sequence_lock(seq):
+    """``check`` rewrites frames.parquet when it measures (``--remeasure``, or a table without the
+    picture columns): while another run holds the lock that is refused naming the holder, and the
+    table stays as it was; a ``check`` that only reads the stored columns needs no lock."""
+    before = sha(seq / "frames.parquet")
+    with sequence_lock(seq, what="test"):
+        r = cli("check", seq)  # no picture columns yet: it must measure, so write
+        assert r.returncode == 2 and f"pid {os.getpid()}" in r.stderr and "in use by another run" in r.stderr, r.stderr
+        assert sha(seq / "frames.parquet") == before
+    assert cli("check", seq).returncode == 0
+    measured = sha(seq / "frames.parquet")
+    assert measured != before
+    with sequence_lock(seq, what="test"):
+        assert cli("check", seq).returncode == 0
+        r = cli("check", seq, "--remeasure")
+        assert r.returncode == 2 and "in use by another run" in r.stderr, r.stderr
+    assert sha(seq / "frames.parquet") == measured
+
+
 @pytest.mark.parametrize("what", ["file", "corrupt-json", "corrupt-frames", "under-a-file"])
 def test_generate_onto_broken_places_is_one_line(tmp_path, what):
     out = tmp_path / "out"
@@ -286,6 +305,38 @@ def test_concurrent_detects_never_abort(seq):
 
 
 # -- kills -------------------------------------------------------------------------------------------
+# A command of the real command line that works until it is stopped; its ``finally`` stands for
+# the cleanup of a real one (workers stopped, temporaries removed).
+_NAP = """
+import sys, time
+from horizon_bench.benchmark.cli import app, run_cli
+
+@app.command("nap")
+def nap() -> None:
+    try:
+        print("ready", flush=True)
+        time.sleep(120)
+    finally:
+        open(sys.argv[1], "w").write("cleaned up")
+
+sys.exit(run_cli(["nap"]))
+"""
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP], ids=lambda s: s.name)
+def test_a_stop_signal_stops_as_ctrl_c_does(tmp_path, sig):
+    """Issue #25: SIGTERM and SIGHUP stop a command as Ctrl-C does: its cleanup runs, one line says
+    it was stopped and that a rerun resumes, and the status is 128 + the signal (130, 143, 129)."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    mark = tmp_path / "cleaned"
+    p = subprocess.Popen([sys.executable, "-c", _NAP, str(mark)], env=env, stdout=PIPE, stderr=PIPE, text=True)
+    assert p.stdout.readline().strip() == "ready"
+    p.send_signal(sig)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 128 + sig and mark.read_text() == "cleaned up", err
+    assert err.splitlines() == [f"stopped by {sig.name}: what was finished is kept; rerun the same command to resume"]
+
+
 def _killed_then_rerun(args: list[str], delays: list[float]) -> None:
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     for delay in delays:
@@ -357,7 +408,8 @@ def test_spec_not_utf8_and_a_mask_into_a_new_folder(tmp_path):
     assert r.returncode == 2 and "utf-8" in r.stderr and "Traceback" not in r.stderr
     calib = ROOT / "scenes/presets/cameras/basler-dart-60.yaml"
     r = cli("horizon", "--calib", calib, "--yaw", 0, "--pitch", 0, "--roll", 0, "--mask", tmp_path / "new/dir/m.png")
-    assert r.returncode == 0 and (tmp_path / "new/dir/m.png").is_file()
+    # Issue #25: no folder is made for it (tests/benchmark/test_writes.py has the other refusals).
+    assert r.returncode == 2 and "does not exist" in r.stderr and not (tmp_path / "new").exists()
 
 
 def test_a_resume_with_other_render_settings_is_refused():

@@ -2,6 +2,7 @@
 
 import json
 import os
+import re
 from pathlib import Path
 
 import pandas as pd
@@ -104,6 +105,29 @@ def test_bad_suites_are_refused(tmp_path):
     bad.write_text('name = "x"\n[[sequences]]\npreset = "sea"\nframes = 0\n[[detectors]]\ndetector = "ahrs-only"\n')
     with pytest.raises(HorizonBenchError, match=r"sequences\.0\.frames = 0"):
         load_suite(bad)
+
+
+@pytest.mark.parametrize(
+    ("first", "second", "says"),
+    [
+        ('path = "a/seq"', 'path = "b/seq"',
+         "sequences[0] (path a/seq) and sequences[1] (path b/seq) share the name 'seq'"),
+        ('preset = "sea"\nframes = 2', 'preset = "sea"\nframes = 2',
+         "sequences[0] (preset sea) and sequences[1] (preset sea) share the name 'sea-"),
+    ],
+    ids=["imported-folders", "same-sequence-twice"],
+)  # fmt: skip
+def test_a_suite_whose_sequences_share_a_folder_name_is_refused(tmp_path, first, second, says):
+    """The results, the leaderboard's sections and its figures are keyed by the folder name."""
+    suite = tmp_path / "twice.toml"
+    suite.write_text(
+        f'name = "x"\n[[sequences]]\n{first}\n[[sequences]]\n{second}\n[[detectors]]\ndetector = "ahrs-only"\n'
+    )
+    with pytest.raises(HorizonBenchError, match=re.escape(f"{suite}: {says}")) as exc:
+        load_suite(suite)
+    assert "\n" not in str(exc.value)
+    res = runner.invoke(app, ["run", str(suite), "--data", str(tmp_path / "data")])
+    assert res.exit_code == 1 and isinstance(res.exception, HorizonBenchError) and not (tmp_path / "data").exists()
 
 
 def test_pareto_front():

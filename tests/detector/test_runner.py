@@ -90,3 +90,20 @@ def test_user_detectors_plug_in_through_an_entry_point(monkeypatch):
     assert isinstance(det, PluginDetector)
     with pytest.raises(HorizonBenchError, match="--detector"):
         make_detector("no-such-detector")
+
+
+@pytest.mark.parametrize("before", ["nothing", "another detector's tables"])
+def test_a_failed_run_leaves_a_detection_whole_or_absent(analytic_sequence, tmp_path, before):
+    from horizon_bench.scenes.images import write_png
+
+    seq_dir = shutil.copytree(analytic_sequence, tmp_path / "seq")
+    out = seq_dir / "detections"
+    if before != "nothing":
+        run_on_sequence(read_sequence(seq_dir), make_detector("ahrs-only"), "d")
+    kept = {p.name: p.read_bytes() for p in out.iterdir()} if out.is_dir() else {}
+    s = read_sequence(seq_dir)
+    write_png(seq_dir / s.frames.image[0], np.zeros((10, 10), np.uint8))  # the first row fails
+    with pytest.raises(HorizonBenchError, match="frame 0"):
+        run_on_sequence(s, make_detector("gradient-sampling"), "d")
+    # Nothing of the failed run: no JSON without its table, no other run's JSON beside a table.
+    assert ({p.name: p.read_bytes() for p in out.iterdir()} if out.is_dir() else {}) == kept

@@ -5,6 +5,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -34,6 +35,39 @@ def _rendered(path) -> int:
         return 0
 
 
+@pytest.fixture(scope="module")
+def whole(tmp_path_factory) -> Path:
+    """An uninterrupted ``GENERATE``: what every killed and rerun one must equal, byte for byte."""
+    out = tmp_path_factory.mktemp("whole") / "whole"
+    assert _cli(*GENERATE, "--out", str(out)).wait(timeout=300) == 0
+    return out
+
+
+def _group(pgid: int) -> dict[int, str]:
+    """The live (not zombie) processes of the process group ``pgid``: pid -> command line."""
+    found = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+            cmdline = (stat.parent / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        except (OSError, IndexError):
+            continue  # gone meanwhile
+        if fields[0] != "Z" and int(fields[2]) == pgid:
+            found[int(stat.parent.name)] = cmdline
+    return found
+
+
+def _files(root: Path) -> dict[str, int]:
+    """Every file under the sequence's images and masks, with its mtime (ns)."""
+    return {str(p.relative_to(root)): p.stat().st_mtime_ns for d in ("images", "masks") if (root / d).is_dir()
+            for p in (root / d).rglob("*") if p.is_file()}  # fmt: skip
+
+
+def _tree_bytes(root: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(root)): p.read_bytes() for d in ("images", "masks") for p in (root / d).rglob("*")
+            if p.is_file()}  # fmt: skip
+
+
 def test_chunks_keep_the_cameras_of_a_frame_together():
     items = [(f, c) for f in range(5) for c in ("cam0", "cam1")]
     parts = chunks(items, 2)
@@ -48,9 +82,8 @@ def test_missing_bpy_is_one_clear_line(monkeypatch):
     assert str(err.value) == INSTALL_HINT and "pip install" in INSTALL_HINT
 
 
-def test_a_killed_generation_resumes_to_the_same_result(tmp_path):
-    whole, killed = tmp_path / "whole", tmp_path / "killed"
-    assert _cli(*GENERATE, "--out", str(whole)).wait(timeout=300) == 0
+def test_a_killed_generation_resumes_to_the_same_result(whole, tmp_path):
+    killed = tmp_path / "killed"
     proc = _cli(*GENERATE, "--out", str(killed))
     deadline = time.time() + 240
     while _rendered(killed) < 3 and time.time() < deadline and proc.poll() is None:
@@ -84,6 +117,100 @@ def test_a_killed_generation_resumes_to_the_same_result(tmp_path):
     assert pending(killed) == [(0, "cam0")]
     assert _cli(*GENERATE, "--out", str(killed)).wait(timeout=300) == 0
     assert pd.read_parquet(killed / "frames.parquet").image_sha256[0] == a.image_sha256[0]
+
+
+# A worker as render.dataset starts one (render.protocol.worker_env), that would live a minute.
+_WORKER = (
+    "from horizon_bench.render.protocol import die_with_parent; import time;"
+    " die_with_parent(); print('ready', flush=True); time.sleep(60)"
+)
+_PARENT = f"""
+import subprocess, sys
+from horizon_bench.render.protocol import worker_env
+w = subprocess.Popen([sys.executable, "-c", {_WORKER!r}], env=worker_env())
+print(w.pid, flush=True)
+w.wait()
+"""
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").is_file(), reason="reads the process table in /proc")
+@pytest.mark.parametrize("when", ["killed-while-it-runs", "gone-before-it-starts"])
+def test_a_worker_dies_with_its_parent(tmp_path, when):
+    """A render worker does not outlive its parent: the kernel kills it when the parent dies, and
+    one whose parent is gone before it could ask for that (another pid named) leaves at once."""
+    from horizon_bench.render.protocol import ORPHANED_EXIT, PARENT_ENV
+
+    if when == "gone-before-it-starts":
+        gone = subprocess.Popen([sys.executable, "-c", "pass"])
+        gone.wait()
+        env = {**os.environ, PARENT_ENV: str(gone.pid)}
+        worker = subprocess.run([sys.executable, "-c", _WORKER], env=env, timeout=60)
+        assert worker.returncode == ORPHANED_EXIT
+        return
+    parent = subprocess.Popen([sys.executable, "-c", _PARENT], stdout=subprocess.PIPE, text=True,
+                              start_new_session=True)  # fmt: skip
+    lines = {parent.stdout.readline().strip() for _ in range(2)}  # the worker's pid; it is running
+    assert "ready" in lines
+    (pid,) = lines - {"ready"}
+    assert int(pid) in _group(parent.pid)
+    parent.kill()  # the parent alone, as the OOM killer or kill -9 would
+    parent.wait()
+    deadline = time.time() + 10
+    while _group(parent.pid) and time.time() < deadline:
+        time.sleep(0.05)
+    assert _group(parent.pid) == {}
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").is_file(), reason="reads the process table in /proc")
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM], ids=["SIGKILL", "SIGTERM"])
+def test_a_parent_killed_mid_render_leaves_no_worker_and_nothing_more_is_written(whole, tmp_path, sig):
+    """Issue #25: the parent alone (not its process group) is killed while its worker renders.
+    No process of the run is left, no file is written after, the temporary folders go (the
+    worker's and bpy's), and a rerun resumes to the same bytes. SIGTERM stops the run as Ctrl-C
+    does: 143 and one line saying so."""
+    out, tmp = tmp_path / "killed", tmp_path / "tmp"
+    tmp.mkdir()
+    env = {**os.environ, "TMPDIR": str(tmp)}  # to see what the run leaves in its temporary folder
+    with open(tmp_path / "stderr.txt", "w") as err:
+        proc = subprocess.Popen([sys.executable, "-m", "horizon_bench.benchmark.cli", *GENERATE, "--out", str(out)],
+                                stdout=subprocess.DEVNULL, stderr=err, start_new_session=True, env=env)  # fmt: skip
+    deadline = time.time() + 240
+    workers: list[int] = []
+    # Kill once an item is journalled and a worker is rendering the next ones.
+    while time.time() < deadline and proc.poll() is None:
+        workers = [p for p, c in _group(proc.pid).items() if p != proc.pid and "render.worker" in c]
+        if workers and read_journal(out):
+            break
+        time.sleep(0.1)
+    done = len(read_journal(out))
+    assert proc.poll() is None and workers and 0 < done < 8, "the run finished before it could be interrupted"
+    proc.send_signal(sig)
+    code = proc.wait(timeout=60)
+    deadline = time.time() + 10
+    while _group(proc.pid) and time.time() < deadline:
+        time.sleep(0.1)
+    assert _group(proc.pid) == {}, "a process of the killed run is still alive"
+    # Nor any file of the worker, either way: its job files, its TMPDIR, bpy's and the renderer's
+    # folders (a parent killed outright leaves its own bpy folder in TMP/horizon-bench-bpy-UID/PID,
+    # which the next process removes: see the end).
+    left = [*out.glob(".work/*"), *(p for g in ("blender_*", "hb-blender-*") for p in out.rglob(g)),
+            *(p for p in tmp.rglob("*") if p.name in {str(w) for w in workers})]  # fmt: skip
+    assert left == [], left
+    files = _files(out)
+    time.sleep(2.0)  # longer than an item takes: a worker left writing would show
+    assert _files(out) == files and _rendered(out) >= done  # what was finished is kept
+    stderr = (tmp_path / "stderr.txt").read_text()
+    if sig == signal.SIGTERM:
+        line = "stopped by SIGTERM: what was finished is kept; rerun the same command to resume"
+        assert code == 143 and stderr.splitlines().count(line) == 1 and "Traceback" not in stderr, stderr
+        assert not (out / ".work").exists()  # the orderly stop removes the folder itself
+    else:
+        assert code == -signal.SIGKILL
+    assert _cli(*GENERATE, "--out", str(out), env=env).wait(timeout=300) == 0
+    assert (out / "frames.parquet").read_bytes() == (whole / "frames.parquet").read_bytes()
+    assert _tree_bytes(out) == _tree_bytes(whole)
+    # What the killed run left (its job files and temporary folders) is gone after the rerun.
+    assert not (out / ".work").exists() and not list(tmp.rglob("blender_*")), list(tmp.rglob("*"))
 
 
 def test_parallel_workers_render_the_same_images(tmp_path):

@@ -7,6 +7,7 @@ import threading
 import time
 
 import pytest
+from horizon_bench.scenes.errors import HorizonBenchError
 from horizon_bench.scenes.files import atomic_write_bytes, remove_interrupted_writes, remove_interrupted_writes_of
 from horizon_bench.scenes.locking import LOCK_NAME, output_lock, sequence_lock
 
@@ -121,3 +122,24 @@ def test_a_lock_file_this_user_cannot_write_still_locks(tmp_path, monkeypatch):
                 fcntl.flock(other, fcntl.LOCK_EX | fcntl.LOCK_NB)
         finally:
             os.close(other)
+
+
+@pytest.mark.parametrize("link", ["symbolic", "hard", "fifo"])
+@pytest.mark.parametrize(
+    "lock", [sequence_lock, lambda folder: output_lock(folder, ["a.csv"])], ids=["sequence", "output folder"]
+)
+def test_a_lock_file_that_is_a_link_is_refused_and_its_target_kept(tmp_path, link, lock):
+    victim = tmp_path / "victim.txt"
+    victim.write_bytes(b"someone else's\n")
+    folder = tmp_path / "seq"
+    folder.mkdir()
+    if link == "symbolic":
+        (folder / LOCK_NAME).symlink_to(victim)
+    elif link == "hard":
+        os.link(victim, folder / LOCK_NAME)
+    else:  # not a file that can hold a pid: truncating it fails (EINVAL) rather than lock
+        os.mkfifo(folder / LOCK_NAME)
+    with pytest.raises(HorizonBenchError, match=f"^{folder / LOCK_NAME}: .*; remove it$"), lock(folder):
+        pass
+    assert victim.read_bytes() == b"someone else's\n"
+    assert stat.S_ISFIFO((folder / LOCK_NAME).lstat().st_mode) == (link == "fifo")

@@ -149,6 +149,24 @@ def test_a_missing_file_is_one_line(tmp_path):
     assert _one_line(exc, tmp_path / "none.parquet") == "no such scores table"
 
 
+@pytest.mark.parametrize("which", TABLES)
+def test_a_repeated_frame_and_camera_is_refused_by_reader_and_writer(tmp_path, which):
+    make, write, read, _ = TABLES[which]
+    df = make()
+    twice = pd.concat([df, df.iloc[[1]]], ignore_index=True)  # a row counted twice
+    f, c = df.frame.iloc[1], df.camera.iloc[1]
+    says = f"frame {f}, camera {c} appears more than once in the {which} table (2 rows share their frame and camera)"
+    path = _write_raw(tmp_path / "t.parquet", twice)
+    with pytest.raises(tables.TableError) as exc:
+        read(path)
+    assert _one_line(exc, path) == f"{says}; each must appear once"
+    good = write(tmp_path / "good.parquet", df)
+    before = good.read_bytes()
+    with pytest.raises(tables.TableError, match=re.escape(says)):
+        write(good, twice)
+    assert good.read_bytes() == before
+
+
 def test_a_writer_refuses_a_malformed_table_and_leaves_the_old_file(tmp_path):
     path = tables.write_detections(tmp_path / "t.parquet", _detections())
     before = path.read_bytes()
@@ -159,3 +177,22 @@ def test_a_writer_refuses_a_malformed_table_and_leaves_the_old_file(tmp_path):
     with pytest.raises(tables.TableError, match="column 'polyline_px' of the detections table is int64, must be text"):
         tables.write_detections(path, bad)
     assert path.read_bytes() == before and sorted(p.name for p in tmp_path.iterdir()) == ["t.parquet"]
+
+
+@pytest.mark.parametrize("column", ["nx", "ny", "d", "roll_deg", "pitch_deg"])
+@pytest.mark.parametrize("value", [np.nan, np.inf])
+def test_a_valid_detection_needs_a_finite_line_on_read_and_write(tmp_path, column, value):
+    """A valid row whose line is not finite is refused, naming the row and the column; an invalid
+    row's NaN line is what "no detection" means and stays allowed (row frame 0, camera cam1)."""
+    bad = _detections()
+    bad.loc[2, column] = value
+    says = f"row frame 1, camera cam0 is valid but its '{column}' is {value!r}, not a finite number"
+    path = tables.write_detections(tmp_path / "t.parquet", _detections())
+    before = path.read_bytes()
+    with pytest.raises(tables.TableError, match=re.escape(f"{path}: {says}")):
+        tables.write_detections(path, bad)
+    assert path.read_bytes() == before
+    bad.to_parquet(path, index=False)  # written by something else
+    with pytest.raises(tables.TableError) as exc:
+        tables.read_detections(path)
+    assert _one_line(exc, path).startswith(says)

@@ -18,6 +18,7 @@ from pathlib import Path
 
 from horizon_bench.detector.fpga.roms import Roms
 from horizon_bench.detector.fpga.rtl.core import CoreParams
+from horizon_bench.scenes.jsontext import json_text
 
 DEFAULT_CORE = CoreParams("speed", 1)  # the smallest pipelined core: one rotation at a time
 COST_KEYS = ("cycles", "clock_mhz", "time_ms", "LUT", "FF", "DSP", "BRAM_18K")
@@ -139,7 +140,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--cache-dir", type=Path, default=None, help="where results go (default: the user cache)")
     a = ap.parse_args(argv)
     hw = update_detection(a.meta, a.cache_dir)
-    print(json.dumps({k: hw.get(k) for k in (*COST_KEYS, "clock_source", "synthesis")}))
+    print(json_text({k: hw.get(k) for k in (*COST_KEYS, "clock_source", "synthesis")}))
     return 0
 
 

@@ -25,6 +25,7 @@ from pathlib import Path
 
 from horizon_bench.detector.fpga.roms import Roms
 from horizon_bench.detector.fpga.rtl.core import CoreParams, SearchCore
+from horizon_bench.scenes.jsontext import json_text
 
 REPO = Path(__file__).resolve().parents[3]
 TABLE1_DIR = REPO / "results" / "hardware"  # committed: the paper's four Table 1 configurations
@@ -158,7 +159,7 @@ def synthesize(roms: Roms, params: CoreParams, what: str = "xcup", cache_dir: Pa
     result["key"] = design_key(roms, params, what, text)
     out_dir = cache_dir or CACHE_DIR
     out_dir.mkdir(parents=True, exist_ok=True)
-    (out_dir / f"{what}-{result['key']}.json").write_text(json.dumps(result, indent=1, sort_keys=True) + "\n")
+    (out_dir / f"{what}-{result['key']}.json").write_text(json_text(result, indent=1, sort_keys=True) + "\n")
     return result
 
 

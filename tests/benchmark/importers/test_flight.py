@@ -283,3 +283,170 @@ def test_a_toml_ahrs_columns_table_is_the_reader_options(tmp_path):
         with pytest.raises(ImportInputError, match=rf"^{cfg}: {field}") as err:
             load_flight_config(cfg)
         assert "\n" not in str(err.value)
+
+
+# -- Refusals, the times and label rules, file modes ---------------------------------------------
+
+
+def refused(capsys, args, out: Path, *words: str) -> str:
+    """Run the command line; it must exit 2 with one line on stderr holding ``words``, no traceback,
+    and leave nothing at ``out`` (nor a hidden temporary beside it). Returns the line."""
+    assert run_cli([str(a) for a in args]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "Traceback" not in err, err
+    assert err.startswith("error: ") and all(w in err for w in words), err
+    assert not out.exists()
+    if out.parent.is_dir():
+        assert not [p for p in out.parent.iterdir() if p.name.startswith(f".{out.name}.")]
+    return err
+
+
+@pytest.fixture(scope="module")
+def folder(tmp_path_factory) -> Path:
+    """Three frames of the recording's camera as an image folder."""
+    d = tmp_path_factory.mktemp("folder") / "frames"
+    d.mkdir()
+    for k in range(3):
+        cv2.imwrite(str(d / f"img{k}.png"), np.full((CAMERA.height, CAMERA.width), 90 + k, np.uint8))
+    return d
+
+
+def folder_args(recording, folder: Path, out: Path, *extra) -> list[str]:
+    return ["import", "flight", "--images", folder, "--ahrs", recording["ahrs"], "--calib", recording["calib"],
+            *extra, "--out", out]  # fmt: skip
+
+
+BINARY = bytes(range(256)) * 4
+
+
+def _empty_ahrs(tmp_path, recording, folder):
+    (tmp_path / "empty.csv").write_text("")
+    args = folder_args(recording, folder, tmp_path / "out", "--frame-rate", "8")
+    args[args.index("--ahrs") + 1] = tmp_path / "empty.csv"
+    return args, ("AHRS log", "empty.csv", "empty")
+
+
+ALLOWED = {"--frame-rate": "must be a finite number > 0", "--name": "1-128 of A-Z a-z 0-9 _ . + = @ , -"}
+
+
+def _option(*option):
+    def case(tmp_path, recording, folder):
+        words = (f"{option[-2]} = ", "is not allowed", ALLOWED[option[-2]])
+        return folder_args(recording, folder, tmp_path / "out", *option), words
+
+    return case
+
+
+def _out_under_a_file(tmp_path, recording, folder):
+    (tmp_path / "afile").write_text("x")
+    return folder_args(recording, folder, tmp_path / "afile" / "sub", "--frame-rate", "8"), ("--out", "afile/sub")
+
+
+def _binary(flag, words):
+    def case(tmp_path, recording, folder):
+        (tmp_path / "binary.bin").write_bytes(BINARY)
+        if flag == "--config":
+            return ["import", "flight", "--config", tmp_path / "binary.bin", "--out", tmp_path / "out"], words
+        return folder_args(
+            recording, folder, tmp_path / "out", "--frame-rate", "8", flag, tmp_path / "binary.bin"
+        ), words
+
+    return case
+
+
+def _toml(line, field, allowed):
+    def case(tmp_path, recording, folder):
+        cfg = tmp_path / "flight.toml"
+        cfg.write_text(
+            f'ahrs = "{recording["ahrs"]}"\n[[cameras]]\ncalib = "{recording["calib"]}"\nimages = "{folder}"\n{line}\n'
+        )
+        return ["import", "flight", "--config", cfg, "--out", tmp_path / "out"], (f"{cfg}: {field}", allowed)
+
+    return case
+
+
+@pytest.mark.parametrize(
+    "case",
+    [
+        pytest.param(_empty_ahrs, id="empty-ahrs"),
+        pytest.param(_option("--frame-rate", "0"), id="rate-0"),
+        pytest.param(_option("--frame-rate", "-8"), id="rate-negative"),
+        pytest.param(_option("--frame-rate", "nan"), id="rate-nan"),
+        pytest.param(_option("--frame-rate", "8", "--name", "../../evil"), id="name-path"),
+        pytest.param(_option("--frame-rate", "8", "--name", "a b"), id="name-space"),
+        pytest.param(_option("--frame-rate", "8", "--name", ".."), id="name-dots"),
+        pytest.param(_out_under_a_file, id="out-under-a-file"),
+        pytest.param(_binary("--config", ("binary.bin", "TOML")), id="binary-config"),
+        pytest.param(_binary("--times", ("--times", "binary.bin", "not a UTF-8 text file")), id="binary-times"),
+        pytest.param(_binary("--labels", ("label file", "binary.bin", "not a UTF-8 text file")), id="binary-labels"),
+        pytest.param(_toml('name = ".."', "cameras.0.name", ALLOWED["--name"]), id="toml-name"),
+        pytest.param(_toml("frame_rate_hz = nan", "cameras.0.frame_rate_hz", "finite number"), id="toml-rate-nan"),
+    ],
+)
+def test_bad_flight_input_is_one_line_naming_it(case, recording, folder, tmp_path, capsys):
+    args, words = case(tmp_path, recording, folder)
+    out = Path(args[args.index("--out") + 1])
+    refused(capsys, args, out, *words)
+
+
+@pytest.mark.parametrize(
+    ("rows", "words"),
+    [
+        ("img0.png,0\nimg1.png,0.1\nimg2.png,0.2\nimg1.png,0.3\n", ("'img1.png' is listed twice", "rows 2 and 4")),
+        ("img0.png,0\nimg1.png,0.3\nimg2.png,0.2\n", ("increase strictly", "'img2.png' (data row 3", "'img1.png'")),
+        ("img0.png,0\nimg1.png,0\nimg2.png,0.2\n", ("increase strictly", "'img1.png' (data row 2")),
+    ],
+    ids=["listed-twice", "decreasing", "repeated-time"],
+)
+def test_times_list_each_image_once_increasing(rows, words, recording, folder, tmp_path, capsys):
+    times = tmp_path / "times.csv"
+    times.write_text("image,t_s\n" + rows)
+    out = tmp_path / "out"
+    refused(capsys, folder_args(recording, folder, out, "--times", times), out, f"--times {times}", *words)
+    # The same times in another row order are fine: each image gets its own.
+    times.write_text("image,t_s\nimg2.png,1.2\nimg0.png,1.0\nimg1.png,1.1\n")
+    assert run_cli([str(a) for a in folder_args(recording, folder, out, "--times", times)]) == 0
+    np.testing.assert_allclose(read_sequence(out).frames.sort_values("frame").t_s, [1.0, 1.1, 1.2])
+
+
+@pytest.mark.parametrize("layout", ["headered", "hlw"])
+def test_a_label_written_right_to_left_is_the_same_label(layout, recording, folder, tmp_path):
+    """Two points carry no side: either order gives the truth with the ground below the line."""
+    att = Attitude(0.0, 2.0, 15.0)
+    left, right = label_points(att)
+    seqs = []
+    for order, (a, b) in (("ltr", (left, right)), ("rtl", (right, left))):
+        labels = tmp_path / f"{order}.csv"
+        if layout == "headered":
+            labels.write_text(f"image,x1,y1,x2,y2\nimg1.png,{a[0]},{a[1]},{b[0]},{b[1]}\n")
+        else:  # HLW's rows: from the image centre, y up, the image's edges at 0 and the width
+            c = [(p[0] + 0.5 - CAMERA.width / 2, CAMERA.height / 2 - p[1] - 0.5) for p in (a, b)]
+            labels.write_text(f"img1.png,{c[0][0]},{c[0][1]},{c[1][0]},{c[1][1]}\n")
+        out = tmp_path / order
+        assert (
+            run_cli([str(a) for a in folder_args(recording, folder, out, "--frame-rate", "8", "--labels", labels)]) == 0
+        )
+        seqs.append(read_sequence(out).frames.set_index("frame").loc[1])
+    cols = ["gt_nx", "gt_ny", "gt_d", "gt_roll_deg", "gt_pitch_deg", "roll_deg", "pitch_deg", "sky_fraction"]
+    assert seqs[0][cols].tolist() == seqs[1][cols].tolist()
+    exact = flat_horizon_line(camera_down(att, MOUNT))
+    assert seqs[1].gt_ny > 0 and seqs[1].gt_roll_deg == pytest.approx(exact.roll_deg, abs=1e-3)
+
+
+@pytest.mark.parametrize("umask", [0o022, 0o027])
+def test_an_imported_sequence_has_the_modes_of_a_generated_one(umask, recording, folder, tmp_path):
+    """Folders 0777 and files 0666 less the umask, as ordinary writes make them (not mkdtemp's 0700)."""
+    import os
+    import stat
+
+    out = tmp_path / "seq"
+    old = os.umask(umask)
+    try:
+        assert run_cli([str(a) for a in folder_args(recording, folder, out, "--frame-rate", "8")]) == 0
+    finally:
+        os.umask(old)
+    paths = [out, *out.rglob("*")]
+    assert any(p.is_file() for p in paths) and any(p.is_dir() for p in paths[1:])
+    for p in paths:
+        want = (0o777 if p.is_dir() else 0o666) & ~umask
+        assert stat.S_IMODE(p.stat().st_mode) == want, (p, oct(p.stat().st_mode))

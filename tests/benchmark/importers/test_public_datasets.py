@@ -2,6 +2,7 @@
 
 import math
 import pickle
+import shutil
 from pathlib import Path
 
 import cv2
@@ -19,6 +20,8 @@ from horizon_bench.scenes.camera import Camera
 from horizon_bench.scenes.horizon import flat_horizon_line
 from horizon_bench.scenes.sequence import read_sequence
 from typer.testing import CliRunner
+
+from tests.benchmark.importers.test_flight import refused
 
 runner = CliRunner()
 # KITTI-horizon's pickles hold numpy matrices, as the dataset's own processing script writes them.
@@ -293,3 +296,87 @@ def test_kitti_pickles_may_hold_only_numpy(kitti_root, tmp_path):
     with pytest.raises(ImportInputError, match="refusing to load"):
         import_kitti_horizon(tmp_path, "d", "x", tmp_path / "out")
     assert not (tmp_path / "out").exists()
+
+
+# -- Refusals ------------------------------------------------------------------------------------
+
+
+def _write_kitti(folder: Path, frames: dict[str, dict]) -> None:
+    folder.mkdir(parents=True)
+    for name, data in frames.items():
+        with (folder / name).open("wb") as fh:
+            pickle.dump(data, fh, -1)
+
+
+def _kitti_with(**changes):
+    def case(tmp_path):
+        _write_kitti(tmp_path / "k" / "d" / "x", {"000000.pkl": {**kitti_frame(1.0, 0.0), **changes}})
+        return ["import", "kitti-horizon", tmp_path / "k", "--date", "d", "--drive", "x"]
+
+    return case
+
+
+def _hlw_binary_metadata(tmp_path):
+    (tmp_path / "h" / "split").mkdir(parents=True)
+    (tmp_path / "h" / "metadata.csv").write_bytes(bytes(range(256)) * 4)
+    return ["import", "hlw", tmp_path / "h"]
+
+
+def _smd_string_x(tmp_path):
+    entries = np.empty((1, 1), dtype=[("X", "O"), ("Y", "O"), ("Nx", "O"), ("Ny", "O")])
+    entries[0, 0] = ("abc", np.array([[120.0]]), np.array([[0.0]]), np.array([[1.0]]))
+    scipy.io.savemat(str(tmp_path / "gt.mat"), {"structXML": entries})
+    return ["import", "smd", tmp_path / "nothing.avi", "--gt", tmp_path / "gt.mat"]
+
+
+@pytest.mark.parametrize(
+    ("case", "words"),
+    [
+        pytest.param(_hlw_binary_metadata, ("metadata.csv", "not a UTF-8 text file"), id="hlw-binary-metadata"),
+        pytest.param(_kitti_with(K=np.float64(721.5)), ("000000.pkl", "K must be 3 x 3"), id="kitti-scalar-K"),
+        pytest.param(_kitti_with(padding=(4, 4, 2)), ("000000.pkl", "padding must hold 4 numbers"), id="kitti-padding"),
+        pytest.param(_kitti_with(image="abc"), ("000000.pkl", "image must hold numbers"), id="kitti-string-image"),
+        pytest.param(_kitti_with(scale="half"), ("000000.pkl", "scale must hold numbers"), id="kitti-string-scale"),
+        pytest.param(_smd_string_x, ("gt.mat", "structXML(1).X must hold numbers"), id="smd-string-X"),
+    ],
+)
+def test_malformed_dataset_files_are_one_line_naming_the_field(case, words, tmp_path, capsys):
+    out = tmp_path / "out"
+    refused(capsys, [*case(tmp_path), "--out", out], out, *words)
+
+
+@pytest.mark.parametrize("names", [("0.pkl", "000000.pkl"), ("000007.pkl", "7.pkl")])
+def test_kitti_two_files_of_one_frame_are_refused(names, tmp_path, capsys):
+    _write_kitti(tmp_path / "k" / "d" / "x", {n: kitti_frame(1.0, 0.0) for n in names})
+    out = tmp_path / "out"
+    args = ["import", "kitti-horizon", tmp_path / "k", "--date", "d", "--drive", "x", "--out", out]
+    frame = int(Path(names[0]).stem)
+    refused(capsys, args, out, f"{names[0]} and {names[1]} are both frame {frame}")
+
+
+@pytest.mark.parametrize("how", ["dot-dot", "absolute", "symlink", "symlinked-folder", "all-split"])
+def test_hlw_images_outside_the_dataset_are_refused(how, hlw_root, tmp_path, capsys):
+    root = tmp_path / "hlw"
+    shutil.copytree(hlw_root, root)
+    outside = tmp_path / "outside.jpg"
+    shutil.copy(root / "images" / "m1" / "a.jpg", outside)
+    name = {"dot-dot": "../../outside.jpg", "absolute": str(outside), "all-split": "../../outside.jpg"}.get(how)
+    if how == "symlink":  # a file of images/ that is a link out of it
+        name = "m1/link.jpg"
+        (root / "images" / name).symlink_to(outside)
+    if how == "symlinked-folder":
+        name = "m3/outside.jpg"
+        (root / "images" / "m3").symlink_to(tmp_path)
+    metadata = (root / "metadata.csv").read_text()
+    (root / "metadata.csv").write_text(metadata + f"{name},{metadata.splitlines()[0].split(',', 1)[1]}\n")
+    (root / "split" / "test.txt").write_text(f"m1/b.jpg\n{name}\n")
+    out = tmp_path / "out"
+    split = ["--split", "all"] if how == "all-split" else []
+    listed = "metadata.csv" if how == "all-split" else "test.txt"
+    refused(capsys, ["import", "hlw", root, *split, "--out", out], out, listed, repr(name), "lies outside")
+    # A link that stays inside images/ is an image of the dataset.
+    (root / "images" / "m1" / "again.jpg").symlink_to(root / "images" / "m1" / "a.jpg")
+    (root / "metadata.csv").write_text(metadata + f"m1/again.jpg,{metadata.splitlines()[0].split(',', 1)[1]}\n")
+    (root / "split" / "test.txt").write_text("m1/again.jpg\n")
+    assert runner.invoke(app, ["import", "hlw", str(root), "--out", str(out)]).exit_code == 0
+    assert read_sequence(out).frames.source_image.tolist() == ["m1/again.jpg"]

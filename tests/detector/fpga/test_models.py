@@ -4,6 +4,7 @@ candidate on analytic images; a deliberately narrow design counts its overflows.
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -123,3 +124,57 @@ def test_bad_parameters_are_refused():
     tiny = dataclasses.replace(base, formats={**base.formats, "focal": Format(12, 10, False)})  # below 1024 px
     with pytest.raises(ValueError, match=r"formats\.focal"):
         build_roms(tiny, PAPER_CAM, Mount(), SearchSpec())
+
+
+@pytest.mark.parametrize(
+    ("design", "camera", "signal", "too"),
+    [
+        ("default", Camera.from_fov(64, 48, 60.0), "inv_focal", "narrow"),
+        ("generous", Camera.from_fov(64, 48, 60.0), "inv_focal", "narrow"),
+        ("default", Camera.from_fov(160, 120, 110.0), "inv_focal", "narrow"),  # wide angle: a shorter focal length
+        ("narrow", PAPER_CAM, "coord", "wide"),
+    ],
+    ids=["default-64px", "generous-64px", "default-160px-110deg", "narrow-coord-1928px"],
+)
+def test_an_image_its_formats_do_not_fit_is_refused_with_the_width_they_take(design, camera, signal, too):
+    import re
+
+    from horizon_bench.scenes.errors import InvalidParameterError
+
+    d = narrow_design() if design == "narrow" else load_design(design)
+    if design == "generous":  # its other formats, with default.toml's 2^14-step sine ROM (2^21 take seconds)
+        d = dataclasses.replace(d, formats={**d.formats, "trig_addr": load_design("default")["trig_addr"]})
+    with pytest.raises(InvalidParameterError) as refused:
+        build_roms(d, camera, Mount(), SearchSpec())
+    msg = str(refused.value)
+    bound = "at least" if too == "narrow" else "at most"
+    found = re.fullmatch(
+        rf"formats\.{signal} = '.+' is not allowed: ap_u?fixed<.+> holds \[-?[\d.]+, [\d.]+\]; the image, "
+        rf"{camera.width} px wide, is too {too} for the {design} formats: at its field of view, its .+ fits images "
+        rf"{bound} (\d+) px wide \(or give {signal} more integer bits\)",
+        msg,
+    )
+    assert found, msg
+    # The width it names is the limit: the same lens there fits, one pixel beyond it does not (the
+    # height rounded up, so that the width decides).
+    width = int(found.group(1))
+    build_roms(d, camera.scaled(width, math.ceil(width * camera.height / camera.width)), Mount(), SearchSpec())
+    beyond = width - 1 if too == "narrow" else width + 1
+    with pytest.raises(InvalidParameterError, match=rf"formats\.{signal}"):
+        build_roms(d, camera.scaled(beyond, math.ceil(beyond * camera.height / camera.width)), Mount(), SearchSpec())
+
+
+def test_detect_on_images_too_narrow_for_the_formats_is_one_error_line(tmp_path, capsys):
+    from horizon_bench.benchmark.cli import run_cli
+
+    from tests.conftest import write_analytic_sequence
+
+    root = write_analytic_sequence(tmp_path / "seq", frames=1, resolution=(64, 48))
+    capsys.readouterr()
+    assert run_cli(["detect", str(root), "--detector", "gradient-sampling-fxp"]) == 2
+    err = capsys.readouterr().err
+    # The last line; the lines before it are the progress bar's (stderr is no terminal here).
+    last = err.strip().splitlines()[-1]
+    assert "Traceback" not in err and last.startswith("error: formats.inv_focal") and err.count("error:") == 1
+    assert "the image, 64 px wide, is too narrow for the default formats" in last and "at least 74 px wide" in last
+    assert not (root / "detections" / "gradient-sampling-fxp.parquet").exists()
