@@ -191,8 +191,14 @@ def _watch(wakeup: int) -> None:
             time.sleep(0.01)
         if term or not parent_alive():
             _writing.acquire(timeout=LEAVE_WAIT_S)  # the item in progress finishes; none starts
-            check_parent()  # the parent gone: leave as an orphan
-            os._exit(128 + signal.SIGTERM)  # a SIGTERM from anyone else: stop, as its default would
+            check_parent()  # the parent seen gone: leave as an orphan
+            # SIGTERM with the parent still looking alive: a kernel slow to hand this process on
+            # (under load, longer than REPARENT_WAIT_S), or another sender; the parent itself stops a
+            # worker with SIGKILL. Either way this worker is done, and what was named for it goes
+            # (the parent, if alive, removes the same files and finds the worker failed).
+            _leaving.acquire()
+            _remove_own()
+            os._exit(128 + signal.SIGTERM)  # as SIGTERM's default would
 
 
 def _on_sigterm(signum: int, frame) -> None:
