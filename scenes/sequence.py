@@ -170,15 +170,12 @@ def check_frames(path: Path, meta: dict[str, Any], frames: pd.DataFrame, whole: 
     visible = labelled & frames["visible"].astype(bool)
     for cols, rows in ((TRUTH_ATTITUDE, labelled), (TRUTH_LINE, visible)):
         for col in cols:
-            values = frames[col].to_numpy(float)
-            bad = rows.to_numpy() & ~np.isfinite(values)
+            bad = rows.to_numpy() & ~np.isfinite(frames[col].to_numpy(float))
             if bad.any():
-                row = frames[bad].iloc[0]
-                raise SequenceError(
-                    f"{path}: label column '{col}' is {float(row[col])!r}, not a finite number, at {_key(row)}"
-                    f"{f' and {int(bad.sum()) - 1} more row(s)' if bad.sum() > 1 else ''};"
-                    f" labels are exact, so the table is corrupt: {REBUILD}"
-                )
+                raise _first_bad(
+                    path, frames, col, bad, "labels are exact, so the table is corrupt", "label column",
+                    ", not a finite number,",
+                )  # fmt: skip
 
 
 # The AHRS prior a detector gets: given on every row, or NaN on every row (a source without AHRS,
@@ -186,10 +183,13 @@ def check_frames(path: Path, meta: dict[str, Any], frames: pd.DataFrame, whole: 
 AHRS_PRIOR = ("ahrs_yaw_deg", "ahrs_pitch_deg", "ahrs_roll_deg")
 
 
-def _first_bad(path: Path, frames: pd.DataFrame, col: str, bad: np.ndarray, rule: str) -> SequenceError:
+def _first_bad(
+    path: Path, frames: pd.DataFrame, col: str, bad: np.ndarray, rule: str, what: str = "column", why: str = ""
+) -> SequenceError:
+    """The one-line refusal of the rows ``bad`` of column ``col``, naming the first of them."""
     row = frames[bad].iloc[0]
     more = f" and {int(bad.sum()) - 1} more row(s)" if bad.sum() > 1 else ""
-    return SequenceError(f"{path}: column '{col}' is {float(row[col])!r} at {_key(row)}{more}; {rule}: {REBUILD}")
+    return SequenceError(f"{path}: {what} '{col}' is {float(row[col])!r}{why} at {_key(row)}{more}; {rule}: {REBUILD}")
 
 
 def _check_inputs(path: Path, meta: dict[str, Any], frames: pd.DataFrame) -> None:

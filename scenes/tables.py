@@ -86,13 +86,16 @@ class TableSchema:
             if not col.nullable and col.kind != "number" and table.column(col.name).null_count:
                 raise TableError(f"{where}: column '{col.name}' of the {self.what} table has missing values")
 
+    def row_name(self, row: pd.Series) -> str:
+        """A row as its key names it in a message: ``frame 3, camera cam0``."""
+        return ", ".join(f"{k} {row[k]}" for k in self.key)
+
     def check_key(self, df: pd.DataFrame, where: str | Path) -> None:
         """Raise :class:`TableError` naming ``where`` and the first row whose key another row repeats
         (a duplicated row would be counted twice)."""
         twice = df.duplicated(list(self.key), keep=False)
         if twice.any():
-            first = df[twice].iloc[0]
-            shared = ", ".join(f"{k} {first[k]}" for k in self.key)
+            shared = self.row_name(df[twice].iloc[0])
             raise TableError(
                 f"{where}: {shared} appears more than once in the {self.what} table ({int(twice.sum())} rows"
                 f" share their {' and '.join(self.key)}); each must appear once"
@@ -109,7 +112,7 @@ class TableSchema:
             bad = on & ~np.isfinite(df[col].to_numpy(dtype=float, na_value=np.nan))
             if bad.any():
                 first = df[bad].iloc[0]
-                shared = ", ".join(f"{k} {first[k]}" for k in self.key)
+                shared = self.row_name(first)
                 raise RowValueError(
                     f"{where}: row {shared} is {flag} but its '{col}' is {float(first[col])!r}, not a finite number"
                     f" ({int(bad.sum())} such row(s)); a {flag} row of the {self.what} table needs finite"
