@@ -25,7 +25,7 @@ $(BIN)/python:
 $(STAMP): pyproject.toml setup.py constraints.txt | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[dev,blender]'
 	@# numba's on-disk caches name the module they were compiled in: drop those of an older install.
-	@find scenes render detector benchmark -name '*.nb[ci]' -delete
+	@find core scenes render detector benchmark -name '*.nb[ci]' -delete
 	@$(MAKE) --no-print-directory llvm
 	@touch $@
 

@@ -3,7 +3,7 @@ install as ``horizon_bench.scenes`` and so on, so that they cannot collide with 
 
 from setuptools import find_namespace_packages, setup
 
-FOLDERS = ("scenes", "render", "detector", "benchmark")
+FOLDERS = ("core", "scenes", "render", "detector", "benchmark")
 # Namespace packages too: the data folders (presets, cameras, fixed-point formats) have no __init__.py.
 found = find_namespace_packages(include=[f"{f}*" for f in FOLDERS], exclude=["*__pycache__"])
 setup(

@@ -11,16 +11,16 @@ import horizon_bench.benchmark.plots  # noqa: F401  (Agg backend)
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
+from horizon_bench.core.errors import HorizonBenchError
+from horizon_bench.core.tables import detections_path, read_detections
 from horizon_bench.detector.base import FrameInput, make_detector
 from horizon_bench.detector.prior import ahrs_prior
 from horizon_bench.detector.runner import read_image
 from horizon_bench.scenes.attitude import Attitude, camera_down
-from horizon_bench.scenes.errors import HorizonBenchError
 from horizon_bench.scenes.horizon import true_horizon
 from horizon_bench.scenes.horizon_curve import DistortedLine
 from horizon_bench.scenes.lines import HorizonLine
 from horizon_bench.scenes.sequence import Sequence
-from horizon_bench.scenes.tables import detections_path, read_detections
 
 COLORS = {"truth": (255, 128, 0), "ahrs": (0, 0, 255), "detected": (255, 255, 0)}  # BGR: blue, red, cyan
 

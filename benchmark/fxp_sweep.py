@@ -29,8 +29,8 @@ from horizon_bench.benchmark.fxp_compare import Agreement, tally
 from horizon_bench.benchmark.publish import publish_table
 from horizon_bench.benchmark.suite import DEFAULT_DATA, SequenceEntry, generate_sequence, sequence_dir
 from horizon_bench.benchmark.sweep import Distinct, SweepFileError, read_sweep_csv
+from horizon_bench.core.errors import HorizonBenchError, InvalidParameterError
 from horizon_bench.detector.fpga.formats import MAX_WORD, Design, design_from_dict, load_design, validated_design_name
-from horizon_bench.scenes.errors import HorizonBenchError, InvalidParameterError
 from horizon_bench.scenes.sequence import Sequence
 from horizon_bench.scenes.spec import load_toml_model
 from pydantic import BaseModel, ConfigDict, Field, field_validator
@@ -208,9 +208,9 @@ def prepare_sequence(
     """The sweep's sequence: found or made under ``data/sequences/`` as a parameter sweep does;
     with ``images = "rendered"`` missing images are rendered (on the Dask ``client``'s cluster when
     given), with ``"analytic"`` only labels written; under the sequence's lock (``wait``)."""
+    from horizon_bench.core.locking import sequence_lock
     from horizon_bench.render.create import create_or_open
     from horizon_bench.render.dataset import pending
-    from horizon_bench.scenes.locking import sequence_lock
     from horizon_bench.scenes.sequence import read_sequence
 
     entry = sweep.sequence
@@ -312,13 +312,13 @@ def run_fixed_point_sweep(
 ) -> Path:
     """Run the fixed-point sweep file at ``path`` (sequences under ``data``); writes ``out_dir/NAME.csv``
     and ``out_dir/NAME.png`` and returns the CSV's path. ``cluster``: ``workers`` and ``scheduler``
-    (:func:`render.cluster.open_client`: the designs, and any missing images, run there) and
+    (:func:`core.tasks.open_client`: the designs, and any missing images, run there) and
     ``wait`` (for the sequence's lock)."""
     from horizon_bench.benchmark.hw_sweep import is_hardware_sweep, run_hardware_sweep
     from horizon_bench.benchmark.plots.fxp_sweep import plot_sweep
     from horizon_bench.benchmark.scoring import detached
+    from horizon_bench.core.tasks import map_tasks, open_client
     from horizon_bench.detector.base import make_detector
-    from horizon_bench.render.cluster import map_tasks, open_client
 
     if is_hardware_sweep(path):
         return run_hardware_sweep(path, progress, data, out_dir, **cluster)

@@ -24,7 +24,7 @@ import pandas as pd
 from horizon_bench.benchmark.publish import publish_table
 from horizon_bench.benchmark.suite import DEFAULT_DATA, SequenceEntry
 from horizon_bench.benchmark.sweep import Distinct, read_sweep_csv
-from horizon_bench.scenes.errors import HorizonBenchError
+from horizon_bench.core.errors import HorizonBenchError
 from horizon_bench.scenes.spec import load_toml_model
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
@@ -176,7 +176,7 @@ def run_hardware_sweep(
     path: str | Path, progress=None, data: Path = DEFAULT_DATA, out_dir: Path = DEFAULT_OUT, **cluster
 ) -> Path:
     """Run the hardware sweep at ``path``; writes ``out_dir/NAME.csv`` and ``NAME.png``, returns the CSV's path.
-    ``cluster``: ``workers`` and ``scheduler`` (:func:`render.cluster.open_client`: the detections,
+    ``cluster``: ``workers`` and ``scheduler`` (:func:`core.tasks.open_client`: the detections,
     and any missing images, run there) and ``wait`` (for the sequence's lock).
 
     Synthesis missing from ``results/hardware/`` runs here (seconds to a minute per netlist; run a cold
@@ -184,7 +184,7 @@ def run_hardware_sweep(
     from horizon_bench.benchmark.fxp_sweep import frame_images, prepare_sequence
     from horizon_bench.benchmark.plots.hw_sweep import plot_hardware
     from horizon_bench.benchmark.scoring import detached
-    from horizon_bench.render.cluster import map_tasks, open_client
+    from horizon_bench.core.tasks import map_tasks, open_client
 
     sweep = load_hardware_sweep(path)
     configs = [(d, s) for d in sweep.designs for s in sweep.searches]

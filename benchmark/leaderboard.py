@@ -20,11 +20,11 @@ from horizon_bench.benchmark.publish import publish
 from horizon_bench.benchmark.report_html import SequenceSection, SweepSection, render_page
 from horizon_bench.benchmark.suite import Suite, sequence_dir
 from horizon_bench.benchmark.sweep import SweepFileError, grid_table_markdown
-from horizon_bench.scenes.errors import HorizonBenchError
-from horizon_bench.scenes.images import decode_image
-from horizon_bench.scenes.locking import output_lock
+from horizon_bench.core.errors import HorizonBenchError
+from horizon_bench.core.images import decode_image
+from horizon_bench.core.locking import output_lock
+from horizon_bench.core.tables import detections_path, read_detections, read_scores, scores_path
 from horizon_bench.scenes.sequence import read_sequence
-from horizon_bench.scenes.tables import detections_path, read_detections, read_scores, scores_path
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 PAPER = {"ahrs-only": (4.01, 6.75), "gradient-sampling": (1.73, 1.08)}

@@ -24,10 +24,10 @@ import numpy as np
 import pandas as pd
 from horizon_bench.benchmark.kernels import mask_mismatch_analytic, mask_mismatch_truth
 from horizon_bench.benchmark.published_metrics import auc_published
+from horizon_bench.core.errors import SequenceError
+from horizon_bench.core.images import decode_mask
 from horizon_bench.scenes.attitude import world_down_in_camera, world_from_body
 from horizon_bench.scenes.camera import Camera
-from horizon_bench.scenes.errors import SequenceError
-from horizon_bench.scenes.images import decode_mask
 from horizon_bench.scenes.lines import wrap_deg
 from horizon_bench.scenes.sequence import Sequence
 

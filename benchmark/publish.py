@@ -1,7 +1,7 @@
 """Writing results into folders that several commands share (``results/``, ``results/sweeps/``).
 
 A command makes all its files first and then publishes them together, under the folder's lock
-(``scenes.locking.output_lock``): two commands publishing into one folder take turns, and the
+(``core.locking.output_lock``): two commands publishing into one folder take turns, and the
 temporary of a write that was killed half way is deleted by the next publisher of that file.
 The files are replaced one after another, each in one rename (a reader never sees half a file);
 their folders are made before the first, so a folder that cannot be made leaves every file as
@@ -14,8 +14,8 @@ from collections.abc import Mapping
 from pathlib import Path
 
 import pandas as pd
-from horizon_bench.scenes.files import FileWriteError, atomic_write_bytes
-from horizon_bench.scenes.locking import output_lock
+from horizon_bench.core.files import FileWriteError, atomic_write_bytes
+from horizon_bench.core.locking import output_lock
 
 
 def publish(out_dir: Path, files: Mapping[str, bytes], what: str = "horizon-bench") -> list[Path]:

@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 
 import psutil
-from horizon_bench.scenes.jsontext import json_text
+from horizon_bench.core.jsontext import json_text
 
 INTERVAL_S = 0.2
 REPORT_S = 30.0

@@ -11,11 +11,10 @@ from typing import Any
 
 import pandas as pd
 from horizon_bench.benchmark.metrics import checked_mask, score_detections, summarize
-from horizon_bench.scenes.errors import HorizonBenchError, SequenceError
-from horizon_bench.scenes.files import sha256_file
-from horizon_bench.scenes.names import check_name
-from horizon_bench.scenes.sequence import Sequence, read_json_object, write_json
-from horizon_bench.scenes.tables import (
+from horizon_bench.core.errors import HorizonBenchError, SequenceError
+from horizon_bench.core.files import sha256_file
+from horizon_bench.core.names import check_name
+from horizon_bench.core.tables import (
     RowValueError,
     detections_path,
     frames_path,
@@ -23,6 +22,7 @@ from horizon_bench.scenes.tables import (
     scores_path,
     write_scores,
 )
+from horizon_bench.scenes.sequence import Sequence, read_json_object, write_json
 
 
 def detection_names(seq: Sequence) -> list[str]:
@@ -61,7 +61,7 @@ NOT_METRICS = ("params", "inputs", "hardware")
 
 def _nan_for_null(summary: dict) -> dict:
     """A summary read back from JSON as :func:`compute_scores` returns it: the metrics that JSON
-    holds as ``null`` (no value; ``scenes.jsontext``) are NaN again, so reuse and recomputation agree."""
+    holds as ``null`` (no value; ``core.jsontext``) are NaN again, so reuse and recomputation agree."""
 
     def back(v):
         if isinstance(v, dict):
@@ -248,7 +248,7 @@ def detached(seq: Sequence) -> tuple[Sequence, dict[str, bytes] | None]:
 
 def _compute_on_cluster(client: Any, seq: Sequence, names: list[str], tables: dict[str, pd.DataFrame]) -> dict:
     """:func:`compute_scores` of each name as a Dask task; the masks and tables go once to the cluster."""
-    from horizon_bench.render.cluster import map_tasks
+    from horizon_bench.core.tasks import map_tasks
 
     portable, masks = detached(seq)
     done = map_tasks(client, score_task, (portable, tables, masks), [(n,) for n in names])

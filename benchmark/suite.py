@@ -12,9 +12,9 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
+from horizon_bench.core.errors import HorizonBenchError
+from horizon_bench.core.names import check_name
 from horizon_bench.render.settings import MAX_SAMPLES
-from horizon_bench.scenes.errors import HorizonBenchError
-from horizon_bench.scenes.names import check_name
 from horizon_bench.scenes.spec import (
     AhrsTierName,
     SequenceSpec,
@@ -152,7 +152,7 @@ def generate_sequence(
     client: Any = None,
 ):
     """Labels, then every missing image, for one suite sequence (resumable); ``client``: a Dask
-    client to render on (``render.cluster``), else ``workers`` local processes."""
+    client to render on (``core.tasks``), else ``workers`` local processes."""
     from importlib.metadata import version
 
     from horizon_bench.render.base import renderer_info
@@ -191,7 +191,7 @@ def run_suite(
     Each sequence directory is locked while its work runs (``wait``: wait for another holder).
     With ``scheduler`` (a Dask scheduler's address) or ``workers`` > 1, rendering, detection and
     scoring run as Dask tasks on that cluster; what they make is written here."""
-    from horizon_bench.render.cluster import open_client
+    from horizon_bench.core.tasks import open_client
 
     with open_client(workers, scheduler) as client:
         return _run_suite(suite, data, workers, progress, wait, client)
@@ -199,9 +199,9 @@ def run_suite(
 
 def _run_suite(suite: Suite, data: Path, workers: int, progress, wait: bool, client) -> dict[str, dict[str, dict]]:
     from horizon_bench.benchmark.scoring import score_all
+    from horizon_bench.core.locking import sequence_lock
     from horizon_bench.detector.base import make_detector
     from horizon_bench.detector.runner import run_on_sequence
-    from horizon_bench.scenes.locking import sequence_lock
     from horizon_bench.scenes.sequence import read_sequence
 
     results: dict[str, dict[str, dict]] = {}

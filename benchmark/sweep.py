@@ -19,10 +19,10 @@ import pandas as pd
 from horizon_bench.benchmark.figures import png_bytes
 from horizon_bench.benchmark.publish import publish, publish_table
 from horizon_bench.benchmark.suite import DEFAULT_DATA, SequenceEntry, generate_sequence, sequence_dir
+from horizon_bench.core.errors import HorizonBenchError, InvalidParameterError
+from horizon_bench.core.tables import detections_path, read_detections
 from horizon_bench.detector.base import make_detector
-from horizon_bench.scenes.errors import HorizonBenchError, InvalidParameterError
 from horizon_bench.scenes.spec import AhrsTierName, load_toml_model
-from horizon_bench.scenes.tables import detections_path, read_detections
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field
 
 
@@ -107,7 +107,7 @@ def run_sweep(
     """Run every grid point on every tier's sequence (rendered first where missing); writes
     ``out_dir/NAME.csv`` and ``NAME.png``. Each sequence is locked while its work runs (``wait``:
     wait for another holder); ``scheduler`` or ``workers`` > 1 render, detect and score on a Dask cluster."""
-    from horizon_bench.render.cluster import open_client
+    from horizon_bench.core.tasks import open_client
 
     points = grid_points(sweep.grid)
     for p in points:
@@ -127,8 +127,8 @@ def run_sweep(
 def _run_tier(sweep: Sweep, tier: str, points: list[dict], data: Path, progress, wait: bool, client) -> list[dict]:
     """The sweep's rows on the sequence of AHRS tier ``tier``, under that sequence's lock."""
     from horizon_bench.benchmark.scoring import score_all
+    from horizon_bench.core.locking import sequence_lock
     from horizon_bench.detector.runner import run_on_sequence
-    from horizon_bench.scenes.locking import sequence_lock
     from horizon_bench.scenes.sequence import read_sequence
 
     entry = sweep.entry(tier)

@@ -6,10 +6,10 @@ sequences (``generate --renderer analytic``), are ``render.analytic``."""
 from __future__ import annotations
 
 import numpy as np
+from horizon_bench.core.seeding import rng
 from horizon_bench.render.analytic import below_horizon, levels
 from horizon_bench.scenes.attitude import Attitude, Mount, camera_down
 from horizon_bench.scenes.camera import Camera
-from horizon_bench.scenes.seeding import rng
 
 
 def horizon_image(

@@ -14,8 +14,8 @@ from importlib.metadata import entry_points
 from typing import Any, ClassVar
 
 import numpy as np
+from horizon_bench.core.errors import HorizonBenchError, InvalidParameterError
 from horizon_bench.scenes.calibration import Calibration
-from horizon_bench.scenes.errors import HorizonBenchError, InvalidParameterError
 from horizon_bench.scenes.horizon_curve import DistortedLine
 from horizon_bench.scenes.lines import HorizonLine
 from horizon_bench.scenes.spec import format_validation_error
@@ -38,6 +38,13 @@ class FrameInput:
     ahrs_yaw_deg: float = math.nan
     ahrs_pitch_deg: float = math.nan
     ahrs_roll_deg: float = math.nan
+
+    @classmethod
+    def from_row(cls, calibration: Calibration, row: Any) -> FrameInput:
+        """The input for one row of frames.parquet (a named tuple, a pandas row or a dict):
+        its AHRS prior ``ahrs_yaw_deg``, ``ahrs_pitch_deg``, ``ahrs_roll_deg`` (NaN when absent)."""
+        get = row.get if isinstance(row, dict) else lambda k, d: getattr(row, k, d)
+        return cls(calibration, *(float(get(f"ahrs_{a}_deg", math.nan)) for a in ("yaw", "pitch", "roll")))
 
 
 @dataclass

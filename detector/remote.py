@@ -13,10 +13,10 @@ import hashlib
 from types import SimpleNamespace
 from typing import Any
 
+from horizon_bench.core.errors import HorizonBenchError
+from horizon_bench.core.images import decode_image
 from horizon_bench.detector.base import FrameInput, make_detector
 from horizon_bench.scenes.calibration import Calibration
-from horizon_bench.scenes.errors import HorizonBenchError
-from horizon_bench.scenes.images import decode_image
 
 # Frame columns a task needs: the row's identity, its image and the prior.
 ROW_COLUMNS = ("frame", "camera", "image", "ahrs_yaw_deg", "ahrs_pitch_deg", "ahrs_roll_deg")

@@ -22,13 +22,13 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from horizon_bench.core import images
+from horizon_bench.core.errors import HorizonBenchError
+from horizon_bench.core.files import sha256_file
+from horizon_bench.core.names import check_name
+from horizon_bench.core.tables import DETECTIONS, detections_path, read_detections, write_detections
 from horizon_bench.detector.base import Detection, Detector, FrameInput
-from horizon_bench.scenes import images
-from horizon_bench.scenes.errors import HorizonBenchError
-from horizon_bench.scenes.files import sha256_file
-from horizon_bench.scenes.names import check_name
 from horizon_bench.scenes.sequence import Sequence, verify_files, write_json
-from horizon_bench.scenes.tables import DETECTIONS, detections_path, read_detections, write_detections
 
 
 @dataclass(frozen=True)

@@ -15,10 +15,10 @@ from typing import Any
 
 import cv2
 import numpy as np
+from horizon_bench.core.seeding import rng
 from horizon_bench.render.base import Pose, Radiance, Renderer
 from horizon_bench.render.warp import Overscan
 from horizon_bench.scenes.camera import Camera
-from horizon_bench.scenes.seeding import rng
 from horizon_bench.scenes.spec import SequenceSpec
 
 SKY_LEVEL, CONTRAST, TEXTURE, TEXTURE_SIGMA_PX = 0.78, 0.35, 0.04, 6.0

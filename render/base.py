@@ -16,10 +16,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from horizon_bench.core.errors import HorizonBenchError
 from horizon_bench.render.warp import Overscan, overscan_for
 from horizon_bench.scenes.attitude import Mount
 from horizon_bench.scenes.camera import Camera
-from horizon_bench.scenes.errors import HorizonBenchError
 from horizon_bench.scenes.spec import SequenceSpec
 
 # name -> "module:Class"; modules are imported only when their renderer is used (bpy, mitsuba).

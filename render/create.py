@@ -15,9 +15,10 @@ from importlib.metadata import version
 from pathlib import Path
 from typing import Any
 
-from horizon_bench.render.journal import replay
+from horizon_bench.core.errors import HorizonBenchError
+from horizon_bench.core.journal import replay
+from horizon_bench.core.tables import frames_path, read_frames, write_frames
 from horizon_bench.render.settings import RESTART_HINT, SETTINGS_KEY, check_resume
-from horizon_bench.scenes.errors import HorizonBenchError
 from horizon_bench.scenes.sequence import (
     Sequence,
     clear_sequence,
@@ -26,7 +27,6 @@ from horizon_bench.scenes.sequence import (
     write_json,
 )
 from horizon_bench.scenes.spec import SequenceSpec
-from horizon_bench.scenes.tables import frames_path, read_frames, write_frames
 
 LABELS_ONLY = "labels-only"
 

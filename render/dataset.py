@@ -8,7 +8,7 @@ temporary directory on its worker and returns its files as bytes with their chec
 (``render.remote``); this process checks them and writes them in. The worker protocol is
 ``render.protocol``: a job file in, one record per finished item out through a results file; the
 renderer's own console output goes to ``SEQ/logs/render-<first frame>.log``, whose last lines a
-failure shows. Every finished item is recorded in the journal (``render.journal``) as it arrives
+failure shows. Every finished item is recorded in the journal (``core.journal``) as it arrives
 and frames.parquet is rebuilt from it, so an interrupted run resumes: items whose files exist and
 match their checksums are skipped. A worker dies with this process (``render.protocol``), so
 nothing is written once the lock is gone; its job files and its private ``TMPDIR`` live in
@@ -30,11 +30,11 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import pandas as pd
+from horizon_bench.core.errors import HorizonBenchError
+from horizon_bench.core.journal import Journal, replay, with_result_columns
+from horizon_bench.core.tasks import open_client
 from horizon_bench.render.base import REGISTRY
-from horizon_bench.render.cluster import open_client
-from horizon_bench.render.journal import Journal, replay, with_result_columns
 from horizon_bench.render.protocol import Job, RecordReader, scratch_folder, worker_env
-from horizon_bench.scenes.errors import HorizonBenchError
 from horizon_bench.scenes.sequence import read_sequence
 
 RENDERERS = tuple(REGISTRY)
@@ -53,7 +53,7 @@ class RenderJob:
     exr: bool = False
     quality: dict | None = None
     share: bool = True  # link identical images from sibling sequences (``render.share``) first
-    scheduler: str | None = None  # a Dask scheduler's address (``render.cluster``)
+    scheduler: str | None = None  # a Dask scheduler's address (``core.tasks``)
 
 
 def _file_ok(root: Path, rel, digest) -> bool:
@@ -212,7 +212,7 @@ def render_pending(
 
     ``client``: a Dask client to render on (else one is opened for ``job.scheduler`` or
     ``job.workers`` > 1, or the chunks run here one after another). Every finished item goes to
-    the journal (``render.journal``) as it arrives; frames.parquet is rebuilt from it at the end.
+    the journal (``core.journal``) as it arrives; frames.parquet is rebuilt from it at the end.
     """
     if job.renderer not in REGISTRY:
         raise HorizonBenchError(f"--renderer {job.renderer!r} is not available; choose one of {', '.join(RENDERERS)}")

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from horizon_bench.scenes.files import replacing
+from horizon_bench.core.files import replacing
 
 
 def read_layers(path: str | Path) -> dict[str, np.ndarray]:

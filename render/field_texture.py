@@ -10,7 +10,7 @@ terrain, tinted green. The tile repeats every ``FIELDS_PER_TILE`` fields in both
 from __future__ import annotations
 
 import numpy as np
-from horizon_bench.scenes.seeding import rng
+from horizon_bench.core.seeding import rng
 from horizon_bench.scenes.spec import TerrainSpec
 from scipy.spatial import cKDTree
 

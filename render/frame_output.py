@@ -12,12 +12,12 @@ import hashlib
 from pathlib import Path
 
 import numpy as np
+from horizon_bench.core.images import write_png
 from horizon_bench.render import visibility
 from horizon_bench.render.exr import write_exr
 from horizon_bench.render.protocol import ItemRecord
 from horizon_bench.render.sensor import LUMA, expose
 from horizon_bench.render.warp import Overscan, warp
-from horizon_bench.scenes.images import write_png
 from horizon_bench.scenes.sequence import Sequence
 from horizon_bench.scenes.spec import SequenceSpec
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from horizon_bench.scenes.seeding import rng
+from horizon_bench.core.seeding import rng
 from horizon_bench.scenes.spec import SequenceSpec
 from horizon_bench.scenes.terrain import height_m
 

@@ -38,7 +38,7 @@ from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any, NoReturn
 
-from horizon_bench.scenes.errors import HorizonBenchError
+from horizon_bench.core.errors import HorizonBenchError
 
 VERSION = 1
 PARENT_ENV = "HORIZON_BENCH_PARENT_PID"  # the pid of the process a worker must not outlive

@@ -21,11 +21,11 @@ from pathlib import Path
 from typing import Any
 
 import pandas as pd
+from horizon_bench.core.errors import HorizonBenchError
+from horizon_bench.core.files import atomic_write_bytes, atomic_write_text
+from horizon_bench.core.tables import write_frames
 from horizon_bench.render.protocol import process_temp_folder
-from horizon_bench.scenes.errors import HorizonBenchError
-from horizon_bench.scenes.files import atomic_write_bytes, atomic_write_text
 from horizon_bench.scenes.sequence import write_json
-from horizon_bench.scenes.tables import write_frames
 
 CACHE_DIR = "horizon-bench-cache"  # in the worker's temporary folder: renderer caches by spec hash
 FILE_KEYS = ("image", "mask", "exr")

@@ -12,8 +12,8 @@ from __future__ import annotations
 import functools
 
 import numpy as np
+from horizon_bench.core.seeding import rng
 from horizon_bench.scenes.camera import Camera
-from horizon_bench.scenes.seeding import rng
 from horizon_bench.scenes.spec import SensorSpec
 
 LUMA = np.array([0.2126, 0.7152, 0.0722])

@@ -22,10 +22,10 @@ from pathlib import Path
 from typing import Any
 
 import pandas as pd
+from horizon_bench.core.files import temporary_beside
+from horizon_bench.core.tables import frames_path, read_frames
 from horizon_bench.render import visibility
 from horizon_bench.render.settings import SETTINGS_KEY
-from horizon_bench.scenes.files import temporary_beside
-from horizon_bench.scenes.tables import frames_path, read_frames
 
 NOT_IN_PICTURE = ("ahrs", "name", "description", "frames")
 POSE_COLUMNS = ("t_s", "yaw_deg", "pitch_deg", "roll_deg", "north_m", "east_m", "altitude_m")

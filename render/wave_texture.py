@@ -13,8 +13,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from horizon_bench.core.seeding import rng
 from horizon_bench.render.water import WAVE_OCTAVES, wave_bump_strength, wave_frequency_per_m
-from horizon_bench.scenes.seeding import rng
 
 BASE_PERIODS = 8  # base waves per tile side
 TEXELS = 1024

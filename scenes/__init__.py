@@ -1,20 +1,20 @@
-"""What is flown, and the geometry every other part shares. The bottom floor: it imports no other
-package of the project. Third-party dependencies: numpy, scipy, pandas (with pyarrow for Parquet),
-pydantic (specs), PyYAML and tomli-w (calibration files), ahrs (the filter-in-the-loop AHRS model)
-and OpenCV (the sequence's PNG files, ``scenes.images``).
+"""What is flown, and the geometry every other part shares. It imports only ``core`` of the
+project (files, tables, errors; docs/design.md, "Layers"). Third-party dependencies: numpy, scipy,
+pandas, pydantic (specs), PyYAML and tomli-w (calibration files) and ahrs (the filter-in-the-loop
+AHRS model).
 
 Public API: import from here; the submodules hold the implementation.
 """
 
-from horizon_bench.scenes.attitude import Attitude, Mount, camera_down, world_down_in_camera, world_from_body
-from horizon_bench.scenes.calibration import Calibration, load_calibration, save_calibration
-from horizon_bench.scenes.camera import Camera
-from horizon_bench.scenes.errors import (
+from horizon_bench.core.errors import (
     CalibrationFileError,
     DistortionFoldError,
     HorizonBenchError,
     InvalidParameterError,
 )
+from horizon_bench.scenes.attitude import Attitude, Mount, camera_down, world_down_in_camera, world_from_body
+from horizon_bench.scenes.calibration import Calibration, load_calibration, save_calibration
+from horizon_bench.scenes.camera import Camera
 from horizon_bench.scenes.horizon import Earth, HorizonTruth, dip_angle, flat_horizon_line, sky_mask, true_horizon
 from horizon_bench.scenes.horizon_curve import DistortedLine
 from horizon_bench.scenes.lines import HorizonLine, wrap_deg

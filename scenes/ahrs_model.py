@@ -13,11 +13,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from horizon_bench.core.seeding import rng
 from horizon_bench.scenes.attitude import Mount, euler_from_matrix, ypr_matrix
 from horizon_bench.scenes.flight import Trajectory
 from horizon_bench.scenes.imu import MAGNETIC_FIELD_NED_UT, gauss_markov, synthesize
 from horizon_bench.scenes.lines import wrap_rad
-from horizon_bench.scenes.seeding import rng
 from horizon_bench.scenes.spec import AhrsSpec, AxisErrorSpec, MountSpec, SensorGradeSpec
 from scipy.spatial.transform import Rotation
 

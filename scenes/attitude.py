@@ -14,7 +14,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from horizon_bench.scenes.errors import require_finite, require_range
+from horizon_bench.core.errors import require_finite, require_range
 
 WORLD_DOWN = np.array([0.0, 0.0, 1.0])
 

@@ -19,11 +19,11 @@ from typing import Any
 import numpy as np
 import tomli_w
 import yaml
+from horizon_bench.core.errors import CalibrationFileError, HorizonBenchError, InvalidParameterError
+from horizon_bench.core.files import atomic_write_text
+from horizon_bench.core.jsontext import json_text
 from horizon_bench.scenes.attitude import Mount
 from horizon_bench.scenes.camera import Camera
-from horizon_bench.scenes.errors import CalibrationFileError, HorizonBenchError, InvalidParameterError
-from horizon_bench.scenes.files import atomic_write_text
-from horizon_bench.scenes.jsontext import json_text
 
 # OpenCV's order of distortion coefficients after k1, k2.
 _EXTRA_TERMS = ("p1", "p2", "k3", "k4", "k5", "k6", "s1", "s2", "s3", "s4", "tau_x", "tau_y")

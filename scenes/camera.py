@@ -18,13 +18,13 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
-from horizon_bench.scenes import distortion
-from horizon_bench.scenes.errors import (
+from horizon_bench.core.errors import (
     InvalidParameterError,
     require_finite,
     require_positive,
     require_positive_int,
 )
+from horizon_bench.scenes import distortion
 
 
 @dataclass(frozen=True)

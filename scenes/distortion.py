@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from horizon_bench.scenes.errors import DistortionFoldError
+from horizon_bench.core.errors import DistortionFoldError
 
 # The map must stay one-to-one this far beyond the image's corner radius.
 FOLD_MARGIN = 0.05

@@ -13,10 +13,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from horizon_bench.core.errors import InvalidParameterError
+from horizon_bench.core.seeding import rng
 from horizon_bench.scenes.attitude import world_from_body
-from horizon_bench.scenes.errors import InvalidParameterError
 from horizon_bench.scenes.lines import wrap_rad
-from horizon_bench.scenes.seeding import rng
 from horizon_bench.scenes.spec import FlightSpec, SegmentSpec
 from scipy import signal
 

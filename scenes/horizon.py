@@ -14,8 +14,8 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
+from horizon_bench.core.errors import InvalidParameterError, require_finite, require_positive, require_range
 from horizon_bench.scenes.camera import Camera
-from horizon_bench.scenes.errors import InvalidParameterError, require_finite, require_positive, require_range
 from horizon_bench.scenes.horizon_curve import DistortedLine
 from horizon_bench.scenes.lines import HorizonLine, fit_line_tls
 

@@ -12,8 +12,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from horizon_bench.core.seeding import rng
 from horizon_bench.scenes.flight import Trajectory
-from horizon_bench.scenes.seeding import rng
 from horizon_bench.scenes.spec import SensorGradeSpec
 
 # The earth's field in NED at mid-European latitudes, microtesla.

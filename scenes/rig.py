@@ -5,10 +5,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from horizon_bench.core.errors import InvalidParameterError
 from horizon_bench.scenes.attitude import Attitude, Mount, world_down_in_camera
 from horizon_bench.scenes.calibration import Calibration
 from horizon_bench.scenes.camera import Camera
-from horizon_bench.scenes.errors import InvalidParameterError
 
 
 @dataclass(frozen=True)

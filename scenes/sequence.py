@@ -1,29 +1,33 @@
 """The sequence directory: the contract between renderers, detectors and the harness.
 
 ``SEQ/sequence.json`` holds the schema version, seed, resolved spec, renderer, cameras and world;
-``SEQ/frames.parquet`` one row per frame and camera (read and written through ``scenes/tables.py``,
+``SEQ/frames.parquet`` one row per frame and camera (read and written through ``core/tables.py``,
 as are the detection and score tables). See docs/design.md, "The sequence directory", for the full
 layout. Every write is atomic.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
+from collections.abc import Iterator
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
+from horizon_bench.core.errors import SequenceError
+from horizon_bench.core.files import atomic_write_text, sha256_file
+from horizon_bench.core.journal import JOURNAL_NAME, replay
+from horizon_bench.core.jsontext import json_text
+from horizon_bench.core.locking import Wait, sequence_lock
+from horizon_bench.core.tables import DETECTIONS, FRAMES, read_frames
 from horizon_bench.scenes.attitude import Mount
 from horizon_bench.scenes.calibration import Calibration
 from horizon_bench.scenes.camera import Camera
-from horizon_bench.scenes.errors import SequenceError
-from horizon_bench.scenes.files import atomic_write_text, sha256_file
 from horizon_bench.scenes.horizon import Earth
-from horizon_bench.scenes.jsontext import json_text
 from horizon_bench.scenes.rig import Rig
-from horizon_bench.scenes.tables import DETECTIONS, FRAMES, read_frames
 
 SCHEMA = 1
 FRAME_COLUMNS = FRAMES.names
@@ -31,7 +35,7 @@ DETECTION_COLUMNS = DETECTIONS.names
 
 
 def write_json(path: str | Path, data: dict[str, Any]) -> Path:
-    """Pretty JSON (non-finite numbers as ``null``, ``scenes.jsontext``), written atomically."""
+    """Pretty JSON (non-finite numbers as ``null``, ``core.jsontext``), written atomically."""
     return atomic_write_text(path, json_text(data, indent=2) + "\n")
 
 
@@ -283,8 +287,24 @@ def read_sequence(root: str | Path, whole: bool = True) -> Sequence:
     return Sequence(r, meta, frames)
 
 
+@contextlib.contextmanager
+def open_sequence(root: str | Path, what: str, wait: Wait = False, whole: bool = True) -> Iterator[Sequence]:
+    """Work on the sequence at ``root``: hold its lock, fold a killed render's journal into
+    frames.parquet, then read it. The one way in for every function that writes into a sequence
+    (``detector.runner.run_on_sequence``, ``benchmark.scoring.score_sequence``, the sweeps), so
+    each is safe to call from Python on its own and inside another that already holds the lock.
+
+    ``what`` names the work in the lock file (shown to whoever waits); ``wait`` as
+    ``core.locking.sequence_lock`` takes it. A folder that is not a sequence is refused before
+    any lock file is made in it."""
+    if not (Path(root) / "sequence.json").is_file():
+        raise SequenceError(f"{root}: not a sequence directory (no sequence.json)")
+    with sequence_lock(root, wait, what):
+        replay(root)  # the images a killed render finished count
+        yield read_sequence(root, whole)
+
+
 # What a sequence directory holds that a fresh start replaces (the lock file stays: it is held).
-JOURNAL_NAME = "frames.journal.jsonl"  # a render's finished items, not yet in frames.parquet (render.journal)
 SEQUENCE_CONTENT = (
     "sequence.json",
     "frames.parquet",

@@ -12,10 +12,10 @@ from pathlib import Path
 from types import UnionType
 from typing import Annotated, Any, Literal, TypeVar, Union, get_args, get_origin
 
+from horizon_bench.core.errors import HorizonBenchError, InvalidParameterError
 from horizon_bench.scenes.attitude import Mount
 from horizon_bench.scenes.calibration import Calibration
 from horizon_bench.scenes.camera import Camera
-from horizon_bench.scenes.errors import HorizonBenchError, InvalidParameterError
 from horizon_bench.scenes.horizon import EARTH_RADIUS_M, Earth
 from horizon_bench.scenes.rig import Rig
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator

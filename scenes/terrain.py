@@ -8,8 +8,8 @@ datum. It is a function of world position only, so every frame and camera sees t
 from __future__ import annotations
 
 import numpy as np
+from horizon_bench.core.seeding import rng
 from horizon_bench.scenes.horizon import Earth
-from horizon_bench.scenes.seeding import rng
 from horizon_bench.scenes.spec import TerrainSpec
 
 OCTAVES = 4

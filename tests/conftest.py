@@ -8,13 +8,13 @@ from pathlib import Path
 
 import pytest
 from horizon_bench.benchmark.synthetic import horizon_image
+from horizon_bench.core.files import temporary_beside
+from horizon_bench.core.images import write_png
+from horizon_bench.core.tables import write_frames
 from horizon_bench.scenes.attitude import Attitude
-from horizon_bench.scenes.files import temporary_beside
-from horizon_bench.scenes.images import write_png
 from horizon_bench.scenes.labels import make_labels, sequence_meta
 from horizon_bench.scenes.sequence import write_json
 from horizon_bench.scenes.spec import load_spec, with_overrides
-from horizon_bench.scenes.tables import write_frames
 
 
 def abandoned_write(target: Path) -> str:

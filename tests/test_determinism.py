@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ("scenes", "render", "detector", "benchmark")
+PACKAGES = ("core", "scenes", "render", "detector", "benchmark")
 
 # numpy.random names that take their state from an explicit seed (a SeedSequence or an int).
 SEEDED_NUMPY_RANDOM = {"default_rng", "Generator", "SeedSequence", "PCG64"}

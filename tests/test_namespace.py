@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-FOLDERS = ("scenes", "render", "detector", "benchmark")
+FOLDERS = ("core", "scenes", "render", "detector", "benchmark")
 
 
 def _sources():

@@ -10,7 +10,7 @@ from collections.abc import Iterator
 
 import typer
 from horizon_bench.benchmark.cli import bench, camera, check, detect, generate, horizon, import_, run, scene, score
-from horizon_bench.scenes.errors import HorizonBenchError
+from horizon_bench.core.errors import HorizonBenchError
 
 app = typer.Typer(
     name="horizon-bench",

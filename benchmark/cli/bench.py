@@ -8,7 +8,7 @@ import time
 import numpy as np
 import typer
 from horizon_bench.benchmark.machine import machine
-from horizon_bench.scenes.jsontext import json_text
+from horizon_bench.core.jsontext import json_text
 from rich.console import Console
 from rich.table import Table
 
@@ -99,8 +99,8 @@ def bench_detect(
 
 def _renderer_names(text: str) -> list[str]:
     """``--renderer``'s comma-separated names, each registered and named once."""
+    from horizon_bench.core.errors import InvalidParameterError
     from horizon_bench.render.base import renderer_class
-    from horizon_bench.scenes.errors import InvalidParameterError
 
     names = [r.strip() for r in text.split(",") if r.strip()]
     if not names or len(set(names)) != len(names):
@@ -112,8 +112,8 @@ def _renderer_names(text: str) -> list[str]:
 
 def _sample_counts(text: str) -> list[int]:
     """``--samples``'s comma-separated counts: distinct whole numbers from 1 to ``MAX_SAMPLES``."""
+    from horizon_bench.core.errors import InvalidParameterError
     from horizon_bench.render.settings import MAX_SAMPLES
-    from horizon_bench.scenes.errors import InvalidParameterError
 
     parts = [x.strip() for x in text.split(",")]
     counts = [int(x) for x in parts if x.isascii() and x.isdigit()]
@@ -229,11 +229,11 @@ def bench_quality(
     import cv2
     import horizon_bench.benchmark.plots  # noqa: F401
     import matplotlib.pyplot as plt
+    from horizon_bench.core.files import atomic_write_bytes
     from horizon_bench.render.base import renderer_info
     from horizon_bench.render.create import create_or_open
     from horizon_bench.render.dataset import RenderJob, render_pending
     from horizon_bench.render.settings import render_settings
-    from horizon_bench.scenes.files import atomic_write_bytes
     from horizon_bench.scenes.sequence import read_sequence
     from horizon_bench.scenes.spec import load_spec, parse_resolution, with_overrides
 

@@ -6,9 +6,9 @@ import math
 from pathlib import Path
 
 import typer
+from horizon_bench.core.jsontext import json_text
 from horizon_bench.scenes import distortion
 from horizon_bench.scenes.calibration import load_calibration
-from horizon_bench.scenes.jsontext import json_text
 from rich.console import Console
 from rich.table import Table
 

@@ -52,11 +52,11 @@ def check(
     mask is checked against the SHA-256 frames.parquet records: a missing, replaced or truncated
     file is listed (one line each) and fails the check, and nothing is measured.
     """
+    from horizon_bench.core.jsontext import json_text
+    from horizon_bench.core.locking import sequence_lock
+    from horizon_bench.core.tables import frames_path, write_frames
     from horizon_bench.render import visibility
-    from horizon_bench.scenes.jsontext import json_text
-    from horizon_bench.scenes.locking import sequence_lock
     from horizon_bench.scenes.sequence import read_sequence, verify_files
-    from horizon_bench.scenes.tables import frames_path, write_frames
 
     s = read_sequence(seq)  # the rows sequence.json promises, unique, with labels that are numbers
     frames = s.frames

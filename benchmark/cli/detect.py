@@ -6,10 +6,10 @@ from pathlib import Path
 
 import typer
 from horizon_bench.benchmark.cli.progress import progress_bar
+from horizon_bench.core.files import require_folder_of
+from horizon_bench.core.locking import sequence_lock
+from horizon_bench.core.names import check_name
 from horizon_bench.detector.base import available, make_detector
-from horizon_bench.scenes.files import require_folder_of
-from horizon_bench.scenes.locking import sequence_lock
-from horizon_bench.scenes.names import check_name
 from rich.console import Console
 
 
@@ -21,10 +21,10 @@ def detect(
     wait: bool = typer.Option(False, "--wait", help="Wait for another run on SEQ to finish instead of refusing."),
 ) -> None:
     """Run a detector on every frame and camera; writes SEQ/detections/NAME.parquet (resumable)."""
+    from horizon_bench.core.journal import replay
+    from horizon_bench.core.tables import read_detections
     from horizon_bench.detector.runner import run_on_sequence
-    from horizon_bench.render.journal import replay
     from horizon_bench.scenes.sequence import read_sequence
-    from horizon_bench.scenes.tables import read_detections
 
     if name is not None:
         check_name("--name", name)
@@ -32,7 +32,7 @@ def detect(
     read_sequence(seq)  # a clear refusal before a lock file is made in what is not a sequence
     con = Console(stderr=True)
     with sequence_lock(seq, wait, "detect"):
-        replay(seq)  # the images a killed render finished count (render.journal)
+        replay(seq)  # the images a killed render finished count (core.journal)
         s = read_sequence(seq)
         with progress_bar("images") as bar:
             task = bar.add_task(detector, total=len(s.frames))
@@ -61,7 +61,7 @@ def show(
     The detection is read from SEQ/detections/DETECTOR.parquet when there, else computed now.
     """
     from horizon_bench.benchmark.figures import frame_figure
-    from horizon_bench.scenes.images import write_png
+    from horizon_bench.core.images import write_png
     from horizon_bench.scenes.sequence import read_sequence
 
     check_name("--detector", detector)

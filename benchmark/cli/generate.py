@@ -7,10 +7,10 @@ from pathlib import Path
 
 import typer
 from horizon_bench.benchmark.cli.progress import progress_bar
-from horizon_bench.render.cluster import SCHEDULER_ENV, scheduler_address
+from horizon_bench.core.errors import HorizonBenchError
+from horizon_bench.core.locking import sequence_lock
+from horizon_bench.core.tasks import SCHEDULER_ENV, scheduler_address
 from horizon_bench.render.settings import MAX_SAMPLES
-from horizon_bench.scenes.errors import HorizonBenchError
-from horizon_bench.scenes.locking import sequence_lock
 from horizon_bench.scenes.presets import preset_names
 from horizon_bench.scenes.spec import AHRS_TIERS, load_spec, parse_resolution, with_overrides
 from rich.console import Console
@@ -60,7 +60,7 @@ def generate(
     only what is missing (files that exist and match their checksums are kept). A directory
     holding another spec's sequence is refused rather than overwritten.
     """
-    from horizon_bench.render.cluster import open_client
+    from horizon_bench.core.tasks import open_client
     from horizon_bench.render.create import create_or_open
     from horizon_bench.render.dataset import RenderJob, pending, render_pending
     from horizon_bench.render.settings import render_settings

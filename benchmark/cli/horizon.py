@@ -7,12 +7,12 @@ from enum import StrEnum
 from pathlib import Path
 
 import typer
+from horizon_bench.core.files import require_folder_of
+from horizon_bench.core.images import write_png
+from horizon_bench.core.jsontext import json_text
 from horizon_bench.scenes.attitude import Attitude, camera_down
 from horizon_bench.scenes.calibration import load_calibration
-from horizon_bench.scenes.files import require_folder_of
 from horizon_bench.scenes.horizon import EARTH_RADIUS_M, Earth, sky_mask, true_horizon
-from horizon_bench.scenes.images import write_png
-from horizon_bench.scenes.jsontext import json_text
 from rich.console import Console
 
 

@@ -48,8 +48,8 @@ def flight(
     from horizon_bench.benchmark.importers.common import ImportInputError
     from horizon_bench.benchmark.importers.flight import CameraSource, import_flight, load_flight_config
     from horizon_bench.benchmark.importers.frames import check_frame_rate
-    from horizon_bench.scenes.errors import require_finite
-    from horizon_bench.scenes.names import check_name
+    from horizon_bench.core.errors import require_finite
+    from horizon_bench.core.names import check_name
 
     columns = AhrsColumns(ahrs_time, ahrs_yaw, ahrs_pitch, ahrs_roll, ahrs_units, ahrs_time_unit)
     if config is not None:

@@ -8,7 +8,7 @@ import typer
 from horizon_bench.benchmark.cli.generate import report_visibility
 from horizon_bench.benchmark.cli.progress import progress_bar
 from horizon_bench.benchmark.suite import DEFAULT_DATA, load_suite, run_suite, sequence_dir
-from horizon_bench.render.cluster import SCHEDULER_ENV, scheduler_address
+from horizon_bench.core.tasks import SCHEDULER_ENV, scheduler_address
 from rich.console import Console
 
 DEFAULT_SUITE = Path("results/suites/demo.toml")
@@ -61,7 +61,7 @@ def leaderboard(
     """Write results/LEADERBOARD.md, results/leaderboard.csv and a self-contained HTML report."""
     from horizon_bench.benchmark.leaderboard import write_leaderboard
     from horizon_bench.benchmark.machine import machine
-    from horizon_bench.scenes.errors import HorizonBenchError
+    from horizon_bench.core.errors import HorizonBenchError
 
     s, sha = load_suite(suite)
     missing = [e.key for e in s.sequences if not (sequence_dir(data, e) / "scores").is_dir()]

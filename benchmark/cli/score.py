@@ -6,8 +6,8 @@ import math
 from pathlib import Path
 
 import typer
-from horizon_bench.scenes.locking import sequence_lock
-from horizon_bench.scenes.names import check_name
+from horizon_bench.core.locking import sequence_lock
+from horizon_bench.core.names import check_name
 from rich.console import Console
 from rich.table import Table
 
@@ -29,7 +29,7 @@ def score(
     Writes SEQ/scores/NAME.parquet (one row of errors per frame and camera) and NAME.json.
     """
     from horizon_bench.benchmark.scoring import score_sequence
-    from horizon_bench.scenes.jsontext import json_text
+    from horizon_bench.core.jsontext import json_text
     from horizon_bench.scenes.sequence import read_sequence
 
     for n in detector:

@@ -32,14 +32,14 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from horizon_bench.core.errors import HorizonBenchError
+from horizon_bench.core.files import current_umask
+from horizon_bench.core.images import write_png
+from horizon_bench.core.tables import frames_path, write_frames
 from horizon_bench.scenes.calibration import Calibration
-from horizon_bench.scenes.errors import HorizonBenchError
-from horizon_bench.scenes.files import current_umask
 from horizon_bench.scenes.horizon import EARTH_RADIUS_M
-from horizon_bench.scenes.images import write_png
 from horizon_bench.scenes.lines import HorizonLine
 from horizon_bench.scenes.sequence import FRAME_COLUMNS, SCHEMA, camera_entry, write_json
-from horizon_bench.scenes.tables import frames_path, write_frames
 
 TRUTH_KINDS = ("hand-labelled", "dataset", "none")
 

@@ -39,9 +39,9 @@ from horizon_bench.benchmark.importers.frames import (
     video_frames,
 )
 from horizon_bench.benchmark.importers.labels import PointLabel, match_labels, read_point_labels
+from horizon_bench.core.errors import InvalidParameterError
+from horizon_bench.core.names import check_name
 from horizon_bench.scenes.calibration import Calibration, load_calibration
-from horizon_bench.scenes.errors import InvalidParameterError
-from horizon_bench.scenes.names import check_name
 from horizon_bench.scenes.spec import load_toml_model
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 

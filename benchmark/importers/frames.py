@@ -10,7 +10,7 @@ import cv2
 import numpy as np
 import pandas as pd
 from horizon_bench.benchmark.importers.common import ImportInputError, read_csv_table
-from horizon_bench.scenes.errors import InvalidParameterError
+from horizon_bench.core.errors import InvalidParameterError
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".pgm", ".ppm")
 

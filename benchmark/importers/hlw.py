@@ -25,9 +25,9 @@ from horizon_bench.benchmark.importers.common import (
     sequence_meta,
 )
 from horizon_bench.benchmark.importers.labels import read_point_labels
+from horizon_bench.core.names import check_name
 from horizon_bench.scenes.calibration import Calibration
 from horizon_bench.scenes.camera import Camera
-from horizon_bench.scenes.names import check_name
 
 
 def split_names(root: Path, split: str | None, labels: dict) -> list[str]:

@@ -29,9 +29,9 @@ from horizon_bench.benchmark.importers.common import (
     numeric_array,
     sequence_meta,
 )
+from horizon_bench.core.errors import HorizonBenchError
 from horizon_bench.scenes.calibration import Calibration
 from horizon_bench.scenes.camera import Camera
-from horizon_bench.scenes.errors import HorizonBenchError
 
 FRAME_RATE_HZ = 10.0  # KITTI raw
 DEFAULT_SCALE = 0.5  # process_kitti_horizon_raw.py's default --image_scale

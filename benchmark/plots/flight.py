@@ -8,7 +8,7 @@ from pathlib import Path
 import horizon_bench.benchmark.plots  # noqa: F401  (selects the Agg backend)
 import matplotlib.pyplot as plt
 import pandas as pd
-from horizon_bench.scenes.files import atomic_write_bytes
+from horizon_bench.core.files import atomic_write_bytes
 
 
 def plot_flight(frames: pd.DataFrame, title: str, out: str | Path) -> Path:

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
+from horizon_bench.core.errors import HorizonBenchError
 from horizon_bench.detector.base import Detection, Detector, FrameInput, raw_image
 from horizon_bench.detector.fpga import apy_model
 from horizon_bench.detector.fpga.apy_model import FxResult
@@ -25,7 +26,6 @@ from horizon_bench.detector.fpga.roms import Roms, SearchSpec, build_roms
 from horizon_bench.detector.gradient_sampling import GradientSamplingParams
 from horizon_bench.detector.prior import PixelLine, from_pixels
 from horizon_bench.scenes.calibration import Calibration
-from horizon_bench.scenes.errors import HorizonBenchError
 from pydantic import field_validator
 
 

@@ -16,7 +16,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from horizon_bench.scenes.errors import HorizonBenchError, InvalidParameterError
+from horizon_bench.core.errors import HorizonBenchError, InvalidParameterError
 
 FORMATS_DIR = Path(__file__).parent / "formats"
 QUANT = ("TRN", "RND")

@@ -12,13 +12,13 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from horizon_bench.core.errors import InvalidParameterError
 from horizon_bench.detector.fpga.fixed import from_double
 from horizon_bench.detector.fpga.formats import Design
 from horizon_bench.detector.gradient_sampling import ideal_extent
 from horizon_bench.detector.prior import ENDPOINT_SAMPLES
 from horizon_bench.scenes.attitude import Mount
 from horizon_bench.scenes.camera import Camera
-from horizon_bench.scenes.errors import InvalidParameterError
 
 
 @dataclass(frozen=True)

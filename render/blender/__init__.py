@@ -5,8 +5,8 @@ from __future__ import annotations
 import os
 import sys
 
+from horizon_bench.core.errors import HorizonBenchError
 from horizon_bench.render.protocol import process_temp_folder
-from horizon_bench.scenes.errors import HorizonBenchError
 
 BPY_TEMP_PREFIX = "horizon-bench-bpy"  # in the temporary folder: one folder per process using bpy
 

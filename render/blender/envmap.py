@@ -20,9 +20,9 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from horizon_bench.core.files import atomic_write_bytes
 from horizon_bench.render.exr import find_channel, read_layers
 from horizon_bench.render.protocol import die_with_parent, while_parent_lives
-from horizon_bench.scenes.files import atomic_write_bytes
 from horizon_bench.scenes.spec import SequenceSpec, parse_spec
 
 WIDTH = 2048

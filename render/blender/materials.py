@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from horizon_bench.core.seeding import rng
 from horizon_bench.render.blender.nodes import link, map_range
 from horizon_bench.render.buildings import BUILDING_COLOR, BUILDING_ROUGHNESS
 from horizon_bench.render.water import (
@@ -12,7 +13,6 @@ from horizon_bench.render.water import (
     wave_bump_strength,
     wave_frequency_per_m,
 )
-from horizon_bench.scenes.seeding import rng
 from horizon_bench.scenes.spec import SequenceSpec
 
 

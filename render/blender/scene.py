@@ -15,6 +15,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+from horizon_bench.core.seeding import sub_seed
 from horizon_bench.render.blender import require_bpy
 from horizon_bench.render.blender.camera import BLENDER_FROM_NED, camera_matrix, new_camera, set_intrinsics, set_matrix
 from horizon_bench.render.blender.materials import building_material, ground_material
@@ -26,7 +27,6 @@ from horizon_bench.render.buildings import buildings_drop_m
 from horizon_bench.render.ground_mesh import RELIEF_GAP_M, buildings_mesh, earth_mesh, relief_mesh
 from horizon_bench.render.warp import Overscan
 from horizon_bench.scenes.attitude import Mount
-from horizon_bench.scenes.seeding import sub_seed
 from horizon_bench.scenes.spec import SequenceSpec
 from horizon_bench.scenes.terrain import horizon_safe_scale
 

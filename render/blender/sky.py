@@ -6,10 +6,10 @@ import math
 from pathlib import Path
 
 import numpy as np
+from horizon_bench.core.seeding import rng
 from horizon_bench.render import sky_band
 from horizon_bench.render.blender.nodes import float_image, link, map_range
 from horizon_bench.render.blender.readback import read_rgb, render_still
-from horizon_bench.scenes.seeding import rng
 from horizon_bench.scenes.spec import SequenceSpec
 
 WORLD_MAP_RESOLUTION = 256

@@ -11,7 +11,7 @@ from __future__ import annotations
 import functools
 import sys
 
-from horizon_bench.scenes.errors import HorizonBenchError
+from horizon_bench.core.errors import HorizonBenchError
 
 MIN_LLVM = 16
 # How this project builds Mitsuba's scene, in sequence.json's ``renderer`` (as Blender's): bumped

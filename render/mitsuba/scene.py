@@ -20,6 +20,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from horizon_bench.core.seeding import sub_seed
 from horizon_bench.render.blender.camera import BLENDER_FROM_NED
 from horizon_bench.render.buildings import BUILDING_COLOR, BUILDING_ROUGHNESS, buildings_drop_m
 from horizon_bench.render.field_texture import field_albedo, tile_size_m
@@ -29,7 +30,6 @@ from horizon_bench.render.warp import Overscan
 from horizon_bench.render.water import WATER_COLOR, WATER_IOR, water_roughness
 from horizon_bench.render.wave_texture import wave_normals, wave_tile_m
 from horizon_bench.scenes.attitude import Mount
-from horizon_bench.scenes.seeding import sub_seed
 from horizon_bench.scenes.spec import SequenceSpec
 from horizon_bench.scenes.terrain import horizon_safe_scale
 

@@ -16,9 +16,9 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+from horizon_bench.core.errors import HorizonBenchError
 from horizon_bench.render.blender import envmap
 from horizon_bench.render.protocol import worker_env
-from horizon_bench.scenes.errors import HorizonBenchError
 from horizon_bench.scenes.spec import SequenceSpec
 
 

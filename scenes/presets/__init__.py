@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from horizon_bench.scenes.errors import InvalidParameterError
+from horizon_bench.core.errors import InvalidParameterError
 
 HERE = Path(__file__).resolve().parent
 

@@ -6,7 +6,7 @@ import json
 import cv2
 import pytest
 from horizon_bench.benchmark.cli import app
-from horizon_bench.scenes.errors import InvalidParameterError
+from horizon_bench.core.errors import InvalidParameterError
 from typer.testing import CliRunner
 
 runner = CliRunner()

@@ -15,9 +15,8 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-from horizon_bench.render.journal import read_journal
+from horizon_bench.core.journal import JOURNAL_NAME, read_journal
 from horizon_bench.render.remote import CACHE_DIR
-from horizon_bench.scenes.sequence import JOURNAL_NAME
 
 ROOT = Path(__file__).resolve().parents[2]
 DASK = [sys.executable, "-m", "distributed.cli.dask_scheduler"]
@@ -241,7 +240,7 @@ def test_hardware_accuracy_on_a_cluster_equals_here(cluster, tmp_path):
     from horizon_bench.benchmark.fxp_sweep import frame_images
     from horizon_bench.benchmark.hw_sweep import accuracy, load_hardware_sweep
     from horizon_bench.benchmark.scoring import detached
-    from horizon_bench.render.cluster import map_tasks, open_client
+    from horizon_bench.core.tasks import map_tasks, open_client
     from horizon_bench.scenes.sequence import read_sequence
 
     seq_dir = tmp_path / "seq"

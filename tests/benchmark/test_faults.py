@@ -21,13 +21,13 @@ import pandas as pd
 import pytest
 from horizon_bench.benchmark.scoring import score_one
 from horizon_bench.benchmark.suite import load_suite
+from horizon_bench.core.errors import HorizonBenchError
+from horizon_bench.core.files import atomic_write_bytes
+from horizon_bench.core.images import read_image, write_png
+from horizon_bench.core.locking import sequence_lock
+from horizon_bench.core.names import check_name
 from horizon_bench.detector.base import make_detector
 from horizon_bench.detector.runner import run_on_sequence
-from horizon_bench.scenes.errors import HorizonBenchError
-from horizon_bench.scenes.files import atomic_write_bytes
-from horizon_bench.scenes.images import read_image, write_png
-from horizon_bench.scenes.locking import sequence_lock
-from horizon_bench.scenes.names import check_name
 from horizon_bench.scenes.sequence import SequenceError, read_sequence
 
 from tests.conftest import write_analytic_sequence

@@ -6,7 +6,7 @@ import shutil
 import numpy as np
 from horizon_bench.benchmark.cli import run_cli
 from horizon_bench.benchmark.figures import frame_figure
-from horizon_bench.scenes import tables
+from horizon_bench.core import tables
 from horizon_bench.scenes.sequence import read_sequence
 
 

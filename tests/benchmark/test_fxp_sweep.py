@@ -17,8 +17,8 @@ from horizon_bench.benchmark.fxp_sweep import (
     load_fixed_point_sweep,
     run_fixed_point_sweep,
 )
+from horizon_bench.core.errors import HorizonBenchError
 from horizon_bench.detector.fpga.formats import FORMATS_DIR
-from horizon_bench.scenes.errors import HorizonBenchError
 from horizon_bench.scenes.sequence import read_sequence
 
 SWEEP = """

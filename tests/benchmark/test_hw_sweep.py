@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 from horizon_bench.benchmark import hw_sweep
 from horizon_bench.benchmark.fxp_sweep import is_fixed_point_sweep, run_fixed_point_sweep
-from horizon_bench.scenes.errors import HorizonBenchError
+from horizon_bench.core.errors import HorizonBenchError
 
 from tests.conftest import write_analytic_sequence
 

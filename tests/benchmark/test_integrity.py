@@ -14,13 +14,13 @@ import pandas as pd
 import pytest
 from horizon_bench.benchmark import scoring
 from horizon_bench.benchmark.cli import run_cli
+from horizon_bench.core.errors import HorizonBenchError, SequenceError
+from horizon_bench.core.jsontext import json_text
+from horizon_bench.core.tables import detections_path, frames_path, scores_path
 from horizon_bench.detector.base import Detection, Detector
 from horizon_bench.detector.runner import run_on_sequence
-from horizon_bench.scenes.errors import HorizonBenchError, SequenceError
-from horizon_bench.scenes.jsontext import json_text
 from horizon_bench.scenes.lines import HorizonLine
 from horizon_bench.scenes.sequence import read_sequence
-from horizon_bench.scenes.tables import detections_path, frames_path, scores_path
 
 GENERATE = ["--frames", "3", "--resolution", "64x48", "--renderer", "analytic", "--samples", "1"]
 

@@ -13,8 +13,8 @@ import pandas as pd
 import pytest
 from horizon_bench.benchmark.leaderboard import ranked, sweeps_sections
 from horizon_bench.benchmark.publish import publish, publish_table
-from horizon_bench.scenes.files import FileWriteError
-from horizon_bench.scenes.locking import output_lock
+from horizon_bench.core.files import FileWriteError
+from horizon_bench.core.locking import output_lock
 
 SWEEPS = Path(__file__).parents[2] / "results" / "sweeps"
 

@@ -6,7 +6,7 @@ import shutil
 import pandas as pd
 import pytest
 from horizon_bench.benchmark.cli import run_cli
-from horizon_bench.scenes import tables
+from horizon_bench.core import tables
 
 
 @pytest.fixture

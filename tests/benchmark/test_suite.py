@@ -10,7 +10,7 @@ import pytest
 from horizon_bench.benchmark.cli import app
 from horizon_bench.benchmark.suite import load_suite
 from horizon_bench.benchmark.sweep import pareto_front
-from horizon_bench.scenes.errors import HorizonBenchError
+from horizon_bench.core.errors import HorizonBenchError
 from typer.testing import CliRunner
 
 from tests.conftest import abandoned_write

@@ -3,13 +3,13 @@ import math
 import numpy as np
 import pytest
 from horizon_bench.benchmark.synthetic import horizon_image
+from horizon_bench.core.errors import HorizonBenchError
 from horizon_bench.detector.base import FrameInput, make_detector, normalize_image
 from horizon_bench.detector.gradient_sampling import search_fast, search_grid, search_reference
 from horizon_bench.detector.prior import ahrs_prior
 from horizon_bench.scenes.attitude import Attitude, Mount, camera_down
 from horizon_bench.scenes.calibration import Calibration
 from horizon_bench.scenes.camera import Camera
-from horizon_bench.scenes.errors import HorizonBenchError
 from horizon_bench.scenes.horizon import true_horizon
 from horizon_bench.scenes.lines import wrap_deg
 

@@ -5,10 +5,10 @@ from importlib.metadata import EntryPoint
 import numpy as np
 import pandas as pd
 import pytest
+from horizon_bench.core.errors import HorizonBenchError
 from horizon_bench.detector import base
 from horizon_bench.detector.base import Detection, Detector, FrameInput, make_detector
 from horizon_bench.detector.runner import run_on_sequence
-from horizon_bench.scenes.errors import HorizonBenchError
 from horizon_bench.scenes.lines import wrap_deg
 from horizon_bench.scenes.sequence import DETECTION_COLUMNS, read_sequence
 
@@ -94,7 +94,7 @@ def test_user_detectors_plug_in_through_an_entry_point(monkeypatch):
 
 @pytest.mark.parametrize("before", ["nothing", "another detector's tables"])
 def test_a_failed_run_leaves_a_detection_whole_or_absent(analytic_sequence, tmp_path, before):
-    from horizon_bench.scenes.images import write_png
+    from horizon_bench.core.images import write_png
 
     seq_dir = shutil.copytree(analytic_sequence, tmp_path / "seq")
     out = seq_dir / "detections"

@@ -9,10 +9,10 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from horizon_bench.core.errors import HorizonBenchError
+from horizon_bench.core.journal import journal_path, read_journal
 from horizon_bench.render.blender import INSTALL_HINT, require_bpy
 from horizon_bench.render.dataset import chunks, pending
-from horizon_bench.render.journal import journal_path, read_journal
-from horizon_bench.scenes.errors import HorizonBenchError
 
 GENERATE = ["generate", "sea", "--frames", "4", "--resolution", "64x48", "--samples", "1", "--chunk-frames", "1"]
 

@@ -15,9 +15,9 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from horizon_bench.core.errors import HorizonBenchError
+from horizon_bench.core.journal import Journal, journal_path, read_journal, replay
 from horizon_bench.render.dataset import RenderJob, pending, render_pending
-from horizon_bench.render.journal import Journal, journal_path, read_journal, replay
-from horizon_bench.scenes.errors import HorizonBenchError
 
 ROOT = Path(__file__).resolve().parents[2]
 ARGS = ["generate", "paper-plains", "--frames", "6", "--resolution", "64x48", "--renderer", "analytic",

@@ -11,6 +11,7 @@ import sys
 import cv2
 import numpy as np
 import pytest
+from horizon_bench.core.tables import write_frames
 from horizon_bench.detector.base import FrameInput, make_detector
 from horizon_bench.detector.runner import read_image
 from horizon_bench.render import visibility
@@ -22,7 +23,6 @@ from horizon_bench.scenes.horizon import true_horizon
 from horizon_bench.scenes.labels import make_labels, sequence_meta
 from horizon_bench.scenes.sequence import read_sequence, write_json
 from horizon_bench.scenes.spec import load_spec, parse_spec, with_overrides
-from horizon_bench.scenes.tables import write_frames
 from scipy.spatial import cKDTree
 
 from tests.render.test_truth_agreement import _boundary_midpoints, _spec

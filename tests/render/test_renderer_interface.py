@@ -11,6 +11,7 @@ import sys
 import numpy as np
 import pandas as pd
 import pytest
+from horizon_bench.core.errors import HorizonBenchError
 from horizon_bench.render.base import REGISTRY, renderer_class, renderer_info
 from horizon_bench.render.create import create_or_open
 from horizon_bench.render.dataset import LOG_DIR, RenderJob, pending, render_pending, run_chunk_streaming
@@ -19,7 +20,6 @@ from horizon_bench.render.protocol import VERSION, ItemRecord, RecordReader, Rec
 from horizon_bench.render.settings import render_settings
 from horizon_bench.render.share import donors, picture_key
 from horizon_bench.render.water import water_roughness
-from horizon_bench.scenes.errors import HorizonBenchError
 from horizon_bench.scenes.sequence import read_sequence
 from horizon_bench.scenes.spec import load_spec, parse_spec, with_overrides
 
@@ -86,7 +86,7 @@ def test_generate_analytic_end_to_end_and_check_passes(tmp_path):
     assert r.returncode == 0, r.stdout + r.stderr
     assert seq.frames.horizon_seen.astype(bool).all()
     # Mask = exact truth at every pixel centre.
-    from horizon_bench.scenes.images import read_image
+    from horizon_bench.core.images import read_image
 
     row = seq.frames.iloc[0]
     mask = read_image(out / row["mask"], (64, 48))

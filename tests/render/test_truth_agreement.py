@@ -5,13 +5,13 @@ import math
 import cv2
 import numpy as np
 import pytest
+from horizon_bench.core.tables import write_frames
 from horizon_bench.render.dataset import RenderJob, render_pending
 from horizon_bench.scenes.attitude import Attitude, camera_down
 from horizon_bench.scenes.horizon import sky_mask, true_horizon
 from horizon_bench.scenes.labels import make_labels, sequence_meta
 from horizon_bench.scenes.sequence import read_sequence, write_json
 from horizon_bench.scenes.spec import parse_spec
-from horizon_bench.scenes.tables import write_frames
 from scipy.spatial import cKDTree
 
 

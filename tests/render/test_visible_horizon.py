@@ -9,15 +9,15 @@ import math
 
 import numpy as np
 import pytest
+from horizon_bench.core.images import read_image
+from horizon_bench.core.tables import write_frames
 from horizon_bench.render import visibility
 from horizon_bench.render.dataset import RenderJob, render_pending
 from horizon_bench.scenes.attitude import Attitude, camera_down
 from horizon_bench.scenes.horizon import true_horizon
-from horizon_bench.scenes.images import read_image
 from horizon_bench.scenes.labels import make_labels, sequence_meta
 from horizon_bench.scenes.sequence import read_sequence, write_json
 from horizon_bench.scenes.spec import load_spec, with_overrides
-from horizon_bench.scenes.tables import write_frames
 
 SIZE = (160, 120)
 

@@ -2,6 +2,7 @@ import math
 
 import numpy as np
 import pytest
+from horizon_bench.core.errors import InvalidParameterError
 from horizon_bench.scenes.attitude import (
     BODY_FROM_CAMERA_FORWARD,
     Attitude,
@@ -12,7 +13,6 @@ from horizon_bench.scenes.attitude import (
     world_down_in_camera,
     world_from_body,
 )
-from horizon_bench.scenes.errors import InvalidParameterError
 from horizon_bench.scenes.horizon import flat_horizon_line
 from hypothesis import given
 from hypothesis import strategies as st

@@ -3,10 +3,10 @@ import json
 import cv2
 import numpy as np
 import pytest
+from horizon_bench.core.errors import CalibrationFileError, DistortionFoldError, InvalidParameterError
 from horizon_bench.scenes.attitude import Mount
 from horizon_bench.scenes.calibration import Calibration, load_calibration, save_calibration
 from horizon_bench.scenes.camera import Camera
-from horizon_bench.scenes.errors import CalibrationFileError, DistortionFoldError, InvalidParameterError
 
 CAM = Camera(1280, 960, 1101.25, 1099.5, 641.3, 478.9, -0.12, 0.031)
 

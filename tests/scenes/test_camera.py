@@ -2,8 +2,8 @@ import math
 
 import numpy as np
 import pytest
+from horizon_bench.core.errors import InvalidParameterError
 from horizon_bench.scenes.camera import Camera
-from horizon_bench.scenes.errors import InvalidParameterError
 
 
 def test_from_fov_gives_the_field_of_view():

@@ -1,4 +1,4 @@
-"""What scenes imports: no other package of the project, and only the third-party packages that
+"""What scenes imports: only core of the project, and only the third-party packages that
 its docstring (and the README's tour) name."""
 
 import ast
@@ -8,9 +8,8 @@ from pathlib import Path
 from horizon_bench import scenes
 
 SCENES = Path(scenes.__file__).resolve().parent
-PROJECT = {"scenes", "render", "detector", "benchmark"}
-# pyarrow reads and checks the Parquet tables (scenes/tables.py).
-THIRD_PARTY = {"numpy", "scipy", "pandas", "pyarrow", "pydantic", "yaml", "tomli_w", "ahrs", "cv2"}
+PROJECT = {"core", "scenes", "render", "detector", "benchmark"}
+THIRD_PARTY = {"numpy", "scipy", "pandas", "pydantic", "yaml", "tomli_w", "ahrs"}
 
 
 def _package(module: str) -> str:
@@ -32,8 +31,8 @@ def _top_level_imports(path: Path) -> set[str]:
 def test_scenes_imports_no_other_project_package_and_only_the_named_third_party_ones():
     imported = set().union(*(_top_level_imports(p) for p in SCENES.rglob("*.py")))
     outside = imported - set(sys.stdlib_module_names) - {"__future__"}
-    assert outside & PROJECT == {"scenes"}
+    assert outside & PROJECT == {"core", "scenes"}
     assert outside - PROJECT == THIRD_PARTY
     doc = scenes.__doc__
-    for name in ("numpy", "scipy", "pandas", "pyarrow", "pydantic", "PyYAML", "tomli-w", "ahrs", "OpenCV"):
+    for name in ("numpy", "scipy", "pandas", "pydantic", "PyYAML", "tomli-w", "ahrs"):
         assert name in doc

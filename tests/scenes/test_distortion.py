@@ -3,9 +3,9 @@ import math
 import cv2
 import numpy as np
 import pytest
+from horizon_bench.core.errors import DistortionFoldError, InvalidParameterError
 from horizon_bench.scenes import distortion
 from horizon_bench.scenes.camera import Camera
-from horizon_bench.scenes.errors import DistortionFoldError, InvalidParameterError
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 

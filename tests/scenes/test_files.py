@@ -7,9 +7,9 @@ import threading
 import time
 
 import pytest
-from horizon_bench.scenes.errors import HorizonBenchError
-from horizon_bench.scenes.files import atomic_write_bytes, remove_interrupted_writes, remove_interrupted_writes_of
-from horizon_bench.scenes.locking import LOCK_NAME, output_lock, sequence_lock
+from horizon_bench.core.errors import HorizonBenchError
+from horizon_bench.core.files import atomic_write_bytes, remove_interrupted_writes, remove_interrupted_writes_of
+from horizon_bench.core.locking import LOCK_NAME, output_lock, sequence_lock
 
 from tests.conftest import abandoned_write
 

@@ -2,7 +2,7 @@ import math
 
 import numpy as np
 import pytest
-from horizon_bench.scenes.errors import InvalidParameterError
+from horizon_bench.core.errors import InvalidParameterError
 from horizon_bench.scenes.flight import GRAVITY_MPS2, fly
 from horizon_bench.scenes.spec import FlightSpec, SegmentSpec, TurbulenceSpec, load_spec
 from scipy.spatial.transform import Rotation

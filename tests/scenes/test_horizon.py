@@ -3,9 +3,9 @@ import math
 import cv2
 import numpy as np
 import pytest
+from horizon_bench.core.errors import InvalidParameterError
 from horizon_bench.scenes.attitude import Attitude, Mount, camera_down
 from horizon_bench.scenes.camera import Camera
-from horizon_bench.scenes.errors import InvalidParameterError
 from horizon_bench.scenes.horizon import Earth, cone_curve, dip_angle, sky_mask, true_horizon
 from horizon_bench.scenes.lines import wrap_deg
 from scipy.spatial import cKDTree

@@ -1,8 +1,8 @@
 import hashlib
 
 import pytest
+from horizon_bench.core.errors import HorizonBenchError
 from horizon_bench.scenes import ahrs_model
-from horizon_bench.scenes.errors import HorizonBenchError
 from horizon_bench.scenes.presets import preset_names, preset_path
 from horizon_bench.scenes.spec import (
     AHRS_TIERS,

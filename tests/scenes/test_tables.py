@@ -6,8 +6,8 @@ import re
 import numpy as np
 import pandas as pd
 import pytest
-from horizon_bench.scenes import tables
-from horizon_bench.scenes.errors import HorizonBenchError, SequenceError
+from horizon_bench.core import tables
+from horizon_bench.core.errors import HorizonBenchError, SequenceError
 from horizon_bench.scenes.labels import make_labels
 from horizon_bench.scenes.spec import load_spec, with_overrides
 

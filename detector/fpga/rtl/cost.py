@@ -16,9 +16,9 @@ import sys
 from collections.abc import Mapping
 from pathlib import Path
 
+from horizon_bench.core.jsontext import json_text
 from horizon_bench.detector.fpga.roms import Roms
 from horizon_bench.detector.fpga.rtl.core import CoreParams
-from horizon_bench.scenes.jsontext import json_text
 
 DEFAULT_CORE = CoreParams("speed", 1)  # the smallest pipelined core: one rotation at a time
 COST_KEYS = ("cycles", "clock_mhz", "time_ms", "LUT", "FF", "DSP", "BRAM_18K")

@@ -23,9 +23,9 @@ import tempfile
 import time
 from pathlib import Path
 
+from horizon_bench.core.jsontext import json_text
 from horizon_bench.detector.fpga.roms import Roms
 from horizon_bench.detector.fpga.rtl.core import CoreParams, SearchCore
-from horizon_bench.scenes.jsontext import json_text
 
 REPO = Path(__file__).resolve().parents[3]
 TABLE1_DIR = REPO / "results" / "hardware"  # committed: the paper's four Table 1 configurations

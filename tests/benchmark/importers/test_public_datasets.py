@@ -14,7 +14,7 @@ from horizon_bench.benchmark.cli import app
 from horizon_bench.benchmark.importers.common import ImportInputError
 from horizon_bench.benchmark.scoring import score_one
 from horizon_bench.benchmark.synthetic import horizon_image
-from horizon_bench.scenes import tables
+from horizon_bench.core import tables
 from horizon_bench.scenes.attitude import Attitude, camera_down
 from horizon_bench.scenes.camera import Camera
 from horizon_bench.scenes.horizon import flat_horizon_line

@@ -54,7 +54,7 @@ def test_a_suite_names_an_imported_sequence_and_the_leaderboard_shows_both(tmp_p
 
 def test_an_imported_entry_takes_no_synthetic_overrides(tmp_path):
     import pytest
-    from horizon_bench.scenes.errors import HorizonBenchError
+    from horizon_bench.core.errors import HorizonBenchError
 
     bad = tmp_path / "bad.toml"
     bad.write_text('name = "x"\n[[sequences]]\npath = "data/real/a"\nframes = 3\n[[detectors]]\ndetector = "hough"\n')

@@ -113,7 +113,7 @@ def test_detector_reports_overflow_columns():
 
 
 def test_bad_parameters_are_refused():
-    from horizon_bench.scenes.errors import HorizonBenchError
+    from horizon_bench.core.errors import HorizonBenchError
 
     with pytest.raises(HorizonBenchError, match="formats"):
         make_detector("gradient-sampling-fxp", {"formats": "no-such-design"})
@@ -139,7 +139,7 @@ def test_bad_parameters_are_refused():
 def test_an_image_its_formats_do_not_fit_is_refused_with_the_width_they_take(design, camera, signal, too):
     import re
 
-    from horizon_bench.scenes.errors import InvalidParameterError
+    from horizon_bench.core.errors import InvalidParameterError
 
     d = narrow_design() if design == "narrow" else load_design(design)
     if design == "generous":  # its other formats, with default.toml's 2^14-step sine ROM (2^21 take seconds)

@@ -104,16 +104,16 @@ def test_simulation_equals_emulation_on_rendered_frames(tmp_path):
     """Blender frames (paper-plains at 160x120, its AHRS prior), not synthetic ones."""
     import dataclasses
 
+    from horizon_bench.core.images import read_image
+    from horizon_bench.core.tables import write_frames
     from horizon_bench.detector.fpga.fast import FastPath
     from horizon_bench.detector.fpga.formats import load_design
     from horizon_bench.detector.fpga.roms import build_roms
     from horizon_bench.detector.fpga.rtl.table1 import SMALL_SPEC
     from horizon_bench.render.dataset import RenderJob, render_pending
-    from horizon_bench.scenes.images import read_image
     from horizon_bench.scenes.labels import make_labels, sequence_meta
     from horizon_bench.scenes.sequence import read_sequence, write_json
     from horizon_bench.scenes.spec import load_spec, with_overrides
-    from horizon_bench.scenes.tables import write_frames
 
     spec = with_overrides(load_spec("paper-plains"), frames=1, resolution=(160, 120), ahrs_tier="typical")
     labels = make_labels(spec)

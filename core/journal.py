@@ -18,10 +18,9 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from horizon_bench.render import visibility
-from horizon_bench.scenes.sequence import JOURNAL_NAME
-from horizon_bench.scenes.tables import frames_path, read_frames, write_frames
+from horizon_bench.core.tables import VISIBILITY_COLUMNS, frames_path, read_frames, write_frames
 
+JOURNAL_NAME = "frames.journal.jsonl"  # a render's finished items, not yet in frames.parquet
 RESULT_COLUMNS = ("image", "mask", "image_sha256", "mask_sha256")
 
 
@@ -83,7 +82,7 @@ def with_result_columns(frames: pd.DataFrame) -> pd.DataFrame:
             frames[col] = pd.Series([None] * len(frames), dtype="string")
         else:
             frames[col] = frames[col].astype("string")
-    for col in visibility.COLUMNS:
+    for col in VISIBILITY_COLUMNS:
         if col not in frames:
             frames[col] = pd.Series(
                 [pd.NA if col == "horizon_seen" else float("nan")] * len(frames),
@@ -113,7 +112,7 @@ class FrameTable:
                 self.frames.loc[i, col] = r[col]
         # Per-pixel truth from the renderer: the share of rays that hit nothing.
         self.frames.loc[i, "sky_fraction"] = r["sky_fraction"]
-        for col in visibility.COLUMNS:
+        for col in VISIBILITY_COLUMNS:
             if col in r:
                 self.frames.loc[i, col] = r[col]
 

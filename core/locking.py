@@ -8,10 +8,16 @@ a killed run never leaves a stale lock behind; the pid written into the file onl
 holder in a refusal or while another waits. Whoever takes the lock first deletes the temporaries
 of writes a killed holder left half done.
 
+``wait`` is False (refuse a held lock), True (wait as long as it takes) or a number of seconds
+(then refuse). A lock whose recorded holder has exited while another process it started still
+holds the descriptor (a stray worker) is named as such in the refusal, with that process's pid.
+The lock is reentrant within a process: a library function that takes it (``run_on_sequence``,
+``score_sequence``, the sweeps) may be called by one that already holds it (a suite run).
+
 No writer follows a link out of its folder: a lock file that is a symbolic link (or has another
 name, a hard link) is refused rather than truncated, and so is a symbolic link under a sequence
 directory, or on the way to an output folder's files, that leads outside
-(``scenes.files.refuse_links_out``).
+(``core.files.refuse_links_out``).
 """
 
 from __future__ import annotations
@@ -22,13 +28,20 @@ import fcntl
 import os
 import stat
 import sys
+import threading
+import time
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 
-from horizon_bench.scenes.errors import HorizonBenchError
-from horizon_bench.scenes.files import refuse_links_out, remove_interrupted_writes, remove_interrupted_writes_of
+from horizon_bench.core.errors import HorizonBenchError
+from horizon_bench.core.files import refuse_links_out, remove_interrupted_writes, remove_interrupted_writes_of
 
 LOCK_NAME = ".lock"
+WAIT_POLL_S = 0.2  # how often a bounded wait looks at the lock again
+
+# The folders this process holds, by resolved path, with how deep the holding nests.
+_HELD: dict[Path, int] = {}
+_HELD_GUARD = threading.Lock()
 
 
 class SequenceBusyError(HorizonBenchError):
@@ -36,11 +49,47 @@ class SequenceBusyError(HorizonBenchError):
 
 
 def _holder(path: Path) -> str:
+    """Who holds the lock, as its file names them, and whether that process is gone."""
     try:
         text = path.read_text(encoding="ascii", errors="replace").strip()
     except OSError:
-        return "unknown"
-    return text or "unknown"
+        return "pid unknown"
+    if not text:
+        return "pid unknown"
+    pid = text.split()[0]
+    if pid.isdigit() and not _alive(int(pid)):
+        others = _lockers(path)
+        still = f"; process {', '.join(map(str, others))} it started still holds the lock" if others else ""
+        return f"pid {text}, which has exited{still}: stop that process to release it"
+    return f"pid {text}"
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process: alive
+        return True
+    return True
+
+
+def _lockers(path: Path) -> list[int]:
+    """The pids that hold a flock on ``path``, from /proc/locks (empty where it cannot be read)."""
+    try:
+        st = path.stat()
+        lines = Path("/proc/locks").read_text().splitlines()
+    except OSError:
+        return []
+    inode = f":{st.st_ino}"
+    out = []
+    for line in lines:
+        parts = line.split()
+        # "1: FLOCK  ADVISORY  WRITE 1234 08:01:5678 0 EOF" (a blocked waiter's line has "->")
+        if len(parts) >= 6 and parts[1] == "FLOCK" and "->" not in parts and parts[5].endswith(inode):
+            if parts[4].isdigit():
+                out.append(int(parts[4]))
+    return sorted(set(out))
 
 
 def _open_lock_file(path: Path) -> tuple[int, bool]:
@@ -72,11 +121,68 @@ def _open_lock_file(path: Path) -> tuple[int, bool]:
     return fd, writable
 
 
+Wait = bool | float
+
+
+def check_wait(wait: Wait) -> Wait:
+    """``wait`` as :func:`sequence_lock` takes it; a negative or non-finite number of seconds is refused."""
+    if isinstance(wait, bool):
+        return wait
+    try:
+        seconds = float(wait)
+    except (TypeError, ValueError):
+        raise HorizonBenchError(f"--wait: {wait!r} is not a number of seconds") from None
+    if not 0 <= seconds < float("inf"):
+        raise HorizonBenchError(f"--wait: {wait!r} must be a finite number of seconds >= 0")
+    return seconds
+
+
+def _acquire(fd: int, r: Path, path: Path, wait: Wait, busy: str) -> None:
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        return
+    except BlockingIOError:
+        if wait is False:
+            raise SequenceBusyError(f"{r}: in use by another run ({_holder(path)}); {busy}") from None
+    limit = "" if wait is True else f" (at most {wait:g} s)"
+    print(f"{r}: waiting for another run to finish ({_holder(path)}){limit}", file=sys.stderr, flush=True)
+    if wait is True:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        return
+    deadline = time.monotonic() + float(wait)
+    while True:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            return
+        except BlockingIOError:
+            if time.monotonic() >= deadline:
+                raise SequenceBusyError(
+                    f"{r}: still in use by another run after waiting {wait:g} s ({_holder(path)})"
+                ) from None
+            time.sleep(WAIT_POLL_S)
+
+
 @contextlib.contextmanager
-def _holding(r: Path, wait: bool, what: str, busy: str = "") -> Iterator[int]:
+def _holding(r: Path, wait: Wait, what: str, busy: str = "") -> Iterator[int | None]:
     """Hold the flock of ``r/.lock`` (``r`` created if missing). Without ``wait`` a held lock
     raises :class:`SequenceBusyError` (``busy``: its advice); with it, say on stderr whom this
-    waits for, then block until they finish."""
+    waits for, then block until they finish (or, for a number, until that many seconds passed).
+    Yields None when this process already holds it (reentrant)."""
+    wait = check_wait(wait)
+    key = r.resolve()
+    with _HELD_GUARD:
+        if _HELD.get(key):
+            _HELD[key] += 1
+            nested = True
+        else:
+            nested = False
+    if nested:
+        try:
+            yield None
+        finally:
+            with _HELD_GUARD:
+                _HELD[key] -= 1
+        return
     path = r / LOCK_NAME
     if r.exists() and not r.is_dir():
         raise HorizonBenchError(f"{r}: is a file, not a folder")
@@ -86,19 +192,17 @@ def _holding(r: Path, wait: bool, what: str, busy: str = "") -> Iterator[int]:
     except OSError as exc:
         raise HorizonBenchError(f"{r}: cannot be locked for writing ({exc.strerror or exc})") from None
     try:
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            if not wait:
-                raise SequenceBusyError(f"{r}: in use by another run (pid {_holder(path)}); {busy}") from None
-            print(f"{r}: waiting for another run to finish (pid {_holder(path)})", file=sys.stderr, flush=True)
-            fcntl.flock(fd, fcntl.LOCK_EX)
+        _acquire(fd, r, path, wait, busy)
         if writable:
             os.ftruncate(fd, 0)
             os.write(fd, f"{os.getpid()} {what}\n".encode("ascii", "replace"))
+        with _HELD_GUARD:
+            _HELD[key] = 1
         try:
             yield fd
         finally:
+            with _HELD_GUARD:
+                _HELD.pop(key, None)
             # Empty the file before unlocking so a later reader names no finished process.
             if writable:
                 with contextlib.suppress(OSError):
@@ -108,14 +212,18 @@ def _holding(r: Path, wait: bool, what: str, busy: str = "") -> Iterator[int]:
 
 
 @contextlib.contextmanager
-def sequence_lock(root: str | Path, wait: bool = False, what: str = "horizon-bench") -> Iterator[Path]:
+def sequence_lock(root: str | Path, wait: Wait = False, what: str = "horizon-bench") -> Iterator[Path]:
     """Hold the lock of the sequence directory ``root`` (created if missing) for the ``with`` body.
 
     Without ``wait`` a held lock raises :class:`SequenceBusyError` naming the holder's pid;
-    with it, block until the holder finishes.
+    with ``True``, block until the holder finishes; with a number, wait at most that many
+    seconds. Taken again by a process that holds it, it does nothing more.
     """
     r = Path(root)
-    with _holding(r, wait, what, "wait for it to finish, or pass --wait"):
+    with _holding(r, wait, what, "wait for it to finish, or pass --wait [SECONDS]") as fd:
+        if fd is None:
+            yield r
+            return
         refuse_links_out(r, skip_below=LOCK_NAME)  # before anything here is touched
         # Holding the lock, no writer of ours is at work here: any temporary is a killed one's.
         remove_interrupted_writes(r, skip_below=LOCK_NAME)
@@ -130,7 +238,10 @@ def output_lock(folder: str | Path, targets: Iterable[str | Path], what: str = "
     are not touched: only the temporaries a killed writer of ``targets`` left are deleted."""
     r = Path(folder)
     paths = [r / t for t in targets]
-    with _holding(r, True, what):
+    with _holding(r, True, what) as fd:
+        if fd is None:
+            yield r
+            return
         refuse_links_out(r, paths)
         remove_interrupted_writes_of(paths)
         yield r

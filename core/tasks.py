@@ -14,7 +14,7 @@ import os
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
-from horizon_bench.scenes.errors import HorizonBenchError
+from horizon_bench.core.errors import HorizonBenchError
 
 SCHEDULER_ENV = "HORIZON_BENCH_SCHEDULER"
 

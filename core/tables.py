@@ -19,8 +19,8 @@ import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
-from horizon_bench.scenes.errors import SequenceError
-from horizon_bench.scenes.files import atomic_write_bytes
+from horizon_bench.core.errors import SequenceError
+from horizon_bench.core.files import atomic_write_bytes
 
 Kind = Literal["integer", "number", "boolean", "text"]
 
@@ -162,6 +162,11 @@ SCORES = TableSchema(
         *_numbers("att_roll_err_deg", "att_pitch_err_deg"),
     ),
 )
+
+
+# The picture check's columns of frames.parquet (``render.visibility.Visibility.to_row``): one
+# list, here, because the journal's replay (``core.journal``) fills them in below the renderers.
+VISIBILITY_COLUMNS = ("horizon_contrast", "edge_offset_px", "horizon_noise", "horizon_step", "horizon_seen")
 
 
 def frames_path(root: str | Path) -> Path:

@@ -11,7 +11,7 @@ import threading
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 
-from horizon_bench.scenes.errors import HorizonBenchError
+from horizon_bench.core.errors import HorizonBenchError
 
 _UMASK_LOCK = threading.Lock()
 TEMP_SUFFIX = ".tmp"
@@ -56,7 +56,7 @@ def remove_interrupted_writes(root: str | os.PathLike, skip_below: str | None = 
 def remove_interrupted_writes_of(targets: Iterable[str | os.PathLike]) -> list[Path]:
     """Delete the temporaries that killed writers of ``targets`` left beside them; return what was
     deleted. For a folder shared with other writers: only safe under a lock that every writer of
-    these targets takes (``scenes.locking.output_lock``)."""
+    these targets takes (``core.locking.output_lock``)."""
     removed = []
     for target in map(Path, targets):
         if not target.parent.is_dir():

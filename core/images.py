@@ -8,8 +8,8 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-from horizon_bench.scenes.errors import HorizonBenchError
-from horizon_bench.scenes.files import atomic_write_bytes
+from horizon_bench.core.errors import HorizonBenchError
+from horizon_bench.core.files import atomic_write_bytes
 
 
 def write_png(path: str | Path, image: np.ndarray) -> Path:

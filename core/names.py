@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import re
 
-from horizon_bench.scenes.errors import InvalidParameterError
+from horizon_bench.core.errors import InvalidParameterError
 
 _NAME = re.compile(r"^[A-Za-z0-9_+=@,-][A-Za-z0-9_.+=@,-]{0,127}$")
 
