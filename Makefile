@@ -56,6 +56,7 @@ $(CHROMIUM):
 
 test: $(STAMP) | $(CHROMIUM)
 	$(BIN)/ruff check .
+	$(BIN)/lint-imports
 	$(BIN)/python -m pytest
 
 lint: $(STAMP)

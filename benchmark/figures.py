@@ -13,7 +13,8 @@ import numpy as np
 import pandas as pd
 from horizon_bench.core.errors import HorizonBenchError
 from horizon_bench.core.tables import detections_path, read_detections
-from horizon_bench.detector.base import FrameInput, make_detector
+from horizon_bench.detector.base import make_detector
+from horizon_bench.detector.frames import detect_frames
 from horizon_bench.detector.prior import ahrs_prior
 from horizon_bench.detector.runner import read_image
 from horizon_bench.scenes.attitude import Attitude, camera_down
@@ -68,8 +69,7 @@ def frame_figure(
             r = d.iloc[0]
             pieces = DistortedLine.from_line(cam, HorizonLine(float(r.nx), float(r.ny), float(r.d))).polyline()
     else:
-        frame_in = FrameInput(cal, row.ahrs_yaw_deg, row.ahrs_pitch_deg, row.ahrs_roll_deg)
-        det = make_detector(detector).run(raw, frame_in)
+        [(_, det)] = detect_frames(make_detector(detector), [row], lambda _: raw, {camera: cal})
         pieces = det.polyline_px if det.valid else []
     _draw(canvas, pieces, COLORS["detected"], max(1, thick - 1))
     return canvas, bool(pieces)

@@ -3,16 +3,22 @@
 Per frame and camera both detectors run on the same image and prior; a pair agrees when both are
 invalid or both pick the same (rotation, shift) candidate, is a neighbour when the picks differ
 by at most one step in each, and otherwise differs. Images come from a sequence's files, or,
-for a labels-only sequence, from the analytic truth (``benchmark.synthetic``).
+for a labels-only sequence, from the analytic truth (``scenes.synthetic``).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
-from horizon_bench.detector.base import Detection, FrameInput, make_detector
+from horizon_bench.detector.base import Detection, make_detector
+from horizon_bench.detector.frames import detect_frames
+from horizon_bench.detector.runner import read_image
+from horizon_bench.scenes.attitude import Attitude
+from horizon_bench.scenes.sequence import Sequence, read_sequence
+from horizon_bench.scenes.synthetic import horizon_image
 
 
 @dataclass
@@ -36,11 +42,6 @@ def _index(det, step_deg: float) -> tuple[int, int]:
     return round(det.extra["rotation_deg"] / step_deg), int(det.extra["shift_index"])
 
 
-def compare_pair(float_det, fxp_det, image: np.ndarray, frame: FrameInput, out: Agreement) -> None:
-    """Run both detectors on one image and tally the outcome into ``out``."""
-    tally(float_det.detect(image, frame), fxp_det.detect(image, frame), float_det.params, out)
-
-
 def tally(a: Detection, b: Detection, p, out: Agreement) -> None:
     """Tally one pair of detections (float ``a``, fixed point ``b``; ``p`` the search's parameters,
     for its steps) into ``out``; the sweep calls it on detections it has already made."""
@@ -61,25 +62,33 @@ def tally(a: Detection, b: Detection, p, out: Agreement) -> None:
         out.other += 1
 
 
-def compare_sequence(root: Path, formats: str = "generous", params: dict | None = None) -> Agreement:
-    """Agreement over every frame and camera of a sequence (analytic images if it has none)."""
-    from horizon_bench.benchmark.synthetic import horizon_image
-    from horizon_bench.detector.runner import read_image
-    from horizon_bench.scenes.attitude import Attitude
-    from horizon_bench.scenes.sequence import read_sequence
+def frame_image(seq: Sequence, row, analytic: bool) -> np.ndarray | None:
+    """The image of frame row ``row`` of ``seq``: the analytic image from the exact truth
+    (``analytic``; ``scenes.synthetic``, with the row's horizon dip where it has one),
+    else its file as stored; None where it has no file (a frame without an image is a miss)."""
+    if analytic:
+        dip = getattr(row, "dip_deg", 0.0)
+        dip = math.radians(dip) if math.isfinite(dip) else 0.0  # an imported frame's may be missing
+        return horizon_image(seq.calibration(row.camera).camera, Attitude(row.yaw_deg, row.pitch_deg, row.roll_deg),
+                             seq.true_mount(row.camera), dip_rad=dip, seed=int(row.frame))  # fmt: skip
+    return read_image(seq, row.image) if isinstance(row.image, str) else None
 
+
+def compare_sequence(root: Path, formats: str = "generous", params: dict | None = None) -> Agreement:
+    """Agreement over every frame and camera of a sequence (analytic images where it has none)."""
     seq = read_sequence(root)
     params = params or {}
     float_det = make_detector("gradient-sampling", params)
     fxp_det = make_detector("gradient-sampling-fxp", {**params, "formats": formats})
+    rows = list(seq.frames.reset_index(drop=True).itertuples())
+    images = [frame_image(seq, row, not isinstance(row.image, str)) for row in rows]
+    cals = {c: seq.calibration(c) for c in seq.camera_names}
     out = Agreement()
-    for row in seq.frames.itertuples(index=False):
-        cal = seq.calibration(row.camera)
-        if isinstance(row.image, str):
-            img = read_image(seq, row.image)
-        else:
-            att = Attitude(row.yaw_deg, row.pitch_deg, row.roll_deg)
-            img = horizon_image(cal.camera, att, seq.true_mount(row.camera), seed=int(row.frame))
-        compare_pair(float_det, fxp_det, img, FrameInput(cal, row.ahrs_yaw_deg, row.ahrs_pitch_deg, row.ahrs_roll_deg),
-                     out)  # fmt: skip
+
+    def image(row):
+        return images[row.Index]
+
+    pairs = zip(detect_frames(float_det, rows, image, cals), detect_frames(fxp_det, rows, image, cals), strict=True)
+    for (_, a), (_, b) in pairs:
+        tally(a, b, float_det.params, out)
     return out

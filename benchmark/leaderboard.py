@@ -5,25 +5,32 @@ which come from the suite file and its seeds; rerunning reproduces every number 
 
 from __future__ import annotations
 
+import json
 import math
 import sys
 from collections.abc import Callable
 from pathlib import Path
 
+import cv2
 import numpy as np
 import pandas as pd
 from horizon_bench.benchmark.figures import error_distributions, frame_figure
-from horizon_bench.benchmark.fxp_sweep import fixed_point_section
-from horizon_bench.benchmark.hw_sweep import display_grid, hardware_section
+from horizon_bench.benchmark.machine import machine
 from horizon_bench.benchmark.metrics import summarize
 from horizon_bench.benchmark.publish import publish
 from horizon_bench.benchmark.report_html import SequenceSection, SweepSection, render_page
-from horizon_bench.benchmark.suite import Suite, sequence_dir
-from horizon_bench.benchmark.sweep import SweepFileError, grid_table_markdown
+from horizon_bench.benchmark.suite import Suite, load_suite, sequence_dir
+from horizon_bench.benchmark.sweeps.common import SweepFileError
+from horizon_bench.benchmark.sweeps.files import display_grid
+from horizon_bench.benchmark.sweeps.fixed_point import fixed_point_section
+from horizon_bench.benchmark.sweeps.grid import grid_table_markdown
+from horizon_bench.benchmark.sweeps.hardware import hardware_section
 from horizon_bench.core.errors import HorizonBenchError
+from horizon_bench.core.files import require_output_folder
 from horizon_bench.core.images import decode_image
 from horizon_bench.core.locking import output_lock
 from horizon_bench.core.tables import detections_path, read_detections, read_scores, scores_path
+from horizon_bench.render import visibility
 from horizon_bench.scenes.sequence import read_sequence
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -81,8 +88,6 @@ def collect(suite: Suite, data: Path) -> pd.DataFrame:
 def hardware_columns(meta_path: Path) -> dict[str, float]:
     """``hw_cycles``, ``hw_ms`` (per frame), ``hw_LUT``, ``hw_DSP`` from a detection's ``hardware``
     object ({} when it has none; NaN for counts not yet synthesized)."""
-    import json
-
     try:
         hw = json.loads(meta_path.read_text(encoding="utf-8")).get("hardware")
     except (OSError, UnicodeDecodeError, ValueError, AttributeError):
@@ -150,8 +155,6 @@ HEADLINE_NOTES = """How to read it against the paper:
 
 def picture_check(seq) -> str | None:
     """One sentence on what the pictures show at their labels (``render.visibility``)."""
-    from horizon_bench.render import visibility
-
     if "horizon_contrast" not in seq.frames or seq.frames["horizon_contrast"].isna().all():
         return None
     r = visibility.summary(seq, seq.frames)
@@ -236,11 +239,23 @@ def sweeps_sections(
     return md, parts
 
 
+def publish_leaderboard(suite_path: Path, data: Path, out_dir: Path) -> Path:
+    """The leaderboard of the suite file at ``suite_path`` (sequences under ``data``) written into
+    ``out_dir`` (:func:`write_leaderboard`), with this machine recorded; returns LEADERBOARD.md's
+    path. A suite with a sequence not yet scored is refused, naming it."""
+    require_output_folder(out_dir, "--out")
+    suite, sha = load_suite(suite_path)
+    missing = [e.key for e in suite.sequences if not (sequence_dir(data, e) / "scores").is_dir()]
+    if missing:
+        raise HorizonBenchError(f"no scores yet for {', '.join(missing)}; run  horizon-bench run {suite_path}  first")
+    return write_leaderboard(suite, suite_path, sha, data, out_dir, machine())
+
+
 def write_leaderboard(suite: Suite, suite_path: Path, suite_sha: str, data: Path, out_dir: Path, machine: dict) -> Path:
     """Write LEADERBOARD.md, leaderboard.csv, leaderboard.html and the figures into ``out_dir``
-    (all made first, then published together: ``benchmark.publish``)."""
-    import cv2
-
+    (all made first, then published together: ``benchmark.publish``); an ``out_dir`` that is a
+    plain file is refused first (``core.files.require_output_folder``)."""
+    require_output_folder(out_dir, "--out")  # before the work, not when it comes to write
     table = collect(suite, data)
     files: dict[str, bytes] = {}
     csv_cols = [

@@ -15,23 +15,25 @@ against the renderer's mask when the sequence has one and the analytic truth oth
 from __future__ import annotations
 
 import functools
-import hashlib
 import math
 from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from horizon_bench.benchmark.kernels import mask_mismatch_analytic, mask_mismatch_truth
+from horizon_bench.benchmark.kernels import mask_mismatch_truth
 from horizon_bench.benchmark.published_metrics import auc_published
 from horizon_bench.core.errors import SequenceError
+from horizon_bench.core.files import sha256_bytes
 from horizon_bench.core.images import decode_mask
 from horizon_bench.scenes.attitude import world_down_in_camera, world_from_body
 from horizon_bench.scenes.camera import Camera
-from horizon_bench.scenes.lines import wrap_deg
+from horizon_bench.scenes.horizon import attitude_from_line, ground_masks_of_rays
+from horizon_bench.scenes.lines import ideal_row, wrap_deg
 from horizon_bench.scenes.sequence import Sequence
 
 MASK_STEP = 4
+TRUTH_CHUNK = 64  # frames whose analytic truth is held at once (64 x 77k rays at 1280x960: 5 MB)
 SUCCESS_DEG = (0.5, 1.0, 2.0)
 HLW_MAX = 0.25
 
@@ -44,29 +46,6 @@ def mask_grid(camera: Camera, step: int = MASK_STEP) -> tuple[np.ndarray, np.nda
     uu, vv = np.meshgrid(u, v)
     rays = camera.unproject(uu.ravel().astype(float), vv.ravel().astype(float))
     return np.ascontiguousarray(rays), vv.ravel(), uu.ravel()
-
-
-def _ideal_v(camera: Camera, nx, ny, d, u) -> np.ndarray:
-    """Row in the ideal (undistorted) image where the line crosses column ``u``."""
-    x, _ = camera.pixel_to_normalized(u, camera.cy)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        _, v = camera.normalized_to_pixel(x, (d - nx * x) / ny)
-    return v
-
-
-def attitude_from_line(nx, ny, d, body_from_camera: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Aircraft (pitch, roll) in degrees that put the flat-earth horizon on this line.
-
-    The line is ``g_x x + g_y y + g_z = 0`` with world down ``g`` in the camera frame, so
-    ``g ~ (nx, ny, -d)``; in the body frame ``g = (-sin pitch, cos pitch sin roll, cos pitch cos roll)``.
-    """
-    g = np.stack([np.asarray(nx, float), np.asarray(ny, float), -np.asarray(d, float)], -1)
-    with np.errstate(invalid="ignore", divide="ignore"):  # an all-zero (invalid) line gives NaN
-        g /= np.linalg.norm(g, axis=-1, keepdims=True)
-    gb = g @ body_from_camera.T
-    pitch = np.degrees(np.arcsin(np.clip(-gb[..., 0], -1, 1)))
-    roll = np.degrees(np.arctan2(gb[..., 1], gb[..., 2]))
-    return pitch, roll
 
 
 def _truth_ground_from_masks(
@@ -95,7 +74,7 @@ def checked_mask(root: Path, rel: str, want: str | None, which: str, data: bytes
             data = path.read_bytes()
         except OSError as exc:
             raise SequenceError(f"{path}: the mask of {which} cannot be read ({exc.strerror or exc})") from None
-    if isinstance(want, str) and hashlib.sha256(data).hexdigest() != want:
+    if isinstance(want, str) and sha256_bytes(data) != want:
         raise SequenceError(
             f"{path}: the mask of {which} differs from the SHA-256 frames.parquet records (replaced, truncated or"
             " corrupt); rerun  horizon-bench generate  on the sequence to render it again"
@@ -129,9 +108,9 @@ def score_detections(seq: Sequence, detections: pd.DataFrame, masks: Mapping[str
         valid = rows.valid.to_numpy() & np.all(np.isfinite(det), axis=1)
         gaps = []
         for u in cam.bounds[:2]:
-            gaps.append(np.abs(_ideal_v(cam, *det.T, u) - _ideal_v(cam, *gt.T, u)))
+            gaps.append(np.abs(ideal_row(cam, *det.T, u) - ideal_row(cam, *gt.T, u)))
         hlw = np.maximum(*gaps) / cam.height
-        centre = _ideal_v(cam, *det.T, cam.cx) - _ideal_v(cam, *gt.T, cam.cx)
+        centre = ideal_row(cam, *det.T, cam.cx) - ideal_row(cam, *gt.T, cam.cx)
         out.loc[sel, "hlw_error"] = np.where(valid, hlw, np.nan)
         out.loc[sel, "center_err_px"] = np.where(valid, centre, np.nan)
         rays, _, _ = mask_grid(cam)
@@ -142,8 +121,12 @@ def score_detections(seq: Sequence, detections: pd.DataFrame, masks: Mapping[str
         else:
             r_wb = world_from_body(*(np.radians(rows[c].to_numpy(float)) for c in ("yaw_deg", "pitch_deg", "roll_deg")))
             g = world_down_in_camera(r_wb, seq.true_mount(name).body_from_camera())
-            sin_dip = np.sin(np.radians(rows.get("dip_deg", pd.Series(0.0, index=rows.index)).to_numpy(float)))
-            share = mask_mismatch_analytic(rays, safe_det, valid, np.ascontiguousarray(g), sin_dip)
+            dip = np.radians(rows.get("dip_deg", pd.Series(0.0, index=rows.index)).to_numpy(float))
+            share = np.empty(len(rows))
+            for s in range(0, len(rows), TRUTH_CHUNK):  # frames x rays of truth, a chunk at a time
+                part = slice(s, s + TRUTH_CHUNK)
+                truth = ground_masks_of_rays(rays, g[part], dip[part])
+                share[part] = mask_mismatch_truth(rays, safe_det[part], valid[part], truth)
         out.loc[sel, "mask_error_pct"] = 100.0 * share
         pitch, roll = attitude_from_line(*safe_det.T, cal.mount.body_from_camera())
         out.loc[sel, "att_pitch_err_deg"] = np.where(valid, pitch - rows.pitch_deg.to_numpy(float), np.nan)

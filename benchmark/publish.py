@@ -14,13 +14,15 @@ from collections.abc import Mapping
 from pathlib import Path
 
 import pandas as pd
-from horizon_bench.core.files import FileWriteError, atomic_write_bytes
+from horizon_bench.core.files import FileWriteError, atomic_write_bytes, require_output_folder
 from horizon_bench.core.locking import output_lock
 
 
 def publish(out_dir: Path, files: Mapping[str, bytes], what: str = "horizon-bench") -> list[Path]:
-    """Write ``files`` (path relative to ``out_dir`` -> bytes) into ``out_dir``; returns their paths."""
-    out_dir = Path(out_dir)
+    """Write ``files`` (path relative to ``out_dir`` -> bytes) into ``out_dir``; returns their paths.
+    An ``out_dir`` that is a plain file is refused (:func:`core.files.require_output_folder`); a
+    command should make that check before its work too."""
+    out_dir = require_output_folder(out_dir, "--out")
     with output_lock(out_dir, files, what):
         for folder in sorted({(out_dir / name).parent for name in files}):
             try:

@@ -36,7 +36,7 @@ import math
 import numpy as np
 import pandas as pd
 from horizon_bench.scenes.camera import Camera
-from horizon_bench.scenes.lines import wrap_deg
+from horizon_bench.scenes.lines import ideal_row, wrap_deg
 
 HLW_CUTOFF = 0.25
 KITTI_ANGLE_CUTOFF_DEG = 5.0
@@ -76,10 +76,8 @@ def auc_published(errors: np.ndarray, cutoff: float = HLW_CUTOFF) -> float:
 
 def row_at(camera: Camera, nx, ny, d, u) -> np.ndarray:
     """Row (ideal pixels) where the line ``n . (x, y) = d`` crosses column ``u``; NaN if it is vertical."""
-    from horizon_bench.benchmark.metrics import _ideal_v
-
     with np.errstate(divide="ignore", invalid="ignore"):
-        v = _ideal_v(camera, np.asarray(nx, float), np.asarray(ny, float), np.asarray(d, float), u)
+        v = ideal_row(camera, np.asarray(nx, float), np.asarray(ny, float), np.asarray(d, float), u)
     return np.where(np.isfinite(v), v, np.nan)
 
 

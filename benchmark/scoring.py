@@ -10,9 +10,12 @@ from pathlib import Path
 from typing import Any
 
 import pandas as pd
+from horizon_bench.benchmark.agreement import unlabelled_summary
 from horizon_bench.benchmark.metrics import checked_mask, score_detections, summarize
+from horizon_bench.benchmark.published_metrics import published_scores
 from horizon_bench.core.errors import HorizonBenchError, SequenceError
 from horizon_bench.core.files import sha256_file
+from horizon_bench.core.locking import Wait
 from horizon_bench.core.names import check_name
 from horizon_bench.core.tables import (
     RowValueError,
@@ -22,7 +25,9 @@ from horizon_bench.core.tables import (
     scores_path,
     write_scores,
 )
-from horizon_bench.scenes.sequence import Sequence, read_json_object, write_json
+from horizon_bench.core.tasks import map_tasks
+from horizon_bench.core.version import project_version
+from horizon_bench.scenes.sequence import Sequence, open_sequence, read_json_object, write_json
 
 
 def detection_names(seq: Sequence) -> list[str]:
@@ -33,13 +38,11 @@ def detection_names(seq: Sequence) -> list[str]:
 
 def _inputs(seq: Sequence, name: str) -> dict:
     """What a score depends on: the detection tables it reads, frames.parquet and the version."""
-    from horizon_bench.detector.runner import _version
-
     names = detection_names(seq) if "labelled" in seq.frames else [name]  # agreement reads them all
     return {
         "detections_sha256": {n: sha256_file(detections_path(seq.root, n)) for n in names},
         "frames_sha256": sha256_file(frames_path(seq.root)),
-        "version": _version(),
+        "version": project_version(),
     }
 
 
@@ -248,8 +251,6 @@ def detached(seq: Sequence) -> tuple[Sequence, dict[str, bytes] | None]:
 
 def _compute_on_cluster(client: Any, seq: Sequence, names: list[str], tables: dict[str, pd.DataFrame]) -> dict:
     """:func:`compute_scores` of each name as a Dask task; the masks and tables go once to the cluster."""
-    from horizon_bench.core.tasks import map_tasks
-
     portable, masks = detached(seq)
     done = map_tasks(client, score_task, (portable, tables, masks), [(n,) for n in names])
     return dict(zip(names, done, strict=True))
@@ -270,15 +271,22 @@ def _with_hardware(summary: dict, seq: Sequence, name: str) -> dict:
     return {**summary, "hardware": hw} if isinstance(hw, dict) else summary
 
 
-def score_sequence(root: Path, names: list[str] | None = None) -> dict[str, dict]:
-    """Scores of the named detections (default: all) of the sequence at ``root``."""
-    from horizon_bench.scenes.sequence import read_sequence
+def score_sequence(
+    sequence: str | Path | Sequence, names: list[str] | None = None, wait: Wait = False
+) -> dict[str, dict]:
+    """Scores of the named detections (default: all) of the sequence at ``sequence`` (a folder, or
+    a :class:`Sequence`, whose root is used), by detection name; see :func:`score_all`.
 
-    seq = read_sequence(root)
-    names = names or detection_names(seq)
-    if not names:
-        raise HorizonBenchError(f"{root}: no detections to score; run  horizon-bench detect {root}  first")
-    return score_all(seq, names)
+    Under the sequence's lock (``scenes.sequence.open_sequence``: taken here unless this process
+    holds it already, ``wait`` as ``core.locking.sequence_lock``), with a killed render's journal
+    folded in and the sequence read afresh, so it is safe to call from Python on its own."""
+    root = sequence.root if isinstance(sequence, Sequence) else Path(sequence)
+    names = [check_name("detection name", n) for n in names or []]
+    with open_sequence(root, "score", wait) as seq:
+        names = names or detection_names(seq)
+        if not names:
+            raise HorizonBenchError(f"{root}: no detections to score; run  horizon-bench detect {root}  first")
+        return score_all(seq, names)
 
 
 def _has_unlabelled(seq: Sequence) -> bool:
@@ -290,9 +298,6 @@ def _published_and_unlabelled(seq: Sequence, name: str, tables: dict[str, pd.Dat
     """The public benchmarks' scores over the labelled frames, and validity, jitter and agreement
     between detectors (every table in ``tables``) over the frames without truth (an imported
     recording without labels)."""
-    from horizon_bench.benchmark.agreement import unlabelled_summary
-    from horizon_bench.benchmark.published_metrics import published_scores
-
     out = {"published": published_scores(seq, tables[name])} if seq.frames.visible.any() else {}
     if _has_unlabelled(seq):
         unlabelled = seq.frames[~seq.frames["labelled"].astype(bool)]

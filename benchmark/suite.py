@@ -7,14 +7,25 @@ never recomputing what is there and unchanged (each step checks its own outputs)
 
 from __future__ import annotations
 
-import hashlib
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
+from horizon_bench.benchmark.scoring import score_all
 from horizon_bench.core.errors import HorizonBenchError
+from horizon_bench.core.files import sha256_bytes
+from horizon_bench.core.locking import Wait, sequence_lock
 from horizon_bench.core.names import check_name
-from horizon_bench.render.settings import MAX_SAMPLES
+from horizon_bench.core.progress import Progress, Ticks
+from horizon_bench.core.tasks import open_client
+from horizon_bench.detector.base import make_detector
+from horizon_bench.detector.runner import run_on_sequence
+from horizon_bench.render.base import REGISTRY, renderer_info
+from horizon_bench.render.create import create_or_open
+from horizon_bench.render.dataset import RenderJob, pending, render_pending
+from horizon_bench.render.settings import MAX_SAMPLES, RESTART_HINT, render_settings
+from horizon_bench.scenes.sequence import Sequence, read_sequence
 from horizon_bench.scenes.spec import (
     AhrsTierName,
     SequenceSpec,
@@ -26,6 +37,7 @@ from horizon_bench.scenes.spec import (
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 DEFAULT_DATA = Path("data")
+RendererName = Literal[tuple(REGISTRY)]  # the renderers' names, as render.base registers them
 
 
 class _Model(BaseModel):
@@ -40,7 +52,7 @@ class SequenceEntry(_Model):
     seed: Annotated[int, Field(ge=0)] | None = None
     frames: Annotated[int, Field(ge=1)] | None = None
     resolution: str | None = None
-    renderer: Literal["blender", "mitsuba", "analytic"] = "blender"
+    renderer: RendererName = "blender"
     ahrs: AhrsTierName | None = None
     samples: Annotated[int, Field(ge=1, le=MAX_SAMPLES)] = 4
     # Frames per render task (a worker process, or a Dask task): bounds memory, never the pixels.
@@ -113,8 +125,6 @@ def load_suite(path: str | Path) -> tuple[Suite, str]:
     labels = [d.label for d in suite.detectors]
     if len(set(labels)) != len(labels):
         raise HorizonBenchError(f"{p}: detector names must be unique, got {labels}")
-    from horizon_bench.detector.base import make_detector
-
     # Everything is checked before any work: a bad detector must not wait for hours of rendering.
     for s in suite.sequences:
         if not s.imported:
@@ -134,7 +144,7 @@ def load_suite(path: str | Path) -> tuple[Suite, str]:
             make_detector(d.detector, d.params)
         except HorizonBenchError as exc:
             raise HorizonBenchError(f"{p}: detectors[{i}] ({d.label}): {exc}") from None
-    return suite, hashlib.sha256(raw).hexdigest()
+    return suite, sha256_bytes(raw)
 
 
 def sequence_dir(data: Path, entry: SequenceEntry) -> Path:
@@ -144,46 +154,71 @@ def sequence_dir(data: Path, entry: SequenceEntry) -> Path:
     return data / "sequences" / entry.key
 
 
-def generate_sequence(
-    entry: SequenceEntry,
+@dataclass(frozen=True)
+class Generated:
+    """What :func:`make_sequence` found and did at a sequence directory."""
+
+    seq: Sequence  # the sequence as it stands afterwards
+    made: bool  # its labels were written now
+    pending: int  # images missing (or not matching their checksums) before rendering
+    rendered: int  # images rendered now
+    renderer: dict[str, str] | None  # the renderer's name and version; None for labels only
+
+
+def make_sequence(
     root: Path,
-    workers: int,
-    progress: Callable[[str, int, int], None] | None,
+    spec: SequenceSpec,
+    job: RenderJob | None,
+    restart: bool = False,
+    wait: Wait = False,
+    progress: Progress | None = None,
+    removed: Callable[[list[str]], None] | None = None,
     client: Any = None,
-):
-    """Labels, then every missing image, for one suite sequence (resumable); ``client``: a Dask
-    client to render on (``core.tasks``), else ``workers`` local processes."""
-    from importlib.metadata import version
+    restart_hint: str = RESTART_HINT,
+) -> Generated:
+    """Labels, then every missing image, of ``spec`` at ``root``, resumable (files that exist and
+    match their checksums are kept); ``job`` None writes labels only.
 
-    from horizon_bench.render.base import renderer_info
-    from horizon_bench.render.create import create_or_open
-    from horizon_bench.render.dataset import RenderJob, pending, render_pending
-    from horizon_bench.render.settings import render_settings
+    Under the sequence's lock (``wait`` as ``core.locking.sequence_lock``; a caller that holds it
+    may call this too). ``restart`` removes the sequence's files first (``removed`` gets their
+    names); a directory holding another spec's sequence is refused. ``progress(label, done,
+    total)`` for the labels and the images. ``client``: a Dask client to render on; else one is
+    opened for ``job.scheduler`` before anything is written (an unreachable scheduler leaves
+    ``root`` as it was), or ``job.workers`` local processes render."""
+    info = None if job is None else renderer_info(job.renderer)
+    quality = {} if job is None else job.quality or {}
+    settings = None if job is None else render_settings(info, quality.get("samples", 4), quality.get("denoise", False),
+                                                        job.exr)  # fmt: skip
+    opened = open_client(1, job.scheduler if job and client is None else None)
+    with opened as own, sequence_lock(root, wait, "generate"):
+        rows = len(spec.rig.cameras) * spec.frames
+        seq, made = create_or_open(root, spec, info, settings, restart=restart, removed=removed,
+                                   progress=Ticks(progress, f"labels {root.name}", rows),
+                                   restart_hint=restart_hint)  # fmt: skip
+        todo = [] if job is None else pending(root)
+        if not todo:
+            return Generated(seq, made, 0, 0, info)
+        tick = Ticks(progress, f"render {root.name}", len(todo))
+        n = render_pending(root, job, progress=tick, todo=todo, client=client or own)
+        return Generated(read_sequence(root), made, len(todo), n, info)
 
-    info = renderer_info(entry.renderer)
-    create_or_open(root, entry.spec(), info, render_settings(info, entry.samples, False, False),
-                   restart_hint="remove that directory to render it afresh")  # fmt: skip
-    todo = pending(root)
-    if todo:
-        job = RenderJob(entry.renderer, workers, entry.chunk_frames, False, {"samples": entry.samples})
-        total = len(todo)
-        done = [0]
 
-        def tick(n: int) -> None:
-            done[0] += n
-            if progress:
-                progress(f"render {root.name}", done[0], total)
-
-        render_pending(root, job, progress=tick, todo=todo, client=client)
-    return version("horizon-bench")
+def generate_sequence(
+    entry: SequenceEntry, root: Path, workers: int, progress: Progress | None, client: Any = None
+) -> Generated:
+    """:func:`make_sequence` of one suite sequence (resumable); ``client``: a Dask client to
+    render on (``core.tasks``), else ``workers`` local processes."""
+    job = RenderJob(entry.renderer, workers, entry.chunk_frames, False, {"samples": entry.samples})
+    return make_sequence(root, entry.spec(), job, progress=progress, client=client,
+                         restart_hint="remove that directory to render it afresh")  # fmt: skip
 
 
 def run_suite(
     suite: Suite,
     data: Path = DEFAULT_DATA,
     workers: int = 1,
-    progress: Callable[[str, int, int], None] | None = None,
-    wait: bool = False,
+    progress: Progress | None = None,
+    wait: Wait = False,
     scheduler: str | None = None,
 ) -> dict[str, dict[str, dict]]:
     """Render, detect and score everything in ``suite``; returns scores[sequence][detector].
@@ -191,19 +226,11 @@ def run_suite(
     Each sequence directory is locked while its work runs (``wait``: wait for another holder).
     With ``scheduler`` (a Dask scheduler's address) or ``workers`` > 1, rendering, detection and
     scoring run as Dask tasks on that cluster; what they make is written here."""
-    from horizon_bench.core.tasks import open_client
-
     with open_client(workers, scheduler) as client:
         return _run_suite(suite, data, workers, progress, wait, client)
 
 
-def _run_suite(suite: Suite, data: Path, workers: int, progress, wait: bool, client) -> dict[str, dict[str, dict]]:
-    from horizon_bench.benchmark.scoring import score_all
-    from horizon_bench.core.locking import sequence_lock
-    from horizon_bench.detector.base import make_detector
-    from horizon_bench.detector.runner import run_on_sequence
-    from horizon_bench.scenes.sequence import read_sequence
-
+def _run_suite(suite: Suite, data: Path, workers: int, progress, wait: Wait, client) -> dict[str, dict[str, dict]]:
     results: dict[str, dict[str, dict]] = {}
     for entry in suite.sequences:
         root = sequence_dir(data, entry)
@@ -215,14 +242,7 @@ def _run_suite(suite: Suite, data: Path, workers: int, progress, wait: bool, cli
             seq = read_sequence(root)
             for d in suite.detectors:
                 det = make_detector(d.detector, d.params)
-                total = len(seq.frames)
-                done = [0]
-
-                def tick(n: int, label=f"{d.label} on {entry.key}", total=total, done=done) -> None:
-                    done[0] += n
-                    if progress:
-                        progress(label, done[0], total)
-
+                tick = Ticks(progress, f"{d.label} on {entry.key}", len(seq.frames))
                 run_on_sequence(seq, det, d.label, progress=tick, client=client)
             if progress:
                 progress(f"score {entry.key}", 0, 1)

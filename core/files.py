@@ -80,6 +80,21 @@ def require_folder_of(path: str | os.PathLike, option: str) -> Path:
     return p
 
 
+def require_output_folder(path: str | os.PathLike, option: str) -> Path:
+    """``path`` (an output folder the user named with ``option``) as a Path, refused in one line
+    when it, or the nearest part of it that exists, is not a folder (a plain file, say), so that a
+    command refuses before its work rather than when it comes to write. A missing folder is fine:
+    the writer makes it."""
+    p = Path(path)
+    for part in (p, *p.parents):
+        if part.exists():
+            if not part.is_dir():
+                where = "" if part == p else f" ({part} is)"
+                raise FileWriteError(f"{option} {p}: is a file, not a folder{where}; name a folder (made if missing)")
+            break
+    return p
+
+
 def _link_out_of(top: Path, path: Path) -> Path | None:
     """Where ``path`` leads if it is a symbolic link whose target (followed to the end, existing
     or not) lies outside the resolved folder ``top``; else None."""
@@ -166,8 +181,14 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
     return atomic_write_bytes(path, text.encode("utf-8"))
 
 
+def sha256_bytes(data: bytes) -> str:
+    """The SHA-256 of ``data``, as 64 hex digits (the form frames.parquet's ``*_sha256`` columns hold)."""
+    return hashlib.sha256(data).hexdigest()
+
+
 def sha256_file(path: str | os.PathLike) -> str:
-    """The SHA-256 of a file's bytes, as hex."""
+    """The SHA-256 of a file's bytes, as 64 hex digits (:func:`sha256_bytes` of its content, read
+    in blocks)."""
     h = hashlib.sha256()
     with open(path, "rb") as fh:
         for block in iter(lambda: fh.read(1 << 20), b""):

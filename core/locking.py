@@ -11,8 +11,9 @@ of writes a killed holder left half done.
 ``wait`` is False (refuse a held lock), True (wait as long as it takes) or a number of seconds
 (then refuse). A lock whose recorded holder has exited while another process it started still
 holds the descriptor (a stray worker) is named as such in the refusal, with that process's pid.
-The lock is reentrant within a process: a library function that takes it (``run_on_sequence``,
-``score_sequence``, the sweeps) may be called by one that already holds it (a suite run).
+The lock is reentrant within a thread: a library function that takes it (``run_on_sequence``,
+``score_sequence``, the sweeps) may be called by one that already holds it (a suite run); another
+thread of the same process waits for it (or is refused) as another process would.
 
 No writer follows a link out of its folder: a lock file that is a symbolic link (or has another
 name, a hard link) is refused rather than truncated, and so is a symbolic link under a sequence
@@ -38,9 +39,12 @@ from horizon_bench.core.files import refuse_links_out, remove_interrupted_writes
 
 LOCK_NAME = ".lock"
 WAIT_POLL_S = 0.2  # how often a bounded wait looks at the lock again
+BUSY_ADVICE = "wait for it to finish, or pass --wait (--wait-timeout SECONDS bounds the wait)"
 
-# The folders this process holds, by resolved path, with how deep the holding nests.
-_HELD: dict[Path, int] = {}
+# The folders this process holds, by thread and resolved path, with how deep the holding nests.
+# Per thread: another thread of this process taking the lock waits or is refused like any other
+# run (flock conflicts between two descriptors of one process), so threads never write at once.
+_HELD: dict[tuple[int, Path], int] = {}
 _HELD_GUARD = threading.Lock()
 
 
@@ -59,8 +63,12 @@ def _holder(path: Path) -> str:
     pid = text.split()[0]
     if pid.isdigit() and not _alive(int(pid)):
         others = _lockers(path)
-        still = f"; process {', '.join(map(str, others))} it started still holds the lock" if others else ""
-        return f"pid {text}, which has exited{still}: stop that process to release it"
+        if not others:  # /proc cannot tell (or the holder let go just now)
+            return f"pid {text}, which has exited (a process it started may still hold the lock)"
+        return (
+            f"pid {text}, which has exited; process {', '.join(map(str, others))} it started still holds the lock:"
+            " stop that process to release it"
+        )
     return f"pid {text}"
 
 
@@ -75,21 +83,34 @@ def _alive(pid: int) -> bool:
 
 
 def _lockers(path: Path) -> list[int]:
-    """The pids that hold a flock on ``path``, from /proc/locks (empty where it cannot be read)."""
+    """The pids of the processes whose open descriptors hold a flock on ``path`` (empty where
+    /proc cannot tell). Read from each process's ``/proc/PID/fdinfo``, not /proc/locks: that
+    names the process that took the lock, which may have exited and left the descriptor to a
+    child it started (a stray worker); a process waiting for the lock holds none."""
     try:
         st = path.stat()
-        lines = Path("/proc/locks").read_text().splitlines()
     except OSError:
         return []
-    inode = f":{st.st_ino}"
-    out = []
-    for line in lines:
-        parts = line.split()
-        # "1: FLOCK  ADVISORY  WRITE 1234 08:01:5678 0 EOF" (a blocked waiter's line has "->")
-        if len(parts) >= 6 and parts[1] == "FLOCK" and "->" not in parts and parts[5].endswith(inode):
-            if parts[4].isdigit():
-                out.append(int(parts[4]))
-    return sorted(set(out))
+    found = set()
+    for proc in Path("/proc").iterdir():
+        if not proc.name.isdigit():
+            continue
+        try:
+            fds = list((proc / "fd").iterdir())
+        except OSError:  # gone, or another user's
+            continue
+        for fd in fds:
+            try:
+                here = os.stat(fd)
+                if (here.st_dev, here.st_ino) != (st.st_dev, st.st_ino):
+                    continue
+                info = (proc / "fdinfo" / fd.name).read_text()
+            except OSError:
+                continue
+            # "lock:\t1: FLOCK  ADVISORY  WRITE 1234 fe:00:5678 0 EOF" for a lock this descriptor holds
+            if any(line.startswith("lock:") and "FLOCK" in line and "->" not in line for line in info.splitlines()):
+                found.add(int(proc.name))
+    return sorted(found)
 
 
 def _open_lock_file(path: Path) -> tuple[int, bool]:
@@ -131,9 +152,9 @@ def check_wait(wait: Wait) -> Wait:
     try:
         seconds = float(wait)
     except (TypeError, ValueError):
-        raise HorizonBenchError(f"--wait: {wait!r} is not a number of seconds") from None
+        raise HorizonBenchError(f"wait: {wait!r} is not a number of seconds (nor True or False)") from None
     if not 0 <= seconds < float("inf"):
-        raise HorizonBenchError(f"--wait: {wait!r} must be a finite number of seconds >= 0")
+        raise HorizonBenchError(f"wait: {wait!r} must be a finite number of seconds >= 0 (or True or False)")
     return seconds
 
 
@@ -167,9 +188,9 @@ def _holding(r: Path, wait: Wait, what: str, busy: str = "") -> Iterator[int | N
     """Hold the flock of ``r/.lock`` (``r`` created if missing). Without ``wait`` a held lock
     raises :class:`SequenceBusyError` (``busy``: its advice); with it, say on stderr whom this
     waits for, then block until they finish (or, for a number, until that many seconds passed).
-    Yields None when this process already holds it (reentrant)."""
+    Yields None when this thread already holds it (reentrant)."""
     wait = check_wait(wait)
-    key = r.resolve()
+    key = (threading.get_ident(), r.resolve())
     with _HELD_GUARD:
         if _HELD.get(key):
             _HELD[key] += 1
@@ -217,10 +238,10 @@ def sequence_lock(root: str | Path, wait: Wait = False, what: str = "horizon-ben
 
     Without ``wait`` a held lock raises :class:`SequenceBusyError` naming the holder's pid;
     with ``True``, block until the holder finishes; with a number, wait at most that many
-    seconds. Taken again by a process that holds it, it does nothing more.
+    seconds. Taken again by the thread that holds it, it does nothing more.
     """
     r = Path(root)
-    with _holding(r, wait, what, "wait for it to finish, or pass --wait [SECONDS]") as fd:
+    with _holding(r, wait, what, BUSY_ADVICE) as fd:
         if fd is None:
             yield r
             return

@@ -24,11 +24,15 @@ import numpy as np
 import pandas as pd
 from horizon_bench.core import images
 from horizon_bench.core.errors import HorizonBenchError
-from horizon_bench.core.files import sha256_file
+from horizon_bench.core.files import sha256_bytes, sha256_file
+from horizon_bench.core.locking import Wait
 from horizon_bench.core.names import check_name
-from horizon_bench.core.tables import DETECTIONS, detections_path, read_detections, write_detections
-from horizon_bench.detector.base import Detection, Detector, FrameInput
-from horizon_bench.scenes.sequence import Sequence, verify_files, write_json
+from horizon_bench.core.tables import detections_path, read_detections, write_detections
+from horizon_bench.core.version import project_version
+from horizon_bench.detector.base import Detector
+from horizon_bench.detector.frames import detection_rows
+from horizon_bench.detector.remote import ROW_COLUMNS, detect_chunk_task
+from horizon_bench.scenes.sequence import Sequence, open_sequence, verify_files, write_json
 
 
 @dataclass(frozen=True)
@@ -49,15 +53,6 @@ def read_image(seq: Sequence, relpath: str, camera: str | None = None) -> np.nda
     return images.read_image(seq.root / relpath, size)
 
 
-def _version() -> str:
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version("horizon-bench")
-    except PackageNotFoundError:
-        return "unknown"
-
-
 def _frame_inputs_sha256(seq: Sequence) -> str:
     """What a detector reads besides the pixels: the cameras and every frame's AHRS prior."""
     h = hashlib.sha256(json.dumps(seq.meta.get("cameras"), sort_keys=True).encode())
@@ -71,7 +66,7 @@ def _identity(detector: Detector, seq: Sequence) -> dict:
     return {
         "detector": detector.name,
         "params": detector.params.model_dump(mode="json"),
-        "version": _version(),
+        "version": project_version(),
         "sequence_seed": seq.meta.get("seed"),
         "rows": len(seq.frames),
         "frame_inputs_sha256": _frame_inputs_sha256(seq),
@@ -121,63 +116,43 @@ def _earlier_rows(
     return [], False
 
 
-LINE_COLUMNS = DETECTIONS.finite_when[1]  # nx, ny, d, roll_deg, pitch_deg: finite on a valid row
-
-
-def detection_row(row, det, image_sha256: str | None = None, detector: str = "the detector") -> dict:
-    """The detection table's row of ``det`` on frame row ``row``. A valid detection without a
-    finite line is a bug of ``detector`` (it must say valid=False): refused in one line."""
-    line = det.line if det.valid else None
-    if det.valid:
-        values = (
-            dict(zip(LINE_COLUMNS, (line.nx, line.ny, line.d, det.roll_deg, det.pitch_deg), strict=True))
-            if line
-            else {}
-        )
-        bad = next((c for c in LINE_COLUMNS if not np.isfinite(values.get(c, np.nan))), None)
-        if bad is not None:
-            raise HorizonBenchError(
-                f"detector {detector}: frame {int(row.frame)}, camera {row.camera}: returned valid=True with"
-                f" {bad} = {values.get(bad, 'no line')}; a detection without a finite line must be valid=False"
-                " (a bug in the detector)"
-            )
-    return {
-        "frame": int(row.frame),
-        "camera": str(row.camera),
-        "valid": bool(det.valid),
-        "nx": line.nx if line else np.nan,
-        "ny": line.ny if line else np.nan,
-        "d": line.d if line else np.nan,
-        "roll_deg": det.roll_deg,
-        "pitch_deg": det.pitch_deg,
-        "score": float(det.score),
-        "runtime_s": float(det.runtime_s),
-        "polyline_px": json.dumps([np.round(p, 2).tolist() for p in det.polyline_px]),
-        "image_sha256": image_sha256,
-        # A detector's own per-frame columns (the fixed-point detector's overflow counts).
-        **det.extra.get("columns", {}),
-    }
-
-
 def run_on_sequence(
-    seq: Sequence,
+    seq: str | Path | Sequence,
     detector: Detector,
     name: str | None = None,
     progress: Callable[[int], None] | None = None,
     flush_every: int = 50,
     client=None,
+    wait: Wait = False,
 ) -> RunResult:
-    """Detect on every frame and camera with an image; returns where it wrote.
+    """Detect on every frame and camera with an image of the sequence at ``seq`` (its directory,
+    or a :class:`Sequence` read from it: its ``root``); returns where it wrote.
 
-    ``client``: a Dask client whose workers detect, ``CHUNK_ROWS`` rows per task, from image
-    bytes this process reads and checks (``detector.remote``); the table is the same.
+    Works under the sequence's lock (``scenes.sequence.open_sequence``: ``wait`` False refuses a
+    held lock, True waits, a number waits that many seconds) after folding a killed render's
+    journal into frames.parquet, so it is safe to call from Python alone; a caller that already
+    holds the lock (a suite, a sweep) may call it too (the lock is reentrant).
+    ``progress(n)``: n more rows done. ``client``: a Dask client whose workers detect,
+    ``CHUNK_ROWS`` rows per task, from image bytes this process reads and checks
+    (``detector.remote``); the table is the same.
 
     A row of an earlier run (finished or interrupted) is reused only when the detector, its
     parameters, the project version, the cameras and priors and the SHA-256 of the row's image
     are all unchanged; every other row is computed again.
     """
-    out_dir = seq.root / "detections"
+    root = seq.root if isinstance(seq, Sequence) else Path(seq)
     name = check_name("detection name", name or detector.name)
+    with open_sequence(root, "detect", wait) as current:
+        return _run(current, detector, name, progress, flush_every, client)
+
+
+def _key(row) -> tuple[int, str]:
+    return int(row.frame), str(row.camera)
+
+
+def _run(seq: Sequence, detector: Detector, name: str, progress, flush_every: int, client) -> RunResult:
+    """:func:`run_on_sequence` on the sequence ``seq``, read under its lock."""
+    out_dir = seq.root / "detections"
     final, meta_path, partial, partial_meta = (
         detections_path(seq.root, name),
         out_dir / f"{name}.json",
@@ -211,40 +186,10 @@ def run_on_sequence(
     skipped = len(reusable)
     if progress and skipped:
         progress(skipped)
-    rows: list[dict] = []
     if client is not None:
         rows = _run_on_cluster(client, seq, detector, frames, reusable, checksums, flush, progress, flush_every)
-    prepared: set[str] = set()
-    for row in frames.itertuples(index=False) if client is None else ():
-        key = (int(row.frame), str(row.camera))
-        if key in reusable:
-            rows.append(reusable[key])
-            continue
-        cal = seq.calibration(row.camera)
-        if row.camera not in prepared:
-            detector.prepare(cal)
-            prepared.add(row.camera)
-        if pd.isna(row.image):
-            det_row = detection_row(row, Detection(valid=False))
-        else:
-            try:
-                image = read_image(seq, row.image, row.camera)
-            except HorizonBenchError as exc:
-                if rows:
-                    flush(rows)  # keep what is done
-                raise HorizonBenchError(f"frame {key[0]}, camera {key[1]}: {exc}") from None
-            frame = FrameInput(cal, row.ahrs_yaw_deg, row.ahrs_pitch_deg, row.ahrs_roll_deg)
-            try:
-                det_row = detection_row(row, detector.run(image, frame), checksums[key], detector.name)
-            except HorizonBenchError:
-                if rows:
-                    flush(rows)  # keep what is done
-                raise
-        rows.append(det_row)
-        if progress:
-            progress(1)
-        if len(rows) % flush_every == 0:
-            flush(rows)
+    else:
+        rows = _run_here(seq, detector, frames, reusable, checksums, flush, progress, flush_every)
     table = pd.DataFrame(rows).sort_values(["frame", "camera"], kind="stable").reset_index(drop=True)
     table["image_sha256"] = table["image_sha256"].astype("string")
     describe = getattr(detector, "describe_cost", None)  # a hardware detector's cost (cycles, LUT, ...)
@@ -260,28 +205,53 @@ def run_on_sequence(
     return RunResult(final, len(table), skipped, False, missing)
 
 
+def _run_here(seq, detector, frames, reusable, checksums, flush, progress, flush_every) -> list[dict]:
+    """The rows of the detection table, the missing ones computed here (``detector.frames``);
+    what is done is flushed to the partial table before an error passes on."""
+    rows = [reusable[k] for k in map(_key, frames.itertuples(index=False)) if k in reusable]
+    todo = [row for row in frames.itertuples(index=False) if _key(row) not in reusable]
+    cals = {c: seq.calibration(c) for c in sorted({str(row.camera) for row in todo})}
+
+    def image(row):
+        if pd.isna(row.image):
+            return None  # not rendered yet: an invalid row
+        try:
+            return read_image(seq, row.image, row.camera)
+        except HorizonBenchError as exc:
+            raise HorizonBenchError(f"frame {int(row.frame)}, camera {row.camera}: {exc}") from None
+
+    try:
+        for det_row in detection_rows(detector, todo, image, cals, lambda row: checksums[_key(row)]):
+            rows.append(det_row)
+            if progress:
+                progress(1)
+            if len(rows) % flush_every == 0:
+                flush(rows)
+    except HorizonBenchError:
+        if rows:
+            flush(rows)  # keep what is done
+        raise
+    return rows
+
+
 CHUNK_ROWS = 32  # rows per detection task
 IN_FLIGHT_PER_WORKER = 2  # tasks queued per worker: bounds the image bytes held here at once
 
 
 def _run_on_cluster(client, seq, detector, frames, reusable, checksums, flush, progress, flush_every) -> list[dict]:
     """The rows of the detection table, the missing ones computed as Dask tasks on ``client``."""
-    from distributed import as_completed
-    from horizon_bench.detector.remote import ROW_COLUMNS, detect_chunk_task
+    from distributed import as_completed  # Dask only when a cluster detects
 
-    rows: list[dict] = []
-    todo = []
-    for row in frames.itertuples(index=False):
-        key = (int(row.frame), str(row.camera))
-        if key in reusable:
-            rows.append(reusable[key])
-        elif pd.isna(row.image):
-            rows.append(detection_row(row, Detection(valid=False)))
-        else:
-            todo.append({c: getattr(row, c) for c in ROW_COLUMNS} | {"frame": key[0], "camera": key[1]})
-    if progress and rows:
-        progress(len(rows) - len(reusable))
-    cals = {c: seq.calibration(c) for c in sorted({r["camera"] for r in todo})}
+    rows = [reusable[k] for k in map(_key, frames.itertuples(index=False)) if k in reusable]
+    left = [row for row in frames.itertuples(index=False) if _key(row) not in reusable]
+    unrendered = [row for row in left if pd.isna(row.image)]
+    todo = [{c: getattr(row, c) for c in ROW_COLUMNS} | dict(zip(("frame", "camera"), _key(row), strict=True))
+            for row in left if not pd.isna(row.image)]  # fmt: skip
+    cals = {c: seq.calibration(c) for c in sorted({str(row.camera) for row in left})}
+    # A row without an image is an invalid detection, by the loop's own rule (detector.frames).
+    rows.extend(detection_rows(detector, unrendered, lambda row: None, cals, lambda row: checksums[_key(row)]))
+    if progress and unrendered:
+        progress(len(unrendered))
     params = detector.params.model_dump(mode="json")
     parts = [todo[i : i + CHUNK_ROWS] for i in range(0, len(todo), CHUNK_ROWS)]
 
@@ -290,7 +260,7 @@ def _run_on_cluster(client, seq, detector, frames, reusable, checksums, flush, p
         for r in part:
             data = (seq.root / r["image"]).read_bytes()
             digest = checksums[(r["frame"], r["camera"])]
-            if hashlib.sha256(data).hexdigest() != digest:
+            if sha256_bytes(data) != digest:
                 raise HorizonBenchError(f"{seq.root / r['image']}: changed while the detection ran; run it again")
             images.append((digest, data))
         needed = {c: cals[c] for c in {r["camera"] for r in part}}

@@ -11,14 +11,15 @@ renderer and settings. Every path that makes sequences (``generate``, suites, ``
 from __future__ import annotations
 
 from collections.abc import Callable
-from importlib.metadata import version
 from pathlib import Path
 from typing import Any
 
 from horizon_bench.core.errors import HorizonBenchError
 from horizon_bench.core.journal import replay
 from horizon_bench.core.tables import frames_path, read_frames, write_frames
+from horizon_bench.core.version import project_version
 from horizon_bench.render.settings import RESTART_HINT, SETTINGS_KEY, check_resume
+from horizon_bench.scenes.labels import make_labels, sequence_meta
 from horizon_bench.scenes.sequence import (
     Sequence,
     clear_sequence,
@@ -32,7 +33,7 @@ LABELS_ONLY = "labels-only"
 
 
 def labels_only_info() -> dict[str, str]:
-    return {"name": LABELS_ONLY, "version": version("horizon-bench")}
+    return {"name": LABELS_ONLY, "version": project_version()}
 
 
 def _read_meta(path: Path) -> dict:
@@ -84,8 +85,6 @@ def create_or_open(
             meta[SETTINGS_KEY] = settings
             write_json(meta_path, meta)
         return read_sequence(out), False
-    from horizon_bench.scenes.labels import make_labels, sequence_meta
-
     labels = make_labels(spec, progress=progress)
     write_frames(frames_path(out), labels.frames)
     meta = sequence_meta(labels, renderer_info if renderer_info is not None else labels_only_info())

@@ -18,31 +18,25 @@ next run under the lock if both are.
 
 from __future__ import annotations
 
-import hashlib
 import os
 import shutil
-import subprocess
-import sys
-import tempfile
-import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import pandas as pd
 from horizon_bench.core.errors import HorizonBenchError
+from horizon_bench.core.files import sha256_file
 from horizon_bench.core.journal import Journal, replay, with_result_columns
+from horizon_bench.core.locking import Wait
 from horizon_bench.core.tasks import open_client
 from horizon_bench.render.base import REGISTRY
-from horizon_bench.render.protocol import Job, RecordReader, scratch_folder, worker_env
-from horizon_bench.scenes.sequence import read_sequence
+from horizon_bench.render.chunk import LOG_DIR, WORK_DIR, run_chunk_streaming
+from horizon_bench.render.remote import render_chunk_task, store_item, store_log
+from horizon_bench.render.share import share_from_siblings
+from horizon_bench.scenes.sequence import Sequence, open_sequence
 
 RENDERERS = tuple(REGISTRY)
-WORKER = "horizon_bench.render.worker"
-WORK_DIR = ".work"  # per-run scratch files inside the sequence directory
-LOG_DIR = "logs"  # the renderers' console output, one file per chunk
-LOG_TAIL_LINES = 12
-POLL_S = 0.05
 
 
 @dataclass(frozen=True)
@@ -60,17 +54,22 @@ def _file_ok(root: Path, rel, digest) -> bool:
     if not isinstance(rel, str) or not isinstance(digest, str):
         return False
     path = root / rel
-    return path.is_file() and hashlib.sha256(path.read_bytes()).hexdigest() == digest
+    return path.is_file() and sha256_file(path) == digest
 
 
-def pending(root: Path) -> list[tuple[int, str]]:
-    """(frame, camera) items whose image or mask is missing or does not match its checksum
-    (the journal of an interrupted run is folded into frames.parquet first, and its job files
-    are removed: the caller holds the sequence's lock)."""
-    replay(root)
-    clear_work(root)
-    seq = read_sequence(root)
-    f = seq.frames
+def pending(root: Path, wait: Wait = False) -> list[tuple[int, str]]:
+    """(frame, camera) items of the sequence at ``root`` whose image or mask is missing or does
+    not match its checksum. Under the sequence's lock (``scenes.sequence.open_sequence``, taken
+    here unless the caller holds it; ``wait`` as ``core.locking.sequence_lock``): the journal of
+    an interrupted run is folded into frames.parquet first, and its job files are removed."""
+    with open_sequence(root, "render", wait) as seq:
+        clear_work(root)
+        return _pending_of(seq)
+
+
+def _pending_of(seq: Sequence) -> list[tuple[int, str]]:
+    """:func:`pending` of a sequence read under its lock."""
+    root, f = seq.root, seq.frames
     todo = []
     for row in f.itertuples(index=False):
         d = row._asdict()
@@ -102,73 +101,6 @@ def clear_work(root: Path) -> None:
     shutil.rmtree(Path(root) / WORK_DIR, ignore_errors=True)
 
 
-def log_path(root: str | Path, items: list) -> Path:
-    return Path(root) / LOG_DIR / f"render-{int(items[0][0]):06d}.log"
-
-
-def _tail(path: Path, lines: int = LOG_TAIL_LINES) -> str:
-    try:
-        text = path.read_text(encoding="utf-8", errors="replace")
-    except OSError:
-        return "(no log)"
-    return "\n".join(text.strip().splitlines()[-lines:])
-
-
-def run_chunk_streaming(root: str, items: list, job: dict) -> Iterator[dict]:
-    """Render one chunk in a fresh worker process, yielding each item's result row as its record
-    arrives. ``job``: renderer, quality, exr, threads (see :class:`render.protocol.Job`)."""
-    # Inside the sequence (SEQ/.work/), not /tmp: a killed run's job file is removed by the next run.
-    work = Path(root) / WORK_DIR
-    work.mkdir(parents=True, exist_ok=True)
-    log = log_path(root, items)
-    log.parent.mkdir(parents=True, exist_ok=True)
-    fd, path = tempfile.mkstemp(suffix=".json", dir=work)
-    os.close(fd)
-    results = Path(path).with_suffix(".jsonl")
-    # The worker's TMPDIR: what its renderer leaves in a temporary folder (bpy's blender_XXXXXX,
-    # which bpy removes only at an orderly exit) goes with this one, here or by the next run.
-    scratch = scratch_folder(path)
-    Job(seq=str(root), items=[(int(f), str(c)) for f, c in items], **job).write(Path(path))
-    expected = {(int(f), str(c)) for f, c in items}
-    try:
-        scratch.mkdir()
-        with open(log, "w", encoding="utf-8") as log_fh:
-            proc = subprocess.Popen(
-                [sys.executable, "-m", WORKER, path, str(results)],
-                stdin=subprocess.DEVNULL,
-                stdout=log_fh,
-                stderr=subprocess.STDOUT,
-                env=worker_env(scratch),
-            )
-        reader = RecordReader(results)
-        try:
-            while True:
-                finished = proc.poll() is not None
-                for rec in reader.read_new():
-                    expected.discard((rec.frame, rec.camera))
-                    yield rec.to_result()
-                if finished:
-                    break
-                time.sleep(POLL_S)
-        finally:
-            if proc.poll() is None:  # the consumer stopped early (an error, a kill): stop the worker
-                proc.kill()
-                proc.wait()
-        if proc.returncode != 0:
-            raise HorizonBenchError(
-                f"the {job.get('renderer')} worker failed (exit {proc.returncode});"
-                f" the last lines of {log}:\n{_tail(log)}"
-            )
-        if expected:
-            raise HorizonBenchError(
-                f"the {job.get('renderer')} worker exited without rendering {len(expected)} item(s); see {log}"
-            )
-    finally:
-        Path(path).unlink(missing_ok=True)
-        results.unlink(missing_ok=True)
-        shutil.rmtree(scratch, ignore_errors=True)
-
-
 def _chunk_rows(frames: pd.DataFrame, items: list[tuple[int, str]]) -> pd.DataFrame:
     """The frame rows of ``items`` (what a remote task needs of frames.parquet)."""
     keys = set(items)
@@ -176,13 +108,12 @@ def _chunk_rows(frames: pd.DataFrame, items: list[tuple[int, str]]) -> pd.DataFr
     return frames[sel].reset_index(drop=True)
 
 
-def _render_on_cluster(client, root: Path, parts: list, spec: dict, record: Callable[[list[dict]], None]) -> int:
-    """Render ``parts`` as Dask tasks on ``client``'s cluster; every returned item is checked,
-    written and recorded here as its chunk arrives (``render.remote``)."""
-    from distributed import as_completed
-    from horizon_bench.render.remote import render_chunk_task, store_item, store_log
+def _render_on_cluster(client, seq: Sequence, parts: list, spec: dict, record: Callable[[list[dict]], None]) -> int:
+    """Render ``parts`` of ``seq`` as Dask tasks on ``client``'s cluster; every returned item is
+    checked, written and recorded here as its chunk arrives (``render.remote``)."""
+    from distributed import as_completed  # heavy: only for a cluster run
 
-    seq = read_sequence(root)
+    root = seq.root
     running = as_completed(
         [client.submit(render_chunk_task, seq.meta, _chunk_rows(seq.frames, part), part, spec, pure=False)
          for part in parts]
@@ -206,20 +137,31 @@ def render_pending(
     progress: Callable[[int], None] | None = None,
     todo: list[tuple[int, str]] | None = None,
     client=None,
+    wait: Wait = False,
 ) -> int:
     """Render every pending item of the sequence at ``root`` (``todo``: from :func:`pending`, if
-    the caller has it already; checksumming every file is the slow part of a resume).
+    the caller has it already; checksumming every file is the slow part of a resume); returns how
+    many items were rendered (or shared).
 
+    Under the sequence's lock (``scenes.sequence.open_sequence``: taken here unless the caller
+    holds it, ``wait`` as ``core.locking.sequence_lock``), so it is safe to call on its own.
     ``client``: a Dask client to render on (else one is opened for ``job.scheduler`` or
     ``job.workers`` > 1, or the chunks run here one after another). Every finished item goes to
     the journal (``core.journal``) as it arrives; frames.parquet is rebuilt from it at the end.
     """
     if job.renderer not in REGISTRY:
         raise HorizonBenchError(f"--renderer {job.renderer!r} is not available; choose one of {', '.join(RENDERERS)}")
-    todo = pending(root) if todo is None else todo
-    if not todo:
-        return 0
-    clear_work(root)  # a killed run's job files (the caller holds the sequence's lock)
+    with open_sequence(root, "render", wait) as seq:
+        clear_work(root)  # a killed run's job files (nothing of ours runs: we hold the lock)
+        todo = _pending_of(seq) if todo is None else todo
+        return _render(seq, job, todo, progress, client) if todo else 0
+
+
+def _render(
+    seq: Sequence, job: RenderJob, todo: list[tuple[int, str]], progress: Callable[[int], None] | None, client
+) -> int:
+    """The body of :func:`render_pending`, under the sequence's lock."""
+    root = seq.root
     journal = Journal(root)
     done = 0
 
@@ -232,9 +174,7 @@ def render_pending(
 
     try:
         if job.share:
-            from horizon_bench.render.share import share_from_siblings
-
-            rows = share_from_siblings(root, with_result_columns(read_sequence(root).frames), todo)
+            rows = share_from_siblings(root, with_result_columns(seq.frames), todo)
             if rows:
                 record(rows)
                 got = {(int(r["frame"]), str(r["camera"])) for r in rows}
@@ -253,10 +193,10 @@ def render_pending(
                 threads = max(1, (os.cpu_count() or 1) // job.workers) if local else None
                 spec = {**quality, "threads": threads}
                 if client is not None:
-                    _render_on_cluster(client, root, parts, spec, record)
+                    _render_on_cluster(client, seq, parts, spec, record)
                 else:
                     with open_client(job.workers, job.scheduler) as own:
-                        _render_on_cluster(own, root, parts, spec, record)
+                        _render_on_cluster(own, seq, parts, spec, record)
     finally:
         journal.close()
         replay(root)

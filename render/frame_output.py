@@ -8,10 +8,10 @@ every renderer are made the same way.
 
 from __future__ import annotations
 
-import hashlib
 from pathlib import Path
 
 import numpy as np
+from horizon_bench.core.files import sha256_file
 from horizon_bench.core.images import write_png
 from horizon_bench.render import visibility
 from horizon_bench.render.exr import write_exr
@@ -20,10 +20,6 @@ from horizon_bench.render.sensor import LUMA, expose
 from horizon_bench.render.warp import Overscan, warp
 from horizon_bench.scenes.sequence import Sequence
 from horizon_bench.scenes.spec import SequenceSpec
-
-
-def sha256(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 def write_frame(
@@ -75,8 +71,8 @@ def write_frame(
         camera=str(camera_name),
         image=rel_img.as_posix(),
         mask=rel_mask.as_posix(),
-        image_sha256=sha256(seq.root / rel_img),
-        mask_sha256=sha256(seq.root / rel_mask),
+        image_sha256=sha256_file(seq.root / rel_img),
+        mask_sha256=sha256_file(seq.root / rel_mask),
         sky_fraction=float(sky_cam.mean()),
         visibility=seen.to_row(),
         exr=None if rel_exr is None else rel_exr.as_posix(),

@@ -3,7 +3,7 @@
 :func:`render_chunk_task` runs on a Dask worker (any machine with the project and its renderer
 installed). It lays out a private sequence directory in the worker's temporary folder (the
 sequence.json it is given and the frame rows of its items), renders the chunk there with the
-ordinary worker process (``render.dataset.run_chunk_streaming``) and returns what it made: per
+ordinary worker process (``render.chunk.run_chunk_streaming``) and returns what it made: per
 item the frame table's result row and every file (image, mask, EXR) as bytes with its SHA-256,
 plus the renderer's log. The client (:func:`store_item`) checks every checksum, writes the files
 atomically into the sequence directory and only then records the item. Renderer caches that
@@ -13,7 +13,6 @@ machine bakes a sky once.
 
 from __future__ import annotations
 
-import hashlib
 import os
 import shutil
 import tempfile
@@ -22,8 +21,9 @@ from typing import Any
 
 import pandas as pd
 from horizon_bench.core.errors import HorizonBenchError
-from horizon_bench.core.files import atomic_write_bytes, atomic_write_text
+from horizon_bench.core.files import atomic_write_bytes, atomic_write_text, sha256_bytes
 from horizon_bench.core.tables import write_frames
+from horizon_bench.render.chunk import log_path, run_chunk_streaming
 from horizon_bench.render.protocol import process_temp_folder
 from horizon_bench.scenes.sequence import write_json
 
@@ -48,8 +48,6 @@ def render_chunk_task(meta: dict[str, Any], rows: pd.DataFrame, items: list, job
     """Render ``items`` of the sequence ``meta`` (sequence.json) whose frame ``rows`` are given, in
     a private temporary directory; returns ``{"items": [{"result", "files"}], "log": (name, text)}``,
     ``files`` mapping each path relative to the sequence to ``(sha256, bytes)``."""
-    from horizon_bench.render.dataset import log_path, run_chunk_streaming
-
     base = Path(tempfile.gettempdir())
     # In a folder of this worker process's own: if it is killed (with its client), the next
     # worker process on this machine removes what the chunk left.
@@ -68,7 +66,7 @@ def render_chunk_task(meta: dict[str, Any], rows: pd.DataFrame, items: list, job
                 rel = result.get(key)
                 if isinstance(rel, str):
                     data = (work / rel).read_bytes()
-                    files[rel] = (hashlib.sha256(data).hexdigest(), data)
+                    files[rel] = (sha256_bytes(data), data)
             out.append({"result": result, "files": files})
         log = log_path(work, items)
         text = log.read_text(encoding="utf-8", errors="replace") if log.is_file() else ""
@@ -91,7 +89,7 @@ def store_item(root: Path, item: dict[str, Any]) -> dict[str, Any]:
     result = item["result"]
     recorded = {result.get("image"): result.get("image_sha256"), result.get("mask"): result.get("mask_sha256")}
     for rel, (digest, data) in item["files"].items():
-        actual = hashlib.sha256(data).hexdigest()
+        actual = sha256_bytes(data)
         want = recorded.get(rel, digest)
         if actual != digest or actual != want:
             raise HorizonBenchError(

@@ -14,7 +14,6 @@ the very same spec is no donor: two directories of one sequence are copies someo
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import shutil
@@ -22,9 +21,8 @@ from pathlib import Path
 from typing import Any
 
 import pandas as pd
-from horizon_bench.core.files import temporary_beside
-from horizon_bench.core.tables import frames_path, read_frames
-from horizon_bench.render import visibility
+from horizon_bench.core.files import sha256_file, temporary_beside
+from horizon_bench.core.tables import VISIBILITY_COLUMNS, frames_path, read_frames
 from horizon_bench.render.settings import SETTINGS_KEY
 
 NOT_IN_PICTURE = ("ahrs", "name", "description", "frames")
@@ -75,10 +73,6 @@ def donors(root: Path) -> list[Path]:
         if meta is not None and meta.get("spec") != mine.get("spec") and picture_key(meta) == key:
             found.append(p)
     return found
-
-
-def _sha256(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 def _link(src: Path, dst: Path) -> None:
@@ -132,7 +126,7 @@ def share_from_siblings(root: Path, frames: pd.DataFrame, todo: list[tuple[int, 
                     ok = False
                     break
                 _link(src, dst)
-                if _sha256(dst) != d[f"{c}_sha256"]:
+                if sha256_file(dst) != d[f"{c}_sha256"]:
                     dst.unlink(missing_ok=True)
                     ok = False
                     break
@@ -141,7 +135,7 @@ def share_from_siblings(root: Path, frames: pd.DataFrame, todo: list[tuple[int, 
             out = {"frame": item[0], "camera": item[1], "sky_fraction": float(d["sky_fraction"])}
             for c in FILE_COLUMNS:
                 out[c], out[f"{c}_sha256"] = d[c], d[f"{c}_sha256"]
-            for c in visibility.COLUMNS:
+            for c in VISIBILITY_COLUMNS:
                 if c in d:
                     out[c] = d[c]
             results.append(out)

@@ -30,7 +30,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 import pandas as pd
-from horizon_bench.core.tables import VISIBILITY_COLUMNS
+from horizon_bench.core.images import read_image
+from horizon_bench.scenes.attitude import world_down_in_camera, world_from_body
 from horizon_bench.scenes.camera import Camera
 from horizon_bench.scenes.horizon import Earth, ground_mask_of_rays, true_horizon
 from horizon_bench.scenes.sequence import Sequence
@@ -68,8 +69,6 @@ class Visibility:
             "horizon_seen": self.horizon_seen,
         }
 
-
-COLUMNS = VISIBILITY_COLUMNS
 
 
 def full_scale(image: np.ndarray) -> np.ndarray:
@@ -162,9 +161,6 @@ def horizon_transmittance(earth: Earth, altitude_m: float, visibility_km: float)
 
 def measure_frame(seq: Sequence, row: pd.Series) -> Visibility:
     """:func:`measure` for one row of a sequence's frames table, from its image on disk."""
-    from horizon_bench.core.images import read_image
-    from horizon_bench.scenes.attitude import world_down_in_camera, world_from_body
-
     cal = seq.calibration(str(row["camera"]))
     image = read_image(seq.root / str(row["image"]), (cal.camera.width, cal.camera.height))
     r_wb = world_from_body(*(math.radians(float(row[c])) for c in ("yaw_deg", "pitch_deg", "roll_deg")))

@@ -1,17 +1,11 @@
 """What is flown, and the geometry every other part shares. It imports only ``core`` of the
 project (files, tables, errors; docs/design.md, "Layers"). Third-party dependencies: numpy, scipy,
-pandas, pydantic (specs), PyYAML and tomli-w (calibration files) and ahrs (the filter-in-the-loop
-AHRS model).
+pandas, pydantic (specs), PyYAML and tomli-w (calibration files), ahrs (the filter-in-the-loop
+AHRS model) and OpenCV (the ground texture of the analytic images, ``scenes.synthetic``).
 
 Public API: import from here; the submodules hold the implementation.
 """
 
-from horizon_bench.core.errors import (
-    CalibrationFileError,
-    DistortionFoldError,
-    HorizonBenchError,
-    InvalidParameterError,
-)
 from horizon_bench.scenes.attitude import Attitude, Mount, camera_down, world_down_in_camera, world_from_body
 from horizon_bench.scenes.calibration import Calibration, load_calibration, save_calibration
 from horizon_bench.scenes.camera import Camera
@@ -23,15 +17,11 @@ from horizon_bench.scenes.rig import Rig, side_by_side_rig
 __all__ = [
     "Attitude",
     "Calibration",
-    "CalibrationFileError",
     "Camera",
     "DistortedLine",
-    "DistortionFoldError",
     "Earth",
-    "HorizonBenchError",
     "HorizonLine",
     "HorizonTruth",
-    "InvalidParameterError",
     "Mount",
     "Rig",
     "camera_down",

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Literal, get_args
 
 import numpy as np
 from horizon_bench.core.errors import InvalidParameterError, require_finite, require_positive, require_range
@@ -21,6 +21,7 @@ from horizon_bench.scenes.lines import HorizonLine, fit_line_tls
 
 EARTH_RADIUS_M = 6_371_000.0
 EarthKind = Literal["flat", "spherical"]
+EARTH_KINDS: tuple[str, ...] = get_args(EarthKind)
 
 
 @dataclass(frozen=True)
@@ -36,8 +37,8 @@ class Earth:
     refraction: float = 0.0
 
     def __post_init__(self) -> None:
-        if self.kind not in ("flat", "spherical"):
-            raise InvalidParameterError("world.earth", self.kind, "must be 'flat' or 'spherical'")
+        if self.kind not in EARTH_KINDS:
+            raise InvalidParameterError("world.earth", self.kind, f"must be one of {', '.join(EARTH_KINDS)}")
         object.__setattr__(self, "radius_m", require_positive("world.radius_m", self.radius_m))
         object.__setattr__(self, "refraction", require_range("world.refraction", self.refraction, 0.0, 0.9))
 
@@ -114,6 +115,22 @@ def flat_horizon_line(g_cam: np.ndarray) -> HorizonLine | None:
     """The flat-earth horizon ``g_x x + g_y y + g_z = 0`` with its normal to the ground."""
     g = _unit(g_cam)
     return HorizonLine.from_homogeneous(g[0], g[1], g[2])
+
+
+def attitude_from_line(nx, ny, d, body_from_camera: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Aircraft (pitch, roll) in degrees that put the flat-earth horizon on the line
+    ``nx x + ny y = d``; the inverse of :func:`flat_horizon_line`. NaN for an all-zero line.
+
+    The line is ``g_x x + g_y y + g_z = 0`` with world down ``g`` in the camera frame, so
+    ``g ~ (nx, ny, -d)``; in the body frame ``g = (-sin pitch, cos pitch sin roll, cos pitch cos roll)``.
+    """
+    g = np.stack([np.asarray(nx, float), np.asarray(ny, float), -np.asarray(d, float)], -1)
+    with np.errstate(invalid="ignore", divide="ignore"):  # an all-zero (invalid) line gives NaN
+        g /= np.linalg.norm(g, axis=-1, keepdims=True)
+    gb = g @ body_from_camera.T
+    pitch = np.degrees(np.arcsin(np.clip(-gb[..., 0], -1, 1)))
+    roll = np.degrees(np.arctan2(gb[..., 1], gb[..., 2]))
+    return pitch, roll
 
 
 def _cone_basis(g: np.ndarray) -> np.ndarray:
@@ -238,8 +255,28 @@ def true_horizon(camera: Camera, g_cam: np.ndarray, dip_rad: float = 0.0, spacin
 
 
 def ground_mask_of_rays(rays: np.ndarray, g_cam: np.ndarray, dip_rad: float = 0.0) -> np.ndarray:
-    """True where unit rays (..., 3) hit the ground: ``g . r > sin(dip)``."""
-    return rays @ _unit(g_cam) > math.sin(dip_rad)
+    """True where unit rays (..., 3) hit the ground seen with world down ``g_cam`` (3,) and
+    horizon dip ``dip_rad`` (radians): :func:`ground_masks_of_rays` for one frame."""
+    r = np.asarray(rays, dtype=float)
+    return ground_masks_of_rays(r.reshape(-1, 3), _unit(g_cam)[None], np.array([dip_rad]))[0].reshape(r.shape[:-1])
+
+
+def ground_masks_of_rays(rays: np.ndarray, g_cams: np.ndarray, dip_rad: np.ndarray) -> np.ndarray:
+    """Per frame f, True where unit rays (N, 3) hit the ground: ``g_f . r > sin(dip_f)``, with
+    world down in the camera ``g_cams`` (F, 3, unit vectors) and each frame's dip ``dip_rad``
+    (F,, radians) -> (F, N). The one ground test of the project (labels, sky masks, the
+    analytic renderer, the visibility check, the mask error of detections)."""
+    g = np.asarray(g_cams, dtype=float)
+    sin_dip = np.sin(np.broadcast_to(np.asarray(dip_rad, dtype=float), (len(g),)))
+    return g @ np.asarray(rays, dtype=float).T > sin_dip[:, None]
+
+
+def below_horizon(camera: Camera, g_cam: np.ndarray, dip_rad: float = 0.0) -> np.ndarray:
+    """Per pixel centre (height, width), the angle (rad) of its ray below the horizon's cone:
+    positive on the ground, by the same cone as :func:`ground_mask_of_rays`. For shading; which
+    pixel is ground is :func:`ground_mask_of_rays`'s to say."""
+    rays = camera.pixel_rays()
+    return np.arcsin(np.clip(rays @ np.asarray(g_cam, float), -1.0, 1.0)) - dip_rad
 
 
 def sky_mask(camera: Camera, g_cam: np.ndarray, dip_rad: float = 0.0) -> np.ndarray:

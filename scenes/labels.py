@@ -18,6 +18,7 @@ from horizon_bench.scenes.attitude import Mount, world_down_in_camera, world_fro
 from horizon_bench.scenes.flight import Trajectory, fly
 from horizon_bench.scenes.horizon import ground_mask_of_rays, true_horizon
 from horizon_bench.scenes.rig import Rig
+from horizon_bench.scenes.sequence import SCHEMA, camera_entry
 from horizon_bench.scenes.spec import SequenceSpec
 
 # Flight before the first frame, so that filters settle and latency has a past to look at.
@@ -103,8 +104,6 @@ def make_labels(spec: SequenceSpec, progress: Callable[[int], None] | None = Non
 
 def sequence_meta(labels: Labels, renderer: dict[str, str]) -> dict:
     """The content of sequence.json for these labels and a renderer's name and version."""
-    from horizon_bench.scenes.sequence import SCHEMA, camera_entry
-
     spec = labels.spec
     return {
         "schema": SCHEMA,

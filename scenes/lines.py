@@ -8,6 +8,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from horizon_bench.scenes.camera import Camera
 
 
 def wrap_deg(angle_deg):
@@ -89,3 +90,12 @@ def fit_line_tls(points: np.ndarray, ground_point: np.ndarray) -> HorizonLine:
     if n @ (np.asarray(ground_point, float) - centroid) < 0:
         n = -n
     return HorizonLine(float(n[0]), float(n[1]), float(n @ centroid))
+
+
+def ideal_row(camera: Camera, nx, ny, d, u) -> np.ndarray:
+    """Row (pixels of the ideal, undistorted image) where the line ``nx x + ny y = d`` crosses the
+    column ``u`` (pixels); infinite or NaN where the line is vertical (``ny = 0``)."""
+    x, _ = camera.pixel_to_normalized(u, camera.cy)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        _, v = camera.normalized_to_pixel(x, (d - nx * x) / ny)
+    return v

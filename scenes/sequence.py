@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import shutil
 from collections.abc import Iterator
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -321,8 +322,6 @@ SEQUENCE_CONTENT = (
 
 def clear_sequence(root: str | Path) -> list[str]:
     """Remove the sequence's own files and folders from ``root`` (nothing else there); returns what went."""
-    import shutil
-
     r = Path(root)
     gone = []
     for name in SEQUENCE_CONTENT:

@@ -16,7 +16,8 @@ from horizon_bench.core.errors import HorizonBenchError, InvalidParameterError
 from horizon_bench.scenes.attitude import Mount
 from horizon_bench.scenes.calibration import Calibration
 from horizon_bench.scenes.camera import Camera
-from horizon_bench.scenes.horizon import EARTH_RADIUS_M, Earth
+from horizon_bench.scenes.horizon import EARTH_RADIUS_M, Earth, EarthKind
+from horizon_bench.scenes.presets import preset_names, preset_path
 from horizon_bench.scenes.rig import Rig
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 from pydantic.fields import FieldInfo
@@ -35,7 +36,7 @@ class _Model(BaseModel):
 
 
 class WorldSpec(_Model):
-    earth: Literal["flat", "spherical"] = "flat"
+    earth: EarthKind = "flat"
     radius_m: Annotated[float, Field(gt=1e5, le=1e8)] = EARTH_RADIUS_M
     refraction: Annotated[float, Field(ge=0.0, le=0.9)] = 0.0
 
@@ -384,11 +385,15 @@ def with_overrides(
 
 def load_spec(source: str | Path) -> SequenceSpec:
     """A spec from a TOML file path, or from a bundled preset's name."""
-    from horizon_bench.scenes.presets import preset_names, preset_path
-
     p = Path(source)
     if p.suffix == "" and not p.exists() and str(source) in preset_names():
         p = preset_path(str(source))
     if not p.is_file():
         raise SpecError(f"{source}: no such spec file or preset (presets: {', '.join(preset_names())})")
     return load_spec_file(p)
+
+
+def first_camera(spec: SequenceSpec) -> SequenceSpec:
+    """``spec`` with its rig cut to its first camera (a benchmark times one camera's images; the
+    flight's attitude needs one camera's labels only)."""
+    return spec.model_copy(update={"rig": spec.rig.model_copy(update={"cameras": spec.rig.cameras[:1]})})

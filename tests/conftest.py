@@ -1,13 +1,16 @@
-"""Shared fixtures: small sequences whose images come from the analytic truth (no renderer)."""
+"""Shared fixtures: small sequences whose images come from the analytic truth (no renderer); one
+folder made once for all the processes of a test run (``made_once``); the slow tests first."""
 
 from __future__ import annotations
 
+import fcntl
 import math
 import os
+import shutil
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
-from horizon_bench.benchmark.synthetic import horizon_image
 from horizon_bench.core.files import temporary_beside
 from horizon_bench.core.images import write_png
 from horizon_bench.core.tables import write_frames
@@ -15,6 +18,36 @@ from horizon_bench.scenes.attitude import Attitude
 from horizon_bench.scenes.labels import make_labels, sequence_meta
 from horizon_bench.scenes.sequence import write_json
 from horizon_bench.scenes.spec import load_spec, with_overrides
+from horizon_bench.scenes.synthetic import horizon_image
+
+
+def pytest_collection_modifyitems(config, items) -> None:
+    """Under pytest-xdist the tests marked slow go first, so that the quick ones fill the gaps at
+    the end of the run instead of one long test running alone there (a stable sort: the order
+    within each kind stays the collection's)."""
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        items.sort(key=lambda item: item.get_closest_marker("slow") is None)
+
+
+def made_once(tmp_path_factory, name: str, make: Callable[[Path], None]) -> Path:
+    """The folder ``name`` shared by all the processes of this test run (each pytest-xdist worker
+    has a session of its own), made by ``make(folder)`` in the first one that asks for it while
+    the others wait on a file lock; made under another name and renamed, so it is whole or absent."""
+    base = tmp_path_factory.getbasetemp()
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        base = base.parent  # the run's folder, above the workers' own
+    shared = base / "made-once"
+    shared.mkdir(exist_ok=True)
+    done = shared / name
+    with open(shared / f"{name}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)  # released when the file closes
+        if not done.is_dir():
+            partial = shared / f"{name}.partial"
+            shutil.rmtree(partial, ignore_errors=True)
+            partial.mkdir()
+            make(partial)
+            partial.rename(done)
+    return done
 
 
 def abandoned_write(target: Path) -> str:

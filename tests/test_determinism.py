@@ -118,11 +118,13 @@ def test_no_global_random_state_or_wall_clock_in_the_project():
 
 
 # A spec that reaches the seeded parts: flight with turbulence, the filter-in-the-loop AHRS (IMU
-# noise), a tier's misalignment, two cameras with distortion, a spherical earth.
+# noise), a tier's misalignment, two cameras with distortion, a spherical earth. Its IMU runs at
+# the lowest rate a spec allows (the EKF is a Python loop over the samples; the frame rate divides it).
 SPEC = """
 name = "determinism"
 seed = 4242
 frames = 6
+frame_rate_hz = 10.0
 [world]
 earth = "spherical"
 [[rig.cameras]]
@@ -142,6 +144,7 @@ k1 = -0.08
 k2 = 0.02
 mount = { yaw_deg = 27.5 }
 [flight]
+imu_rate_hz = 100.0
 segments = [{ kind = "s-turn", duration_s = 20.0, bank_deg = 20.0, period_s = 8.0 }]
 [ahrs]
 tier = "typical"
@@ -161,7 +164,7 @@ def _digests(root: Path) -> dict[str, str]:
     }
 
 
-@pytest.mark.parametrize("spec", ["file", "paper-plains"])
+@pytest.mark.parametrize("spec", [pytest.param("file", marks=pytest.mark.slow), "paper-plains"])
 def test_labels_only_sequence_builds_byte_identical_twice(tmp_path, spec):
     if spec == "file":
         source = tmp_path / "spec.toml"

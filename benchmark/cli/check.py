@@ -4,34 +4,13 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import typer
-from horizon_bench.benchmark.cli.progress import progress_bar
+from horizon_bench.benchmark.cli.options import json_option
+from horizon_bench.benchmark.cli.progress import progress_updates
+from horizon_bench.core.jsontext import json_text
 from rich.console import Console
 from rich.table import Table
-
-if TYPE_CHECKING:
-    import pandas as pd
-
-
-def remeasure(seq, bar=None) -> pd.DataFrame:
-    """The frames table with the visibility columns measured anew from every image on disk."""
-    import pandas as pd
-    from horizon_bench.render import visibility
-
-    frames = seq.frames.copy()
-    for col in visibility.COLUMNS:
-        if col not in frames:
-            frames[col] = pd.Series(pd.NA, index=frames.index, dtype="boolean" if col == "horizon_seen" else "Float64")
-    rows = frames[frames["image"].notna() & frames["visible"].astype(bool)]
-    task = bar.add_task("measure", total=len(rows)) if bar else None
-    for i, row in rows.iterrows():
-        for col, value in visibility.measure_frame(seq, row).to_row().items():
-            frames.loc[i, col] = value
-        if bar:
-            bar.advance(task)
-    return frames
 
 
 def check(
@@ -39,7 +18,7 @@ def check(
     remeasure_images: bool = typer.Option(
         False, "--remeasure", help="Measure every image anew (and store the result in frames.parquet)."
     ),
-    as_json: bool = typer.Option(False, "--json", help="Print one JSON object with the summary."),
+    as_json: bool = json_option(" with the summary"),
 ) -> None:
     """Measure, along the true horizon of every frame, the sky-to-ground step the image shows.
 
@@ -52,35 +31,15 @@ def check(
     mask is checked against the SHA-256 frames.parquet records: a missing, replaced or truncated
     file is listed (one line each) and fails the check, and nothing is measured.
     """
-    from horizon_bench.core.jsontext import json_text
-    from horizon_bench.core.locking import sequence_lock
-    from horizon_bench.core.tables import frames_path, write_frames
-    from horizon_bench.render import visibility
-    from horizon_bench.scenes.sequence import read_sequence, verify_files
+    from horizon_bench.benchmark.checking import check_sequence
 
-    s = read_sequence(seq)  # the rows sequence.json promises, unique, with labels that are numbers
-    frames = s.frames
-    images = int(frames["image"].notna().sum())
-    # Every picture is checked against its recorded checksum before anything is read from it:
-    # a deleted, replaced or truncated file is a fault of its own, whatever its stored columns say.
-    problems = verify_files(s, "image")[1] + verify_files(s, "mask")[1]
-    if (
-        not problems
-        and images
-        and (remeasure_images or "horizon_contrast" not in frames or frames["horizon_contrast"].isna().all())
-    ):
-        # It writes frames.parquet: under the sequence's lock, as every writer, on the table as it
-        # is once the lock is held.
-        with sequence_lock(s.root, what="check"), progress_bar("images") as bar:
-            s = read_sequence(s.root)
-            frames = remeasure(s, bar)
-            write_frames(frames_path(s.root), frames)
-    result = {"images": images, "problems": problems, "imported": "truth" in s.meta, **visibility.summary(s, frames)}
+    with progress_updates("images") as progress:
+        result = check_sequence(seq, remeasure_images, progress)
     if as_json:
         typer.echo(json_text({"sequence": str(seq), **result}))
     else:
         _print(seq, result)
-    if result["failures"] or problems:
+    if result["failures"] or result["problems"]:
         raise typer.Exit(1)
 
 

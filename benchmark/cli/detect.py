@@ -5,23 +5,23 @@ from __future__ import annotations
 from pathlib import Path
 
 import typer
-from horizon_bench.benchmark.cli.progress import progress_bar
-from horizon_bench.core.files import require_folder_of
-from horizon_bench.core.locking import sequence_lock
+from horizon_bench.benchmark.cli.options import DETECTORS_HELP, WAIT, WAIT_TIMEOUT, lock_wait, out_file_option
+from horizon_bench.benchmark.cli.progress import progress_updates
 from horizon_bench.core.names import check_name
-from horizon_bench.detector.base import available, make_detector
+from horizon_bench.core.progress import Ticks
+from horizon_bench.detector.base import make_detector
 from rich.console import Console
 
 
 def detect(
     seq: Path = typer.Argument(..., help="A sequence directory."),
-    detector: str = typer.Option("gradient-sampling", "--detector", help=f"One of: {', '.join(available())}."),
+    detector: str = typer.Option("gradient-sampling", "--detector", help=DETECTORS_HELP),
     param: list[str] = typer.Option([], "--param", help="Detector parameter KEY=VALUE (repeatable)."),
     name: str | None = typer.Option(None, "--name", help="Output name (default: the detector's name)."),
-    wait: bool = typer.Option(False, "--wait", help="Wait for another run on SEQ to finish instead of refusing."),
+    wait: bool = WAIT,
+    wait_timeout: float | None = WAIT_TIMEOUT,
 ) -> None:
     """Run a detector on every frame and camera; writes SEQ/detections/NAME.parquet (resumable)."""
-    from horizon_bench.core.journal import replay
     from horizon_bench.core.tables import read_detections
     from horizon_bench.detector.runner import run_on_sequence
     from horizon_bench.scenes.sequence import read_sequence
@@ -29,14 +29,10 @@ def detect(
     if name is not None:
         check_name("--name", name)
     det = make_detector(detector, param)
-    read_sequence(seq)  # a clear refusal before a lock file is made in what is not a sequence
+    total = len(read_sequence(seq).frames)  # for the bar; and a clear refusal of what is not a sequence
+    with progress_updates("images") as progress:  # the bar appears once the lock is held and work starts
+        res = run_on_sequence(seq, det, name, Ticks(progress, detector, total), wait=lock_wait(wait, wait_timeout))
     con = Console(stderr=True)
-    with sequence_lock(seq, wait, "detect"):
-        replay(seq)  # the images a killed render finished count (core.journal)
-        s = read_sequence(seq)
-        with progress_bar("images") as bar:
-            task = bar.add_task(detector, total=len(s.frames))
-            res = run_on_sequence(s, det, name, progress=lambda n: bar.advance(task, n))
     unrendered = f"; {res.missing_images} row(s) have no image yet (invalid)" if res.missing_images else ""
     if res.up_to_date:
         con.print(f"{res.path}: up to date ({res.rows} rows, same detector, parameters and images){unrendered}")
@@ -54,7 +50,7 @@ def show(
     frame: int = typer.Argument(..., help="Frame number."),
     camera: str = typer.Option("cam0", "--camera", help="Camera name."),
     detector: str = typer.Option("gradient-sampling", "--detector", help="Whose detection to draw."),
-    out: Path | None = typer.Option(None, "--out", help="PNG to write (default SEQ/show-FRAME-CAMERA.png)."),
+    out: Path | None = out_file_option(None, "PNG to write (default SEQ/show-FRAME-CAMERA.png)."),
 ) -> None:
     """Draw a frame with the true (blue), AHRS (red) and detected (cyan) horizons, as the paper's Figure 16.
 
@@ -65,8 +61,6 @@ def show(
     from horizon_bench.scenes.sequence import read_sequence
 
     check_name("--detector", detector)
-    if out is not None:
-        require_folder_of(out, "--out")  # a typo must not make folders
     s = read_sequence(seq)
     canvas, found = frame_figure(s, frame, camera, detector)
     path = out or s.root / f"show-{frame:05d}-{camera}.png"

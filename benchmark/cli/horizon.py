@@ -12,13 +12,10 @@ from horizon_bench.core.images import write_png
 from horizon_bench.core.jsontext import json_text
 from horizon_bench.scenes.attitude import Attitude, camera_down
 from horizon_bench.scenes.calibration import load_calibration
-from horizon_bench.scenes.horizon import EARTH_RADIUS_M, Earth, sky_mask, true_horizon
+from horizon_bench.scenes.horizon import EARTH_KINDS, EARTH_RADIUS_M, Earth, sky_mask, true_horizon
 from rich.console import Console
 
-
-class EarthChoice(StrEnum):
-    flat = "flat"
-    spherical = "spherical"
+EarthChoice = StrEnum("EarthChoice", [(k, k) for k in EARTH_KINDS])
 
 
 def horizon(
@@ -29,7 +26,7 @@ def horizon(
     altitude: float | None = typer.Option(
         None, "--altitude", help="Height above ground, metres (needed for a spherical earth)."
     ),
-    earth: EarthChoice = typer.Option(EarthChoice.flat, "--earth", help="Ground model."),
+    earth: EarthChoice = typer.Option(EarthChoice("flat"), "--earth", help="Ground model."),
     radius: float = typer.Option(EARTH_RADIUS_M, "--radius", help="Earth radius, metres (spherical earth)."),
     refraction: float = typer.Option(0.0, "--refraction", help="Refraction coefficient, 0 to 0.9 (spherical earth)."),
     camera: str | None = typer.Option(None, "--camera", help="Camera name, for a file with several."),

@@ -45,42 +45,11 @@ def flight(
 ) -> None:
     """A flight recording with its AHRS log: frames, interpolated attitude, calibration, optional labels."""
     from horizon_bench.benchmark.importers.ahrs_log import AhrsColumns
-    from horizon_bench.benchmark.importers.common import ImportInputError
-    from horizon_bench.benchmark.importers.flight import CameraSource, import_flight, load_flight_config
-    from horizon_bench.benchmark.importers.frames import check_frame_rate
-    from horizon_bench.core.errors import require_finite
-    from horizon_bench.core.names import check_name
+    from horizon_bench.benchmark.importers.flight import import_flight, sources_from_options
 
     columns = AhrsColumns(ahrs_time, ahrs_yaw, ahrs_pitch, ahrs_roll, ahrs_units, ahrs_time_unit)
-    if config is not None:
-        if any(v is not None for v in (video, images, calib, labels, times, frame_rate)):
-            raise ImportInputError("--config names the cameras; do not combine it with --video/--images/--calib")
-        sources, log, cfg_columns = load_flight_config(config)
-        log = ahrs or log
-        columns = columns if any(v is not None for v in vars(columns).values()) else cfg_columns
-    else:
-        if ahrs is None or calib is None:
-            raise ImportInputError("--ahrs LOG.csv and --calib CALIB are required (or --config FLIGHT.toml)")
-        # The same rules as a flight TOML's camera table, named by the options.
-        if frame_rate is not None:
-            check_frame_rate("--frame-rate", frame_rate)
-        if name is not None:
-            check_name("--name", name)
-        require_finite("--time-offset", time_offset)
-        sources = [
-            CameraSource(
-                name=name,
-                calib=calib,
-                camera=camera,
-                video=video,
-                images=images,
-                frame_rate_hz=frame_rate,
-                times=times,
-                labels=labels,
-                time_offset_s=time_offset,
-            )
-        ]
-        log = ahrs
+    sources, log, columns = sources_from_options(config, ahrs, columns, calib, camera, name, video, images, frame_rate,
+                                                 times, labels, time_offset)  # fmt: skip
     _report(import_flight(sources, log, columns, out))
 
 

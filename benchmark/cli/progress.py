@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Callable, Iterator
+
 from rich.console import Console
 from rich.progress import (
     BarColumn,
@@ -38,3 +41,24 @@ def progress_bar(unit: str = "frames") -> Progress:
         TimeRemainingColumn(),
         console=Console(stderr=True),
     )
+
+
+@contextlib.contextmanager
+def progress_updates(unit: str = "items") -> Iterator[Callable[[str, int, int], None]]:
+    """A ``progress(label, done, total)`` for the library, one bar per label, for the ``with``
+    body; the bars appear with the first report (work with nothing to do draws none)."""
+    bar = progress_bar(unit)
+    tasks: dict[str, int] = {}
+
+    def update(label: str, done: int, total: int) -> None:
+        if not tasks:
+            bar.start()
+        if label not in tasks:
+            tasks[label] = bar.add_task(label, total=total)
+        bar.update(tasks[label], completed=done, total=total)
+
+    try:
+        yield update
+    finally:
+        if tasks:
+            bar.stop()

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import typer
+from horizon_bench.benchmark.cli.options import out_file_option
 from horizon_bench.scenes.presets import preset_names
 from horizon_bench.scenes.spec import SequenceSpec, load_spec
 from rich.console import Console
@@ -22,7 +23,7 @@ def validate(spec: str = typer.Argument(..., help=SPEC_HELP)) -> None:
 
 
 def _summary(s: SequenceSpec) -> Table:
-    from horizon_bench.scenes import ahrs_model
+    from horizon_bench.scenes import ahrs_model  # start-up: it loads scipy (the ahrs package)
 
     tier = ahrs_model.resolve(s.ahrs)
     t = Table(title=f"{s.name}: {s.description}" if s.description else s.name, show_header=False)
@@ -63,35 +64,20 @@ def _summary(s: SequenceSpec) -> Table:
 @app.command("show")
 def show(
     spec: str = typer.Argument(..., help=SPEC_HELP),
-    out: Path | None = typer.Option(
-        None, "--out", help="Where to write the flight plot (PNG); default NAME-flight.png."
-    ),
+    out: Path | None = out_file_option(None, "Where to write the flight plot (PNG); default NAME-flight.png."),
 ) -> None:
     """Print a summary of a spec and plot its flight: ground track, altitude, true and AHRS roll and pitch."""
-    import numpy as np
-    from horizon_bench.benchmark.plots.flight import plot_flight
-    from horizon_bench.scenes.labels import make_labels
+    from horizon_bench.benchmark.plots.flight import show_flight
 
     s = load_spec(spec)
     con = Console()
     con.print(_summary(s))
-    # Labels of one small camera are enough for the flight: the attitude does not depend on pixels.
-    small = s.model_copy(update={"rig": s.rig.model_copy(update={"cameras": [s.rig.cameras[0]]})})
-    labels = make_labels(_tiny(small))
-    f = labels.frames
-    err_r = np.abs(f.ahrs_roll_deg - f.roll_deg).mean()
-    err_p = np.abs(f.ahrs_pitch_deg - f.pitch_deg).mean()
+    fl = show_flight(s, out or Path(f"{s.name}-flight.png"))
+    f = fl.frames
     con.print(
         f"roll {f.roll_deg.min():+.1f}..{f.roll_deg.max():+.1f} deg,"
         f" pitch {f.pitch_deg.min():+.1f}..{f.pitch_deg.max():+.1f} deg,"
         f" altitude {f.altitude_m.min():.0f}..{f.altitude_m.max():.0f} m;"
-        f" AHRS mean absolute error roll {err_r:.2f} deg, pitch {err_p:.2f} deg"
+        f" AHRS mean absolute error roll {fl.roll_mae_deg:.2f} deg, pitch {fl.pitch_mae_deg:.2f} deg"
     )
-    path = plot_flight(f, f"{s.name}: flight and AHRS", out or Path(f"{s.name}-flight.png"))
-    con.print(f"flight plot written to {path}")
-
-
-def _tiny(s: SequenceSpec) -> SequenceSpec:
-    from horizon_bench.scenes.spec import with_overrides
-
-    return with_overrides(s, resolution=(32, 24))
+    con.print(f"flight plot written to {fl.plot}")

@@ -6,13 +6,17 @@ import math
 from pathlib import Path
 
 import typer
-from horizon_bench.core.locking import sequence_lock
+from horizon_bench.benchmark.cli.options import WAIT, WAIT_TIMEOUT, json_option, lock_wait
+from horizon_bench.core.jsontext import json_text
 from horizon_bench.core.names import check_name
 from rich.console import Console
 from rich.table import Table
 
+COLUMNS = ("detector", "valid", "roll deg", "pitch deg", "mask %", "AUC HLW", "<=1 deg", "att roll", "att pitch")
+
 
 def fmt(x, digits: int = 2, pct: bool = False) -> str:
+    """``x`` with ``digits`` decimals, or as a percentage; "-" for a missing or NaN value."""
     if x is None or (isinstance(x, float) and math.isnan(x)):
         return "-"
     return f"{100 * x:.1f}%" if pct else f"{x:.{digits}f}"
@@ -21,27 +25,24 @@ def fmt(x, digits: int = 2, pct: bool = False) -> str:
 def score(
     seq: Path = typer.Argument(..., help="A sequence directory with detections."),
     detector: list[str] = typer.Option([], "--detector", help="Detection name(s) to score (default: all)."),
-    as_json: bool = typer.Option(False, "--json", help="Print one JSON object: the summary per detector."),
-    wait: bool = typer.Option(False, "--wait", help="Wait for another run on SEQ to finish instead of refusing."),
+    as_json: bool = json_option(": the summary per detector"),
+    wait: bool = WAIT,
+    wait_timeout: float | None = WAIT_TIMEOUT,
 ) -> None:
     """Score detections: roll, pitch and mask errors, HLW AUC, success rates, jitter, attitude errors.
 
     Writes SEQ/scores/NAME.parquet (one row of errors per frame and camera) and NAME.json.
     """
     from horizon_bench.benchmark.scoring import score_sequence
-    from horizon_bench.core.jsontext import json_text
-    from horizon_bench.scenes.sequence import read_sequence
 
     for n in detector:
         check_name("--detector", n)
-    read_sequence(seq)  # a clear refusal before a lock file is made in what is not a sequence
-    with sequence_lock(seq, wait, "score"):
-        results = score_sequence(seq, detector or None)
+    results = score_sequence(seq, detector or None, lock_wait(wait, wait_timeout))
     if as_json:
         typer.echo(json_text({"sequence": str(seq), "detectors": results}))
         return
     t = Table(title=f"{seq}: mean absolute errors over frames with a visible horizon")
-    for col in ("detector", "valid", "roll deg", "pitch deg", "mask %", "AUC HLW", "<=1 deg", "att roll", "att pitch"):
+    for col in COLUMNS:
         t.add_column(col, justify="left" if col == "detector" else "right")
     for name, s in results.items():
         t.add_row(

@@ -19,25 +19,25 @@ kind of value becomes one line naming the file and the field, whatever the impor
 from __future__ import annotations
 
 import csv
-import hashlib
 import io
 import math
 import os
 import shutil
 import tempfile
 from collections.abc import Callable
-from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
 from horizon_bench.core.errors import HorizonBenchError
-from horizon_bench.core.files import current_umask
+from horizon_bench.core.files import current_umask, sha256_file
 from horizon_bench.core.images import write_png
 from horizon_bench.core.tables import frames_path, write_frames
+from horizon_bench.core.version import project_version
+from horizon_bench.render.sensor import LUMA
 from horizon_bench.scenes.calibration import Calibration
-from horizon_bench.scenes.horizon import EARTH_RADIUS_M
+from horizon_bench.scenes.horizon import EARTH_RADIUS_M, attitude_from_line
 from horizon_bench.scenes.lines import HorizonLine
 from horizon_bench.scenes.sequence import FRAME_COLUMNS, SCHEMA, camera_entry, write_json
 
@@ -152,8 +152,6 @@ def frame_row(
     altitude_m: float = math.nan,
 ) -> dict[str, Any]:
     """One row of frames.parquet for an imported image (truth NaN and ``visible`` false without a label)."""
-    from horizon_bench.benchmark.metrics import attitude_from_line
-
     yaw, pitch, roll = math.nan, math.nan, math.nan
     if truth is not None:
         p, r = attitude_from_line(truth.nx, truth.ny, truth.d, cal.mount.body_from_camera())
@@ -186,8 +184,6 @@ def frame_row(
 
 def to_mono(image: np.ndarray) -> np.ndarray:
     """A 2-D uint8 or uint16 image: colour (OpenCV's BGR order) becomes Rec. 709 luminance."""
-    from horizon_bench.render.sensor import LUMA
-
     img = np.asarray(image)
     if img.ndim == 3 and img.shape[2] == 4:
         img = img[..., :3]
@@ -216,10 +212,7 @@ def sequence_meta(
     plus ``truth`` and ``source``."""
     if truth not in TRUTH_KINDS:
         raise ValueError(f"truth must be one of {TRUTH_KINDS}")
-    try:
-        ours = version("horizon-bench")
-    except PackageNotFoundError:  # running from a checkout that is not installed
-        ours = "unknown"
+    ours = project_version()
     return {
         "schema": SCHEMA,
         "seed": None,
@@ -264,7 +257,7 @@ class SequenceWriter:
         """Write one frame as PNG (monochrome); returns its path relative to the sequence and SHA-256."""
         rel = f"images/{camera}/{frame:06d}.png"
         path = write_png(self.tmp / rel, to_mono(image))
-        return rel, hashlib.sha256(path.read_bytes()).hexdigest()
+        return rel, sha256_file(path)
 
     def finish(self, frames: pd.DataFrame, meta: dict[str, Any]) -> Path:
         """Write frames.parquet and sequence.json, then move the whole folder to ``out``."""

@@ -32,6 +32,7 @@ from horizon_bench.benchmark.importers.common import (
     sequence_meta,
 )
 from horizon_bench.benchmark.importers.frames import (
+    check_frame_rate,
     folder_images,
     read_image_file,
     regular_times,
@@ -39,7 +40,7 @@ from horizon_bench.benchmark.importers.frames import (
     video_frames,
 )
 from horizon_bench.benchmark.importers.labels import PointLabel, match_labels, read_point_labels
-from horizon_bench.core.errors import InvalidParameterError
+from horizon_bench.core.errors import InvalidParameterError, require_finite
 from horizon_bench.core.names import check_name
 from horizon_bench.scenes.calibration import Calibration, load_calibration
 from horizon_bench.scenes.spec import load_toml_model
@@ -95,6 +96,42 @@ def load_flight_config(path: str | Path) -> tuple[list[CameraSource], Path, Ahrs
         for c in cfg.cameras
     ]
     return sources, rel(cfg.ahrs), cfg.ahrs_columns
+
+
+def sources_from_options(
+    config: Path | None,
+    ahrs: Path | None,
+    columns: AhrsColumns,
+    calib: Path | None = None,
+    camera: str | None = None,
+    name: str | None = None,
+    video: Path | None = None,
+    images: Path | None = None,
+    frame_rate: float | None = None,
+    times: Path | None = None,
+    labels: Path | None = None,
+    time_offset: float = 0.0,
+) -> tuple[list[CameraSource], Path, AhrsColumns]:
+    """What ``import flight`` imports: the cameras, AHRS log and log columns of a flight TOML
+    (``config``; ``ahrs`` and any column given override its own), or of the one camera the other
+    options name (then ``ahrs`` and ``calib`` are required). Mixing the two is refused; each
+    value is checked by the rule of a flight TOML's camera table, named by its option."""
+    if config is not None:
+        if any(v is not None for v in (video, images, calib, labels, times, frame_rate)):
+            raise ImportInputError("--config names the cameras; do not combine it with --video/--images/--calib")
+        sources, log, cfg_columns = load_flight_config(config)
+        given = any(v is not None for v in vars(columns).values())
+        return sources, ahrs or log, columns if given else cfg_columns
+    if ahrs is None or calib is None:
+        raise ImportInputError("--ahrs LOG.csv and --calib CALIB are required (or --config FLIGHT.toml)")
+    if frame_rate is not None:
+        check_frame_rate("--frame-rate", frame_rate)
+    if name is not None:
+        check_name("--name", name)
+    require_finite("--time-offset", time_offset)
+    src = CameraSource(name=name, calib=calib, camera=camera, video=video, images=images, frame_rate_hz=frame_rate,
+                       times=times, labels=labels, time_offset_s=time_offset)  # fmt: skip
+    return [src], ahrs, columns
 
 
 def _frames(src: CameraSource, where: str) -> tuple[list[str], Iterator[tuple[int, np.ndarray]], np.ndarray | None]:

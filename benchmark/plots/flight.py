@@ -3,12 +3,38 @@
 from __future__ import annotations
 
 import io
+from dataclasses import dataclass
 from pathlib import Path
 
 import horizon_bench.benchmark.plots  # noqa: F401  (selects the Agg backend)
 import matplotlib.pyplot as plt
+import numpy as np
 import pandas as pd
 from horizon_bench.core.files import atomic_write_bytes
+from horizon_bench.scenes.labels import make_labels
+from horizon_bench.scenes.spec import SequenceSpec, first_camera, with_overrides
+
+# The attitude does not depend on pixels: labels of one tiny camera are enough for the flight.
+TINY = (32, 24)
+
+
+@dataclass(frozen=True)
+class Flight:
+    """A spec's flight as ``scene show`` reports it: one camera's label rows, the AHRS prior's mean
+    absolute roll and pitch error (degrees), and the plot's path."""
+
+    frames: pd.DataFrame
+    roll_mae_deg: float
+    pitch_mae_deg: float
+    plot: Path
+
+
+def show_flight(spec: SequenceSpec, out: str | Path) -> Flight:
+    """The flight of ``spec`` (labels of its first camera at 32x24 pixels) and its plot written to ``out``."""
+    f = make_labels(with_overrides(first_camera(spec), resolution=TINY)).frames
+    roll = float(np.abs(f.ahrs_roll_deg - f.roll_deg).mean())
+    pitch = float(np.abs(f.ahrs_pitch_deg - f.pitch_deg).mean())
+    return Flight(f, roll, pitch, plot_flight(f, f"{spec.name}: flight and AHRS", out))
 
 
 def plot_flight(frames: pd.DataFrame, title: str, out: str | Path) -> Path:

@@ -45,7 +45,9 @@ def pack_consts(roms: Roms) -> np.ndarray:
 
 
 @njit(cache=True, nogil=True)
-def _rq(x, f_in, F, sig, counts, active):
+def quantize_signal(x, f_in, F, sig, counts, active):
+    """Round and saturate code ``x`` (``f_in`` fraction bits) to signal ``sig``'s format; count an
+    overflow in ``counts[sig]`` when ``active``."""
     code, over = requantize(x, f_in, F[sig, 0], F[sig, 1], F[sig, 2], F[sig, 3], F[sig, 4])
     if over and active:
         counts[sig] += 1
@@ -59,7 +61,7 @@ def _al(x, f_from, f_to):
 
 
 @njit(cache=True, nogil=True)
-def _add(a, fa, b, fb):
+def exact_add(a, fa, b, fb):
     """Exact sum: (code, fraction bits)."""
     f = max(fa, fb)
     return _al(a, fa, f) + _al(b, fb, f), f
@@ -70,34 +72,35 @@ def _rsqrt(s, fs, F, counts, C, seed):
     """(y, e, s_n): ``s = s_n 4^e`` and 1/sqrt(s) ~ y 2^-e, as in ``apy_model.rsqrt``."""
     fr = F[RSQRT, 1]
     e = rsqrt_exponent(s, fs)
-    sn = _rq(s, fs + 2 * e, F, RSQRT, counts, True)
+    sn = quantize_signal(s, fs + 2 * e, F, RSQRT, counts, True)
     y = seed[seed_index(sn, fr, C[C_SEEDBITS], seed.shape[0])]
     for _ in range(C[C_NEWTON]):
-        t = _rq(sn * y, 2 * fr, F, RSQRT, counts, True)
-        t = _rq(t * y, 2 * fr, F, RSQRT, counts, True)
-        u = _rq(C[C_THREE] - t, fr, F, RSQRT, counts, True)
-        y = _rq(y * u, 2 * fr + 1, F, RSQRT, counts, True)
+        t = quantize_signal(sn * y, 2 * fr, F, RSQRT, counts, True)
+        t = quantize_signal(t * y, 2 * fr, F, RSQRT, counts, True)
+        u = quantize_signal(C[C_THREE] - t, fr, F, RSQRT, counts, True)
+        y = quantize_signal(y * u, 2 * fr + 1, F, RSQRT, counts, True)
     return y, e, sn
 
 
 @njit(cache=True, nogil=True)
-def _distort(pu, pv, F, counts, C, active):
+def distort_point(pu, pv, F, counts, C, active):
+    """An ideal pixel's codes (``pu``, ``pv``) through the k1/k2 distortion, every step in its format."""
     fc, fi, fn, fk, fp, ff = F[COORD, 1], F[INV_FOCAL, 1], F[NORM, 1], F[KCOEF, 1], F[POLY, 1], F[FOCAL, 1]
     fr2 = F[R2, 1]
-    x = _rq((pu - C[C_CX]) * C[C_IFX], fc + fi, F, NORM, counts, active)
-    y = _rq((pv - C[C_CY]) * C[C_IFY], fc + fi, F, NORM, counts, active)
-    r2 = _rq(x * x + y * y, 2 * fn, F, R2, counts, active)
-    p = _rq(C[C_K2] * r2, fk + fr2, F, POLY, counts, active)
-    s, fs = _add(p, fp, C[C_K1], fk)
-    p = _rq(s, fs, F, POLY, counts, active)
-    p = _rq(p * r2, fp + fr2, F, POLY, counts, active)
-    p = _rq(p + C[C_ONE], fp, F, POLY, counts, active)
-    xd = _rq(x * p, fn + fp, F, NORM, counts, active)
-    yd = _rq(y * p, fn + fp, F, NORM, counts, active)
-    s, fs = _add(xd * C[C_FX], fn + ff, C[C_CX], fc)
-    du = _rq(s, fs, F, COORD, counts, active)
-    s, fs = _add(yd * C[C_FY], fn + ff, C[C_CY], fc)
-    dv = _rq(s, fs, F, COORD, counts, active)
+    x = quantize_signal((pu - C[C_CX]) * C[C_IFX], fc + fi, F, NORM, counts, active)
+    y = quantize_signal((pv - C[C_CY]) * C[C_IFY], fc + fi, F, NORM, counts, active)
+    r2 = quantize_signal(x * x + y * y, 2 * fn, F, R2, counts, active)
+    p = quantize_signal(C[C_K2] * r2, fk + fr2, F, POLY, counts, active)
+    s, fs = exact_add(p, fp, C[C_K1], fk)
+    p = quantize_signal(s, fs, F, POLY, counts, active)
+    p = quantize_signal(p * r2, fp + fr2, F, POLY, counts, active)
+    p = quantize_signal(p + C[C_ONE], fp, F, POLY, counts, active)
+    xd = quantize_signal(x * p, fn + fp, F, NORM, counts, active)
+    yd = quantize_signal(y * p, fn + fp, F, NORM, counts, active)
+    s, fs = exact_add(xd * C[C_FX], fn + ff, C[C_CX], fc)
+    du = quantize_signal(s, fs, F, COORD, counts, active)
+    s, fs = exact_add(yd * C[C_FY], fn + ff, C[C_CY], fc)
+    dv = quantize_signal(s, fs, F, COORD, counts, active)
     return du, dv
 
 
@@ -116,22 +119,22 @@ def _visible_part(fu, fv, nu, nv, off, F, counts, C, seed, out):
     f = max(fdd, f2)
     if _al(dd, fdd, f) >= _al(r2, f2, f):
         return False
-    s, fs = _add(r2, f2, -dd, fdd)
-    q = _rq(s, fs, F, DIST_SQ, counts, True)
+    s, fs = exact_add(r2, f2, -dd, fdd)
+    q = quantize_signal(s, fs, F, DIST_SQ, counts, True)
     if q <= 0:
         return False
     y, e, sn = _rsqrt(q, fd, F, counts, C, seed)
-    h = _rq(sn * y, 2 * fr - e, F, COORD, counts, True)
-    st = _rq(h * C[C_TSTEP], fc + fb, F, COORD, counts, True)
+    h = quantize_signal(sn * y, 2 * fr - e, F, COORD, counts, True)
+    st = quantize_signal(h * C[C_TSTEP], fc + fb, F, COORD, counts, True)
     first = -1
     for i in range(C[C_M]):
-        t = _rq(i * st - h, fc, F, COORD, counts, True)
-        s, fs = _add(fu, fc, t * nv, fc + fnl)
-        pu = _rq(s, fs, F, COORD, counts, True)
-        s, fs = _add(fv, fc, -(t * nu), fc + fnl)
-        pv = _rq(s, fs, F, COORD, counts, True)
+        t = quantize_signal(i * st - h, fc, F, COORD, counts, True)
+        s, fs = exact_add(fu, fc, t * nv, fc + fnl)
+        pu = quantize_signal(s, fs, F, COORD, counts, True)
+        s, fs = exact_add(fv, fc, -(t * nu), fc + fnl)
+        pv = quantize_signal(s, fs, F, COORD, counts, True)
         if C[C_CAMDIST]:
-            pu, pv = _distort(pu, pv, F, counts, C, True)
+            pu, pv = distort_point(pu, pv, F, counts, C, True)
         if _inside_frame(pu, pv, fc, C[C_W], C[C_H]):
             if first < 0:
                 first = i
@@ -158,37 +161,37 @@ def run_kernel(img, F, C, angles, counts, euler_sin, btoc, seed, rot_cos, rot_si
     sn = np.empty(2, np.int64)
     cs = np.empty(2, np.int64)
     for k in range(2):
-        addr = _rq(angles[k], fa, F, TRIG_ADDR, counts, True)
+        addr = quantize_signal(angles[k], fa, F, TRIG_ADDR, counts, True)
         sn[k] = sine_lookup(addr, euler_sin, a_bits)
         cs[k] = sine_lookup(addr + quarter, euler_sin, a_bits)
-    gb0 = _rq(-sn[0], fe, F, VEC, counts, True)
-    gb1 = _rq(sn[1] * cs[0], 2 * fe, F, VEC, counts, True)
-    gb2 = _rq(cs[1] * cs[0], 2 * fe, F, VEC, counts, True)
+    gb0 = quantize_signal(-sn[0], fe, F, VEC, counts, True)
+    gb1 = quantize_signal(sn[1] * cs[0], 2 * fe, F, VEC, counts, True)
+    gb2 = quantize_signal(cs[1] * cs[0], 2 * fe, F, VEC, counts, True)
     g = np.empty(3, np.int64)
     for i in range(3):
-        g[i] = _rq(btoc[i, 0] * gb0 + btoc[i, 1] * gb1 + btoc[i, 2] * gb2, fb + fv, F, VEC, counts, True)
-    a = _rq(g[0] * C[C_ASPECT], fv + fb, F, VEC, counts, True)
+        g[i] = quantize_signal(btoc[i, 0] * gb0 + btoc[i, 1] * gb1 + btoc[i, 2] * gb2, fb + fv, F, VEC, counts, True)
+    a = quantize_signal(g[0] * C[C_ASPECT], fv + fb, F, VEC, counts, True)
     b = g[1]
-    s = _rq(a * a + b * b, 2 * fv, F, NORM_SQ, counts, True)
+    s = quantize_signal(a * a + b * b, 2 * fv, F, NORM_SQ, counts, True)
     if s <= 0:
         return
     y, e, _ = _rsqrt(s, fns, F, counts, C, seed)
-    nu = _rq(a * y, fv + fr + e, F, NORMAL, counts, True)
-    nv = _rq(b * y, fv + fr + e, F, NORMAL, counts, True)
-    t = _rq(g[2] * C[C_FY], fv + ff, F, COORD, counts, True)
-    off = _rq(-(t * y), fc + fr + e, F, COORD, counts, True)
-    s2, f2 = _add(C[C_CX], fc, off * nu, fc + fnl)
-    fu = _rq(s2, f2, F, COORD, counts, True)
-    s2, f2 = _add(C[C_CY], fc, off * nv, fc + fnl)
-    fv_ = _rq(s2, f2, F, COORD, counts, True)
+    nu = quantize_signal(a * y, fv + fr + e, F, NORMAL, counts, True)
+    nv = quantize_signal(b * y, fv + fr + e, F, NORMAL, counts, True)
+    t = quantize_signal(g[2] * C[C_FY], fv + ff, F, COORD, counts, True)
+    off = quantize_signal(-(t * y), fc + fr + e, F, COORD, counts, True)
+    s2, f2 = exact_add(C[C_CX], fc, off * nu, fc + fnl)
+    fu = quantize_signal(s2, f2, F, COORD, counts, True)
+    s2, f2 = exact_add(C[C_CY], fc, off * nv, fc + fnl)
+    fv_ = quantize_signal(s2, f2, F, COORD, counts, True)
     part = np.zeros(6, np.int64)
     if not _visible_part(fu, fv_, nu, nv, off, F, counts, C, seed, part):
         return
-    tm = _rq(part[0] + part[1], fc + 1, F, COORD, counts, True)
-    s2, f2 = _add(fu, fc, tm * nv, fc + fnl)
-    cu = _rq(s2, f2, F, COORD, counts, True)
-    s2, f2 = _add(fv_, fc, -(tm * nu), fc + fnl)
-    cv = _rq(s2, f2, F, COORD, counts, True)
+    tm = quantize_signal(part[0] + part[1], fc + 1, F, COORD, counts, True)
+    s2, f2 = exact_add(fu, fc, tm * nv, fc + fnl)
+    cu = quantize_signal(s2, f2, F, COORD, counts, True)
+    s2, f2 = exact_add(fv_, fc, -(tm * nu), fc + fnl)
+    cv = quantize_signal(s2, f2, F, COORD, counts, True)
     out[0] = 1
     out[5], out[6], out[7], out[8] = cu, cv, nu, nv
     # The search.
@@ -204,35 +207,35 @@ def run_kernel(img, F, C, angles, counts, euler_sin, btoc, seed, rot_cos, rot_si
     vals = np.empty(n_grid, np.int64)
     distort = C[C_DISTORT] != 0
     for r in range(n_rot):
-        nru = _rq(rot_cos[r] * nu - rot_sin[r] * nv, ftr + fnl, F, NORMAL, counts, True)
-        nrv = _rq(rot_sin[r] * nu + rot_cos[r] * nv, ftr + fnl, F, NORMAL, counts, True)
+        nru = quantize_signal(rot_cos[r] * nu - rot_sin[r] * nv, ftr + fnl, F, NORMAL, counts, True)
+        nrv = quantize_signal(rot_sin[r] * nu + rot_cos[r] * nv, ftr + fnl, F, NORMAL, counts, True)
         nrs[r, 0], nrs[r, 1] = nru, nrv
         for i in range(offsets.shape[0]):
-            s2, f2 = _add(cu, fc, offsets[i] * nrv, fc + fnl)
-            bu = _rq(s2, f2, F, COORD, counts, True)
-            s2, f2 = _add(cv, fc, -(offsets[i] * nru), fc + fnl)
-            bv = _rq(s2, f2, F, COORD, counts, True)
+            s2, f2 = exact_add(cu, fc, offsets[i] * nrv, fc + fnl)
+            bu = quantize_signal(s2, f2, F, COORD, counts, True)
+            s2, f2 = exact_add(cv, fc, -(offsets[i] * nru), fc + fnl)
+            bv = quantize_signal(s2, f2, F, COORD, counts, True)
             for j in range(n_grid):
-                s2, f2 = _add(bu, fc, shifts[j] * nru, fc + fnl)
-                pu = _rq(s2, f2, F, COORD, counts, True)
-                s2, f2 = _add(bv, fc, shifts[j] * nrv, fc + fnl)
-                pv = _rq(s2, f2, F, COORD, counts, True)
+                s2, f2 = exact_add(bu, fc, shifts[j] * nru, fc + fnl)
+                pu = quantize_signal(s2, f2, F, COORD, counts, True)
+                s2, f2 = exact_add(bv, fc, shifts[j] * nrv, fc + fnl)
+                pv = quantize_signal(s2, f2, F, COORD, counts, True)
                 ok = pu >= C[C_BU0] and pu <= C[C_BU1] and pv >= C[C_BV0] and pv <= C[C_BV1]
                 inside[j] = False
                 vals[j] = 0
                 if ok:
                     if distort:
-                        pu, pv = _distort(pu, pv, F, counts, C, True)
-                    iu = _rq(pu, fc, F, ADDRESS, counts, True)
-                    iv = _rq(pv, fc, F, ADDRESS, counts, True)
+                        pu, pv = distort_point(pu, pv, F, counts, C, True)
+                    iu = quantize_signal(pu, fc, F, ADDRESS, counts, True)
+                    iv = quantize_signal(pv, fc, F, ADDRESS, counts, True)
                     if iu >= 0 and iu < w and iv >= 0 and iv < h:
                         inside[j] = True
                         vals[j] = np.int64(img[iv, iu])
             for q in range(n_cand):
                 if inside[q] and inside[q + gap2]:
-                    dd = _rq(vals[q] - vals[q + gap2], 0, F, DIFF, counts, True)
-                    s2, f2 = _add(acc[r, q], facc, dd, fdiff)
-                    acc[r, q] = _rq(s2, f2, F, ACC, counts, True)
+                    dd = quantize_signal(vals[q] - vals[q + gap2], 0, F, DIFF, counts, True)
+                    s2, f2 = exact_add(acc[r, q], facc, dd, fdiff)
+                    acc[r, q] = quantize_signal(s2, f2, F, ACC, counts, True)
                     cnt[r, q] += 1
     br, bq, ba, bc = -1, -1, 0, 0
     for r in range(n_rot):
@@ -245,15 +248,15 @@ def run_kernel(img, F, C, angles, counts, euler_sin, btoc, seed, rot_cos, rot_si
     # Post-calculation.
     wu, wv = nrs[br, 0], nrs[br, 1]
     sh = shifts[bq + C[C_GAP]]
-    s2, f2 = _add(cu, fc, sh * wu, fc + fnl)
-    pu = _rq(s2, f2, F, COORD, counts, True)
-    s2, f2 = _add(cv, fc, sh * wv, fc + fnl)
-    pv = _rq(s2, f2, F, COORD, counts, True)
-    off = _rq(wu * (pu - C[C_CX]) + wv * (pv - C[C_CY]), fnl + fc, F, COORD, counts, True)
-    s2, f2 = _add(C[C_CX], fc, off * wu, fc + fnl)
-    fu = _rq(s2, f2, F, COORD, counts, True)
-    s2, f2 = _add(C[C_CY], fc, off * wv, fc + fnl)
-    fv_ = _rq(s2, f2, F, COORD, counts, True)
+    s2, f2 = exact_add(cu, fc, sh * wu, fc + fnl)
+    pu = quantize_signal(s2, f2, F, COORD, counts, True)
+    s2, f2 = exact_add(cv, fc, sh * wv, fc + fnl)
+    pv = quantize_signal(s2, f2, F, COORD, counts, True)
+    off = quantize_signal(wu * (pu - C[C_CX]) + wv * (pv - C[C_CY]), fnl + fc, F, COORD, counts, True)
+    s2, f2 = exact_add(C[C_CX], fc, off * wu, fc + fnl)
+    fu = quantize_signal(s2, f2, F, COORD, counts, True)
+    s2, f2 = exact_add(C[C_CY], fc, off * wv, fc + fnl)
+    fv_ = quantize_signal(s2, f2, F, COORD, counts, True)
     found = _visible_part(fu, fv_, wu, wv, off, F, counts, C, seed, part)
     out[0], out[1], out[2], out[3], out[4] = 2, br, bq, ba, bc
     out[9], out[10], out[11], out[12] = pu, pv, wu, wv

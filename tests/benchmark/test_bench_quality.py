@@ -12,6 +12,7 @@ from typer.testing import CliRunner
 runner = CliRunner()
 
 
+@pytest.mark.slow
 def test_bench_quality_measures_each_renderer_against_its_own_reference(tmp_path):
     pytest.importorskip("mitsuba")
     out = tmp_path / "quality.png"

@@ -8,6 +8,7 @@ import cv2
 import numpy as np
 import pytest
 from horizon_bench.benchmark.cli import app
+from horizon_bench.core.locking import sequence_lock
 from horizon_bench.scenes.attitude import Attitude, Mount, camera_down
 from horizon_bench.scenes.calibration import load_calibration
 from horizon_bench.scenes.horizon import sky_mask
@@ -84,7 +85,10 @@ def test_horizon_spherical_is_lower_than_flat():
 
 def _run(*args):
     return subprocess.run(
-        [sys.executable, "-m", "horizon_bench.benchmark.cli", *args], capture_output=True, text=True, timeout=120
+        [sys.executable, "-m", "horizon_bench.benchmark.cli", *map(str, args)],
+        capture_output=True,
+        text=True,
+        timeout=120,
     )
 
 
@@ -114,3 +118,44 @@ def test_bad_calibration_file_is_one_line(tmp_path):
     (tmp_path / "garbage.yaml").write_text("%YAML:1.0\n---\n: : :\n")
     proc = _run("camera", "check", str(tmp_path / "garbage.yaml"))
     assert proc.returncode == 2 and "Traceback" not in proc.stderr and "garbage.yaml" in proc.stderr
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["leaderboard", "--out", "{file}"],
+        ["sweep", "results/sweeps/fixed-point.toml", "--out", "{file}"],
+        ["generate", "sea", "--labels-only", "--out", "{file}"],
+        ["generate", "sea", "--labels-only", "--out", "{file}/seq"],
+        ["bench", "quality", "--out", "{tmp}"],
+        ["bench", "quality", "--out", "{tmp}/missing/q.png"],
+        ["show", "{tmp}", "0", "--out", "{file}/f.png"],
+    ],
+    ids=["leaderboard", "sweep", "generate", "generate-under-a-file", "quality-folder", "quality-no-folder", "show"],
+)
+def test_an_out_that_cannot_be_written_is_refused_before_any_work(tmp_path, args):
+    """One line naming --out, before the suite, sweep, spec or sequence is even read."""
+    plain = tmp_path / "plain"
+    plain.write_text("x")
+    proc = _run(*(a.format(file=plain, tmp=tmp_path) for a in args))
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: --out "), lines
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["plain"] and plain.read_text() == "x"
+
+
+@pytest.mark.slow
+def test_wait_timeout_waits_that_long_then_refuses_naming_the_holder(tmp_path):
+    seq = tmp_path / "seq"
+    made = _run("generate", "sea", "--renderer", "analytic", "--frames", "2", "--resolution", "32x24", "--out", seq)
+    assert made.returncode == 0, made.stderr
+    with sequence_lock(seq, what="test"):
+        proc = _run("detect", str(seq), "--detector", "ahrs-only", "--wait-timeout", "0.5")
+    assert proc.returncode == 2, proc.stderr
+    assert "at most 0.5 s" in proc.stderr and "still in use by another run after waiting 0.5 s" in proc.stderr
+    assert not (seq / "detections").exists()
+    bad = _run("detect", str(seq), "--wait-timeout", "-1")
+    assert bad.returncode == 2 and bad.stderr.strip().splitlines() == [
+        "error: --wait-timeout = -1.0 is not allowed: a finite number of seconds >= 0"
+    ]
+    assert _run("detect", str(seq), "--detector", "ahrs-only", "--wait-timeout", "5").returncode == 0

@@ -2,9 +2,9 @@ import json
 
 import pandas as pd
 from horizon_bench.benchmark.cli import app
-from horizon_bench.benchmark.cli.generate import Tier
+from horizon_bench.benchmark.cli.options import Tier
 from horizon_bench.benchmark.suite import SequenceEntry
-from horizon_bench.benchmark.sweep import Sweep
+from horizon_bench.benchmark.sweeps.grid import GridSweep
 from horizon_bench.scenes.spec import AHRS_TIERS
 from typer.testing import CliRunner
 
@@ -51,11 +51,33 @@ def test_scene_validate_and_show(tmp_path):
     assert "AHRS" in shown.stdout
 
 
-def test_the_commands_take_the_tiers_from_scenes():
-    assert tuple(t.value for t in Tier) == AHRS_TIERS
-    for tier in AHRS_TIERS:
-        assert SequenceEntry(preset="sea", ahrs=tier).ahrs == tier
-    sweep = Sweep(name="s", sequence={"preset": "sea"}, ahrs=list(AHRS_TIERS), grid={"samples": [8]})
-    assert sweep.ahrs == list(AHRS_TIERS)
-    res = runner.invoke(app, ["generate", "sea", "--labels-only", "--out", "unused", "--ahrs", "custom"])
-    assert res.exit_code == 2 and "paper-like" in res.output
+def test_the_commands_take_the_tiers_from_scenes(tmp_path):
+    """``generate --ahrs``, a suite's and a sweep's ``ahrs`` take exactly the tiers that have a
+    parameter set (scenes.ahrs_model.TIERS); anything else is refused naming the field and them."""
+    import re
+
+    import pytest
+    from horizon_bench.scenes.ahrs_model import TIERS
+    from pydantic import ValidationError
+
+    tiers = list(TIERS)
+    assert AHRS_TIERS == tuple(tiers)  # the spec names the tiers that have parameters, in order
+    # The command line refuses a tier without a parameter set, listing the others in their order.
+    res = runner.invoke(app, ["generate", "sea", "--labels-only", "--out", str(tmp_path / "x"), "--ahrs", "custom"])
+    shown = re.sub(r"[\s│]+", " ", res.output)
+    assert res.exit_code == 2 and "'--ahrs'" in shown, res.output
+    assert "'custom' is not one of " + ", ".join(f"'{t}'" for t in tiers) + "." in shown, shown
+    assert not (tmp_path / "x").exists()
+    # Each of its choices reaches the sequence as that tier (the value, not the Python name).
+    for choice in Tier:
+        out = tmp_path / choice.value
+        res = runner.invoke(app, ["generate", "sea", "--labels-only", "--frames", "1", "--resolution", "32x24",
+                                  "--out", str(out), "--ahrs", choice.value])  # fmt: skip
+        assert res.exit_code == 0, res.output
+        assert json.loads((out / "sequence.json").read_text())["spec"]["ahrs"]["tier"] == choice.value
+    # A suite's sequence and a sweep refuse it too, naming the field and the tiers allowed.
+    allowed = "Input should be " + ", ".join(f"'{t}'" for t in tiers[:-1]) + f" or '{tiers[-1]}'"
+    with pytest.raises(ValidationError, match=re.escape(f"ahrs\n  {allowed}")):
+        SequenceEntry(preset="sea", ahrs="custom")
+    with pytest.raises(ValidationError, match=re.escape(f"ahrs.1\n  {allowed}")):
+        GridSweep(name="s", sequence={"preset": "sea"}, ahrs=["good", "custom"], grid={"samples": [8]})

@@ -1,5 +1,7 @@
 """Issue #13: runs on an existing Dask cluster of real processes (a scheduler and two workers on
-localhost) equal, file by file, a single-process run, even when a worker is killed partway."""
+localhost) equal, file by file, a single-process run, even when a worker is killed partway.
+The tests that leave the workers alive share one cluster (starting one costs seconds of CPU in each
+of its processes); the test that kills a worker has a cluster of its own."""
 
 from __future__ import annotations
 
@@ -11,6 +13,7 @@ import signal
 import subprocess
 import sys
 import time
+from collections import Counter
 from pathlib import Path
 
 import pandas as pd
@@ -18,11 +21,14 @@ import pytest
 from horizon_bench.core.journal import JOURNAL_NAME, read_journal
 from horizon_bench.render.remote import CACHE_DIR
 
+pytestmark = pytest.mark.slow  # a real scheduler and workers: every test here takes 6-45 s
+
 ROOT = Path(__file__).resolve().parents[2]
 DASK = [sys.executable, "-m", "distributed.cli.dask_scheduler"]
 WORKER = [sys.executable, "-m", "distributed.cli.dask_worker"]
 HB = [sys.executable, "-m", "horizon_bench.benchmark.cli"]
-TINY = ["paper-plains", "--frames", "8", "--resolution", "64x48", "--renderer", "analytic", "--chunk-frames", "1"]
+# Four one-frame chunks: tasks for both workers, and no more render processes than that needs.
+TINY = ["paper-plains", "--frames", "4", "--resolution", "64x48", "--renderer", "analytic", "--chunk-frames", "1"]
 
 
 def _env(**extra: str) -> dict[str, str]:
@@ -87,8 +93,20 @@ class Cluster:
             p.wait()
 
 
+@pytest.fixture(scope="module")
+def cluster(tmp_path_factory):
+    """One cluster for every test here that leaves its workers alive; each test keeps its data in
+    its own ``tmp_path`` and asserts only on what its own runs left on the cluster."""
+    c = Cluster(tmp_path_factory.mktemp("shared") / "cluster")
+    try:
+        yield c
+    finally:
+        c.close()
+
+
 @pytest.fixture
-def cluster(tmp_path):
+def own_cluster(tmp_path):
+    """A cluster of the test's own, for a test that kills one of its workers."""
     c = Cluster(tmp_path / "cluster")
     try:
         yield c
@@ -109,8 +127,9 @@ def _first_dir(parent: Path, proc: subprocess.Popen) -> Path:
     raise AssertionError(f"the run ended before it made a sequence in {parent}")
 
 
-def _kill_a_busy_worker(cluster: Cluster, seq: Path, proc: subprocess.Popen) -> str:
-    """Once the first item is recorded, SIGKILL (with its render process) a worker holding a task."""
+def _kill_a_busy_worker(cluster: Cluster, seq: Path, proc: subprocess.Popen) -> tuple[str, int]:
+    """Once the first item is recorded, SIGKILL (with its render process) a worker holding a task;
+    its name and the number of items journalled by then (the journal is read after the kill)."""
     deadline = time.monotonic() + 300
     with cluster.client() as c:
         while time.monotonic() < deadline and proc.poll() is None:
@@ -120,15 +139,20 @@ def _kill_a_busy_worker(cluster: Cluster, seq: Path, proc: subprocess.Popen) -> 
                 if busy:
                     name = c.scheduler_info()["workers"][busy[0]]["name"]
                     os.killpg(cluster.workers[name].pid, signal.SIGKILL)
-                    return name
+                    return name, len(read_journal(seq))
             time.sleep(0.05)
     raise AssertionError("the run finished before a worker could be killed")
 
 
-def _task_prefixes(cluster: Cluster) -> set[str]:
-    """The kinds of task the cluster's scheduler has run (the function names)."""
+def _tasks_done(cluster: Cluster) -> Counter[str]:
+    """How many tasks of each kind (the function's name) the cluster's scheduler has seen finish
+    since it started: a test subtracts the count from before its runs (the cluster is shared)."""
+
+    def done(dask_scheduler) -> dict[str, int]:
+        return {name: p.state_counts["memory"] for name, p in dask_scheduler.task_prefixes.items()}
+
     with cluster.client() as c:
-        return set(c.run_on_scheduler(lambda dask_scheduler: list(dask_scheduler.task_prefixes)))
+        return Counter(c.run_on_scheduler(done))
 
 
 def test_generate_on_a_cluster_named_by_the_environment_equals_one_process(cluster, tmp_path):
@@ -137,14 +161,15 @@ def test_generate_on_a_cluster_named_by_the_environment_equals_one_process(clust
     r = _run("generate", *TINY, "--out", many, env=_env(HORIZON_BENCH_SCHEDULER=cluster.address))
     assert r.returncode == 0, r.stderr
     assert _files(one) == _files(many)
-    assert len(_files(many)) == 1 + 2 * 16
+    assert len(_files(many)) == 1 + 2 * 8  # the frame table; 4 frames x 2 cameras of images, of masks
     assert not (many / JOURNAL_NAME).exists()
     # The workers rendered in their own temporary folders and left nothing behind there.
-    assert not list((tmp_path / "cluster").glob("worker*/horizon-bench-chunk-*"))
+    assert not list(cluster.tmp.glob("worker*/horizon-bench-chunk-*"))
     assert sorted(p.name for p in (many / "logs").iterdir()) == sorted(p.name for p in (one / "logs").iterdir())
 
 
-def test_a_suite_on_a_cluster_survives_a_killed_worker_and_equals_one_process(cluster, tmp_path):
+def test_a_suite_on_a_cluster_survives_a_killed_worker_and_equals_one_process(own_cluster, tmp_path):
+    cluster = own_cluster
     def suite(root: Path) -> Path:
         root.mkdir()
         p = root / "suite.toml"
@@ -160,7 +185,9 @@ def test_a_suite_on_a_cluster_survives_a_killed_worker_and_equals_one_process(cl
     proc = subprocess.Popen([*HB, "run", str(b), "--data", str(tmp_path / "b/data"), "--scheduler", cluster.address],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env())  # fmt: skip
     seq_b = _first_dir(tmp_path / "b/data/sequences", proc)
-    killed = _kill_a_busy_worker(cluster, seq_b, proc)
+    killed, journalled = _kill_a_busy_worker(cluster, seq_b, proc)
+    # The kill landed mid-render: items were journalled, fewer than all (12 frames x 2 cameras).
+    assert 1 <= journalled < 24, journalled
     _, err = proc.communicate(timeout=600)
     assert proc.returncode == 0, err
     (seq_a,) = (tmp_path / "a/data/sequences").glob("*")
@@ -170,7 +197,7 @@ def test_a_suite_on_a_cluster_survives_a_killed_worker_and_equals_one_process(cl
         names = [w["name"] for w in c.scheduler_info()["workers"].values()]
     assert killed not in names and len(names) == 1
     assert cluster.workers[killed].wait(timeout=60) == -signal.SIGKILL
-    assert {"render_chunk_task", "detect_chunk_task", "score_task"} <= _task_prefixes(cluster)
+    assert {"render_chunk_task", "detect_chunk_task", "score_task"} <= set(_tasks_done(cluster))
     for name in ("gradient-sampling", "ahrs-only"):
         assert _sha(seq_a / f"scores/{name}.parquet") == _sha(seq_b / f"scores/{name}.parquet")
         da, db = (pd.read_parquet(s / f"detections/{name}.parquet").drop(columns="runtime_s") for s in (seq_a, seq_b))
@@ -189,10 +216,11 @@ def test_an_unreachable_scheduler_is_one_line(tmp_path):
 
 def test_a_sweep_on_a_cluster_equals_one_process(cluster, tmp_path):
     sweep = tmp_path / "s.toml"
+    # Two chunks of two frames per sequence: tasks for both workers, half the render processes.
     sweep.write_text(
         'name = "s"\nahrs = ["paper-like", "typical"]\ndetector = "gradient-sampling"\n'
         '[sequence]\npreset = "paper-plains"\nframes = 4\nresolution = "64x48"\nrenderer = "analytic"\n'
-        "samples = 1\nchunk_frames = 1\n[grid]\nsamples = [10, 20]\n"
+        "samples = 1\nchunk_frames = 2\n[grid]\nsamples = [10, 20]\n"
     )
     for where, extra in (("one", []), ("many", ["--scheduler", cluster.address])):
         r = _run("sweep", sweep, "--data", tmp_path / where / "data", "--out", tmp_path / where / "out", *extra)
@@ -217,7 +245,7 @@ def test_blender_on_a_cluster_equals_one_process(cluster, tmp_path):
 
 def test_a_fixed_point_sweep_on_a_cluster_equals_one_process(cluster, tmp_path):
     """Its designs run as tasks on the workers, which score from the masks' bytes they are sent."""
-    from tests.benchmark.test_fxp_sweep import sweep_text, wide_formats
+    from tests.benchmark.sweeps.test_fixed_point import sweep_text, wide_formats
 
     sweep = tmp_path / "f.toml"
     # Rendered (by the analytic renderer), so that the workers score against the masks' files.
@@ -226,20 +254,21 @@ def test_a_fixed_point_sweep_on_a_cluster_equals_one_process(cluster, tmp_path):
     text = sweep_text(formats).replace('images = "analytic"', 'images = "rendered"')
     size = 'resolution = "160x120"'
     sweep.write_text(text.replace(size, f'{size}\nrenderer = "analytic"\nsamples = 1'))
+    before = _tasks_done(cluster)
     for where, extra in (("one", []), ("many", ["--scheduler", cluster.address])):
         r = _run("sweep", sweep, "--data", tmp_path / where / "data", "--out", tmp_path / where / "out", *extra)
         assert r.returncode == 0, r.stderr
     a, b = (pd.read_csv(tmp_path / w / "out/tiny-fxp.csv") for w in ("one", "many"))
     assert len(a) == 5  # the base, three one-group designs and the combined one
     pd.testing.assert_frame_equal(a, b)
-    assert "run_configuration" in _task_prefixes(cluster)
+    assert "run_configuration" in _tasks_done(cluster) - before  # this test's run, not an earlier one's
 
 
 def test_hardware_accuracy_on_a_cluster_equals_here(cluster, tmp_path):
     """The hardware sweep's detections run as tasks on the workers; synthesis stays with the client."""
-    from horizon_bench.benchmark.fxp_sweep import frame_images
-    from horizon_bench.benchmark.hw_sweep import accuracy, load_hardware_sweep
     from horizon_bench.benchmark.scoring import detached
+    from horizon_bench.benchmark.sweeps.fixed_point import frame_images
+    from horizon_bench.benchmark.sweeps.hardware import accuracy, load_hardware_sweep
     from horizon_bench.core.tasks import map_tasks, open_client
     from horizon_bench.scenes.sequence import read_sequence
 
@@ -267,7 +296,7 @@ def test_mitsuba_on_a_cluster_equals_one_process(cluster, tmp_path):
     assert r.returncode == 0, r.stderr
     # The worker baked the sky once into its own cache; the local run reuses that bake, which is
     # keyed by what the sky depends on (and saves the test a second bake).
-    (baked,) = (tmp_path / "cluster").glob(f"worker*/{CACHE_DIR}/sky-*.npz")
+    (baked,) = cluster.tmp.glob(f"worker*/{CACHE_DIR}/sky-*.npz")
     (one / "cache").mkdir(parents=True)
     shutil.copy(baked, one / "cache" / baked.name)
     assert _run("generate", *args, "--out", one).returncode == 0

@@ -13,12 +13,16 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from subprocess import PIPE
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
 import pytest
+from horizon_bench.benchmark.cli import app
 from horizon_bench.benchmark.scoring import score_one
 from horizon_bench.benchmark.suite import load_suite
 from horizon_bench.core.errors import HorizonBenchError
@@ -29,16 +33,25 @@ from horizon_bench.core.names import check_name
 from horizon_bench.detector.base import make_detector
 from horizon_bench.detector.runner import run_on_sequence
 from horizon_bench.scenes.sequence import SequenceError, read_sequence
+from typer.testing import CliRunner
 
 from tests.conftest import write_analytic_sequence
 
 HB = [sys.executable, "-m", "horizon_bench.benchmark.cli"]
 ROOT = Path(__file__).resolve().parents[2]
+runner = CliRunner()
 
 
 def cli(*args: str, **kw) -> subprocess.CompletedProcess:
     env = {**os.environ, "PYTHONPATH": str(ROOT), "COLUMNS": "200"}
     return subprocess.run([*HB, *map(str, args)], capture_output=True, text=True, env=env, timeout=300, **kw)
+
+
+def invoke_ok(*args: str | Path) -> None:
+    """A command in this process, which must succeed: for the runs a test compares with, which are
+    not about processes."""
+    res = runner.invoke(app, [str(a) for a in args])
+    assert res.exit_code == 0, res.output
 
 
 def sha(path: Path) -> str:
@@ -51,7 +64,7 @@ def detections_digest(path: Path) -> str:
     return hashlib.sha256(t.to_csv(index=False).encode()).hexdigest()
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="session")
 def small_seq(tmp_path_factory) -> Path:
     return write_analytic_sequence(tmp_path_factory.mktemp("faults") / "seq", frames=3, resolution=(320, 240))
 
@@ -291,6 +304,7 @@ def test_a_held_sequence_is_refused_naming_the_holder(seq):
     assert cli("detect", seq, "--detector", "ahrs-only").returncode == 0
 
 
+@pytest.mark.slow
 def test_concurrent_detects_never_abort(seq):
     """Eight pairs of concurrent runs (the second waits for the lock): both exit 0, every time."""
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
@@ -337,30 +351,60 @@ def test_a_stop_signal_stops_as_ctrl_c_does(tmp_path, sig):
     assert err.splitlines() == [f"stopped by {sig.name}: what was finished is kept; rerun the same command to resume"]
 
 
-def _killed_then_rerun(args: list[str], delays: list[float]) -> None:
+# Frames enough that a detection run flushes its partial table (every 50 rows) several times
+# before it finishes: a kill is aimed at a flush, so it lands while work is in flight.
+KILL_FRAMES = 100  # x 2 cameras = 200 rows
+
+
+@pytest.fixture(scope="session")
+def long_seq(tmp_path_factory) -> Path:
+    return write_analytic_sequence(tmp_path_factory.mktemp("faults") / "seq", frames=KILL_FRAMES, resolution=(160, 120))
+
+
+def _rows(path: Path) -> int:
+    """Rows of a (partial) detection table, 0 while there is none."""
+    try:
+        return pq.read_metadata(path).num_rows
+    except (OSError, pa.ArrowException):
+        return 0
+
+
+def _kill_once(args: list[str], ready: Callable[[], bool], what: str) -> None:
+    """Start the command ``args``; SIGKILL it as soon as ``ready()`` says work is in flight."""
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    for delay in delays:
-        p = subprocess.Popen([*HB, *args], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        time.sleep(delay)
-        p.send_signal(signal.SIGKILL)
-        p.wait()
-    r = cli(*args)
-    assert r.returncode == 0, r.stderr
+    p = subprocess.Popen([*HB, *args], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 240
+    while not ready():
+        assert p.poll() is None, f"{args[0]} ended before {what}"
+        assert time.monotonic() < deadline, f"no sign of {what} in 240 s"
+        time.sleep(0.01)
+    p.send_signal(signal.SIGKILL)
+    assert p.wait() == -signal.SIGKILL, f"{args[0]} ended on its own after {what}"
 
 
-def test_detect_killed_at_several_points_then_rerun_equals_an_uninterrupted_run(small_seq, tmp_path):
-    a = shutil.copytree(small_seq, tmp_path / "a")
-    b = shutil.copytree(small_seq, tmp_path / "b")
-    assert cli("detect", a).returncode == 0
-    _killed_then_rerun(["detect", str(b)], [0.5, 1.5, 2.5, 3.0])
-    name = "detections/gradient-sampling.parquet"
-    assert detections_digest(a / name) == detections_digest(b / name)
+@pytest.mark.slow
+def test_detect_killed_at_several_points_then_rerun_equals_an_uninterrupted_run(long_seq, tmp_path):
+    a = shutil.copytree(long_seq, tmp_path / "a")
+    b = shutil.copytree(long_seq, tmp_path / "b")
+    invoke_ok("detect", a)
+    name = "detections/gradient-sampling"
+    final, partial = b / f"{name}.parquet", b / f"{name}.partial.parquet"
+    rows = 2 * KILL_FRAMES
+    # Killed after its first flush, then (resuming those rows) after a later one: each time some
+    # rows are kept in the partial table, fewer than all, and there is no finished table yet.
+    for at_least in (50, 150):
+        _kill_once(["detect", str(b)], lambda n=at_least: _rows(partial) >= n, f"{at_least} rows were flushed")
+        assert at_least <= _rows(partial) < rows and not final.exists()
+    invoke_ok("detect", b)
+    assert detections_digest(a / f"{name}.parquet") == detections_digest(final)
+    assert not partial.exists()
     assert not list((b / "detections").glob("*.tmp")) and not list((b / "detections").glob(".*"))
 
 
-def test_run_killed_at_several_points_then_rerun_equals_an_uninterrupted_run(small_seq, tmp_path):
+@pytest.mark.slow
+def test_run_killed_at_several_points_then_rerun_equals_an_uninterrupted_run(long_seq, tmp_path):
     def suite(root: Path) -> Path:
-        seq_dir = shutil.copytree(small_seq, root / "seq")
+        seq_dir = shutil.copytree(long_seq, root / "seq")
         p = root / "suite.toml"
         p.write_text(
             f'name = "t"\n[[sequences]]\npath = "{seq_dir}"\n'
@@ -369,12 +413,19 @@ def test_run_killed_at_several_points_then_rerun_equals_an_uninterrupted_run(sma
         return p
 
     a, b = suite(tmp_path / "a"), suite(tmp_path / "b")
-    assert cli("run", a).returncode == 0
-    _killed_then_rerun(["run", str(b)], [1.0, 2.0, 3.0])
+    invoke_ok("run", a)
+    det, scores = tmp_path / "b/seq/detections", tmp_path / "b/seq/scores"
+    # Killed while it detects with the first detector (rows flushed, no table yet), then, resumed,
+    # once that table is finished and the second detector runs (nothing scored yet).
+    _kill_once(["run", str(b)], lambda: _rows(det / "gradient-sampling.partial.parquet") >= 50, "rows were flushed")
+    assert not (det / "gradient-sampling.parquet").exists()
+    _kill_once(["run", str(b)], (det / "gradient-sampling.json").is_file, "the first detector finished")
+    assert not list(scores.glob("*.parquet")) and not (det / "ahrs-only.json").exists()
+    invoke_ok("run", b)
     for name in ("gradient-sampling", "ahrs-only"):
         assert sha(tmp_path / f"a/seq/scores/{name}.parquet") == sha(tmp_path / f"b/seq/scores/{name}.parquet")
-        pa, pb = (tmp_path / f"{x}/seq/detections/{name}.parquet" for x in "ab")
-        assert detections_digest(pa) == detections_digest(pb)
+        da, db = (tmp_path / f"{x}/seq/detections/{name}.parquet" for x in "ab")
+        assert detections_digest(da) == detections_digest(db)
 
 
 # -- silently wrong inputs ---------------------------------------------------------------------------

@@ -4,7 +4,8 @@ import math
 
 import numpy as np
 import pytest
-from horizon_bench.benchmark.kernels import mask_mismatch_analytic, mask_mismatch_truth
+from horizon_bench.benchmark.kernels import mask_mismatch_truth
+from horizon_bench.scenes.horizon import ground_masks_of_rays
 
 
 def _reference_share(rays, line, ground_true) -> float:
@@ -34,9 +35,9 @@ def _case(seed: int, frames: int = 7, n: int = 500):
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_mask_mismatch_analytic_counts_like_a_plain_loop(seed):
+def test_mask_mismatch_against_the_analytic_ground_counts_like_a_plain_loop(seed):
     rays, det, valid, g, sin_dip = _case(seed)
-    got = mask_mismatch_analytic(rays, det, valid, g, sin_dip)
+    got = mask_mismatch_truth(rays, det, valid, ground_masks_of_rays(rays, g, np.arcsin(sin_dip)))
     for f in range(len(det)):
         if not valid[f]:
             assert math.isnan(got[f])
@@ -64,5 +65,6 @@ def test_a_line_equal_to_the_truth_mismatches_nowhere_and_its_flip_everywhere():
     gx, gy, gz = g[0]
     norm = math.hypot(gx, gy)
     line = np.array([[gx / norm, gy / norm, -gz / norm], [-gx / norm, -gy / norm, gz / norm]])
-    got = mask_mismatch_analytic(rays, line, np.ones(2, np.bool_), np.repeat(g, 2, 0), np.zeros(2))
+    truth = ground_masks_of_rays(rays, np.repeat(g, 2, 0), np.zeros(2))
+    got = mask_mismatch_truth(rays, line, np.ones(2, np.bool_), truth)
     assert got.tolist() == [0.0, 1.0]

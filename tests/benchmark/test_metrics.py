@@ -4,10 +4,10 @@ import shutil
 import numpy as np
 import pandas as pd
 import pytest
-from horizon_bench.benchmark.metrics import attitude_from_line, auc_hlw, mask_grid, score_detections, summarize
-from horizon_bench.scenes.attitude import Attitude, Mount, camera_down
+from horizon_bench.benchmark.metrics import auc_hlw, mask_grid, score_detections, summarize
+from horizon_bench.scenes.attitude import Attitude, camera_down
 from horizon_bench.scenes.camera import Camera
-from horizon_bench.scenes.horizon import flat_horizon_line, sky_mask
+from horizon_bench.scenes.horizon import sky_mask
 from horizon_bench.scenes.sequence import read_sequence
 
 
@@ -61,30 +61,11 @@ def test_mask_error_matches_a_full_resolution_count(analytic_sequence):
         assert got == pytest.approx(full, abs=0.15)  # every 4th pixel against every pixel
 
 
-def test_hlw_error_is_the_larger_border_gap():
-    cam = Camera.from_fov(640, 480, 60.0)
-    seq_frames = pd.DataFrame({"gt_nx": [0.0], "gt_ny": [1.0], "gt_d": [0.0]})
-    # A line 12 px lower in the ideal image on both borders: HLW error 12 / 480.
-    d = 12.0 / cam.fy
-    from horizon_bench.benchmark.metrics import _ideal_v
-
-    gap = _ideal_v(cam, 0.0, 1.0, d, -0.5) - _ideal_v(cam, *seq_frames.iloc[0], -0.5)
-    assert gap == pytest.approx(12.0)
-
-
 def test_auc_hlw():
     assert auc_hlw(np.zeros(10)) == 1.0
     assert auc_hlw(np.full(10, 0.3)) == 0.0
     assert auc_hlw(np.array([0.0, np.nan])) == 0.5  # a missed detection counts as a failure
     assert auc_hlw(np.array([0.125])) == pytest.approx(0.5)
-
-
-def test_attitude_from_line_inverts_the_horizon():
-    for mount in (Mount(), Mount(yaw_deg=27.5), Mount(yaw_deg=-27.5, pitch_deg=-3.0)):
-        att = Attitude(12.0, 4.0, -17.0)
-        line = flat_horizon_line(camera_down(att, mount))
-        pitch, roll = attitude_from_line(line.nx, line.ny, line.d, mount.body_from_camera())
-        assert float(pitch) == pytest.approx(4.0, abs=1e-9) and float(roll) == pytest.approx(-17.0, abs=1e-9)
 
 
 def test_invalid_detections_count_as_missing(analytic_sequence, tmp_path):

@@ -19,7 +19,8 @@ from horizon_bench.benchmark.leaderboard import write_leaderboard
 from horizon_bench.benchmark.report_html import anchor
 from horizon_bench.benchmark.scoring import score_one
 from horizon_bench.benchmark.suite import load_suite, sequence_dir
-from horizon_bench.benchmark.sweep import pareto_front, plot_sweep
+from horizon_bench.benchmark.sweeps.common import pareto_front
+from horizon_bench.benchmark.sweeps.grid import plot_sweep
 from horizon_bench.detector.base import make_detector
 from horizon_bench.detector.runner import run_on_sequence
 from horizon_bench.scenes.sequence import read_sequence
@@ -63,7 +64,7 @@ def _sweep_csv(path: Path) -> Path:
     return path
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="session")
 def page(tmp_path_factory) -> Path:
     tmp = tmp_path_factory.mktemp("page")
     suite_file = tmp / "page.toml"
@@ -106,6 +107,7 @@ def test_the_page_is_self_contained_and_structured(page):
     assert "The whole grid of `tiny-grid`:" in md and "| AHRS | deg_step | samples |" in md
 
 
+@pytest.mark.slow
 def test_chromium_renders_the_page(page, tmp_path):
     shot = tmp_path / "page.png"
     res = _chromium(tmp_path, f"--screenshot={shot}", "--window-size=1280,2000", page.as_uri())

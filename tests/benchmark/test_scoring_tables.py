@@ -2,11 +2,16 @@
 line naming the file and the column, and writes no scores."""
 
 import shutil
+import threading
 
 import pandas as pd
 import pytest
 from horizon_bench.benchmark.cli import run_cli
+from horizon_bench.benchmark.scoring import score_sequence
 from horizon_bench.core import tables
+from horizon_bench.core.journal import JOURNAL_NAME
+from horizon_bench.core.locking import LOCK_NAME, SequenceBusyError, sequence_lock
+from horizon_bench.scenes.sequence import read_sequence
 
 
 @pytest.fixture
@@ -55,3 +60,35 @@ def test_scores_written_by_score_read_back_as_a_scores_table(detected, capsys):
     assert list(scores[["frame", "camera"]].itertuples(index=False)) == list(
         frames[["frame", "camera"]].itertuples(index=False)
     )
+
+
+def test_score_sequence_from_python_takes_the_lock_and_folds_in_the_journal(detected):
+    by_path = score_sequence(detected)
+    assert list(by_path) == ["ahrs-only"] and by_path["ahrs-only"]["frames"] > 0
+    assert (detected / LOCK_NAME).read_text() == ""  # taken and let go
+    # A Sequence is scored at its root; inside a run that holds the lock (a suite) it nests.
+    with sequence_lock(detected, what="suite"):
+        assert score_sequence(read_sequence(detected), ["ahrs-only"]) == by_path
+    # Another run's lock: refused without waiting, and after a bounded wait.
+    held, done = threading.Event(), threading.Event()
+
+    def other_run():
+        with sequence_lock(detected, what="other"):
+            held.set()
+            done.wait(30)
+
+    t = threading.Thread(target=other_run)
+    t.start()
+    try:
+        held.wait(30)
+        with pytest.raises(SequenceBusyError, match=r"in use by another run \(pid \d+ other\)"):
+            score_sequence(detected)
+        with pytest.raises(SequenceBusyError, match=r"after waiting 0.3 s"):
+            score_sequence(detected, wait=0.3)
+    finally:
+        done.set()
+        t.join()
+    # An empty journal, as a killed render leaves one, is folded in (and removed) before reading.
+    (detected / JOURNAL_NAME).write_bytes(b"")
+    assert score_sequence(detected) == by_path
+    assert not (detected / JOURNAL_NAME).exists()

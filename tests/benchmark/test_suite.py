@@ -8,9 +8,11 @@ from pathlib import Path
 import pandas as pd
 import pytest
 from horizon_bench.benchmark.cli import app
-from horizon_bench.benchmark.suite import load_suite
-from horizon_bench.benchmark.sweep import pareto_front
+from horizon_bench.benchmark.suite import load_suite, make_sequence
+from horizon_bench.benchmark.sweeps.common import pareto_front
 from horizon_bench.core.errors import HorizonBenchError
+from horizon_bench.render.dataset import RenderJob
+from horizon_bench.scenes.spec import load_spec, with_overrides
 from typer.testing import CliRunner
 
 from tests.conftest import abandoned_write
@@ -51,6 +53,7 @@ deg_step = [1.0]
 runner = CliRunner()
 
 
+@pytest.mark.slow
 def test_suite_run_sweep_and_leaderboard(tmp_path):
     suite = tmp_path / "tiny.toml"
     suite.write_text(SUITE)
@@ -141,3 +144,24 @@ def test_pareto_front():
 def test_every_committed_suite_is_valid(path):
     suite, sha = load_suite(path)
     assert suite.name == path.stem and suite.sequences and suite.detectors and len(sha) == 64
+
+
+def test_make_sequence_writes_labels_then_renders_only_what_is_missing(tmp_path):
+    spec = with_overrides(load_spec("sea"), frames=2, resolution=(48, 36))
+    root, progress = tmp_path / "seq", []
+    labels = make_sequence(root, spec, None, progress=lambda *a: progress.append(a))
+    cameras = len(spec.rig.cameras)
+    assert labels.made and labels.pending == labels.rendered == 0 and labels.renderer is None
+    assert progress[-1] == (f"labels {root.name}", 2 * cameras, 2 * cameras)
+    job = RenderJob("analytic", quality={"samples": 1})
+    first = make_sequence(root, spec, job, progress=lambda *a: progress.append(a))
+    assert not first.made and first.pending == first.rendered == 2 * cameras and first.renderer["name"] == "analytic"
+    assert progress[-1] == (f"render {root.name}", 2 * cameras, 2 * cameras)
+    assert first.seq.frames.image.notna().all()
+    again = make_sequence(root, spec, job)
+    assert (again.made, again.pending, again.rendered) == (False, 0, 0)
+    gone = []
+    fresh = make_sequence(root, spec, job, restart=True, removed=gone.append)
+    assert fresh.made and fresh.rendered == 2 * cameras and "images" in gone[0] and "frames.parquet" in gone[0]
+    with pytest.raises(HorizonBenchError, match="holds a different sequence"):
+        make_sequence(root, with_overrides(spec, seed=3), job)

@@ -1,12 +1,12 @@
 import numpy as np
 import pytest
-from horizon_bench.benchmark.synthetic import horizon_image
 from horizon_bench.detector.base import FrameInput, make_detector
 from horizon_bench.scenes.attitude import Attitude, Mount, camera_down
 from horizon_bench.scenes.calibration import Calibration
 from horizon_bench.scenes.camera import Camera
 from horizon_bench.scenes.horizon import true_horizon
 from horizon_bench.scenes.lines import wrap_deg
+from horizon_bench.scenes.synthetic import horizon_image
 
 PINHOLE = Camera.from_fov(640, 480, 60.0)
 BARREL = Camera.from_fov(640, 480, 60.0, -0.3, 0.1)

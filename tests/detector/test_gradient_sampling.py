@@ -2,7 +2,6 @@ import math
 
 import numpy as np
 import pytest
-from horizon_bench.benchmark.synthetic import horizon_image
 from horizon_bench.core.errors import HorizonBenchError
 from horizon_bench.detector.base import FrameInput, make_detector, normalize_image
 from horizon_bench.detector.gradient_sampling import search_fast, search_grid, search_reference
@@ -12,6 +11,7 @@ from horizon_bench.scenes.calibration import Calibration
 from horizon_bench.scenes.camera import Camera
 from horizon_bench.scenes.horizon import true_horizon
 from horizon_bench.scenes.lines import wrap_deg
+from horizon_bench.scenes.synthetic import horizon_image
 
 PINHOLE = Camera.from_fov(1280, 960, 60.0)
 STRONG = Camera.from_fov(1280, 960, 60.0, -0.35, 0.12)

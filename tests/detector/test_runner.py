@@ -107,3 +107,25 @@ def test_a_failed_run_leaves_a_detection_whole_or_absent(analytic_sequence, tmp_
         run_on_sequence(s, make_detector("gradient-sampling"), "d")
     # Nothing of the failed run: no JSON without its table, no other run's JSON beside a table.
     assert ({p.name: p.read_bytes() for p in out.iterdir()} if out.is_dir() else {}) == kept
+
+
+def test_a_sequence_directory_is_detected_under_its_lock_and_within_a_held_one(analytic_sequence, tmp_path):
+    import fcntl
+    import os
+
+    from horizon_bench.core.locking import LOCK_NAME, SequenceBusyError, sequence_lock
+
+    seq_dir = shutil.copytree(analytic_sequence, tmp_path / "seq")
+    res = run_on_sequence(str(seq_dir), make_detector("ahrs-only"))  # a path alone: Python needs nothing else
+    assert res.rows == len(read_sequence(seq_dir).frames) and not res.up_to_date
+    with sequence_lock(seq_dir, False, "a suite"):  # the caller holds it: taken again, not refused
+        assert run_on_sequence(read_sequence(seq_dir), make_detector("ahrs-only")).up_to_date
+    # Held by another (another open file description, as another process would hold it): refused.
+    fd = os.open(seq_dir / LOCK_NAME, os.O_RDWR)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        with pytest.raises(SequenceBusyError):
+            run_on_sequence(seq_dir, make_detector("ahrs-only"), "other")
+    finally:
+        os.close(fd)
+    assert not (seq_dir / "detections" / "other.parquet").exists()

@@ -9,17 +9,32 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from horizon_bench.benchmark.cli import app
 from horizon_bench.core.errors import HorizonBenchError
 from horizon_bench.core.journal import journal_path, read_journal
 from horizon_bench.render.blender import INSTALL_HINT, require_bpy
 from horizon_bench.render.dataset import chunks, pending
+from typer.testing import CliRunner
 
-GENERATE = ["generate", "sea", "--frames", "4", "--resolution", "64x48", "--samples", "1", "--chunk-frames", "1"]
+from tests.conftest import made_once
+
+# One chunk, so one Blender worker (its start costs more than the 8 tiny renders): items are still
+# journalled one by one as the worker finishes them, so a kill lands with some journalled, not all.
+GENERATE = ["generate", "sea", "--frames", "4", "--resolution", "64x48", "--samples", "1", "--chunk-frames", "4"]
+
+runner = CliRunner()
 
 
 def _cli(*args, **kw):
     return subprocess.Popen([sys.executable, "-m", "horizon_bench.benchmark.cli", *args], stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL, start_new_session=True, **kw)  # fmt: skip
+
+
+def _generate(*args: str) -> None:
+    """``generate`` in this process (its worker is still a process of its own): for the reruns,
+    which are about what is resumed, not about processes."""
+    res = runner.invoke(app, [*GENERATE, *args])
+    assert res.exit_code == 0, res.output
 
 
 def _in_table(path) -> int:
@@ -35,12 +50,15 @@ def _rendered(path) -> int:
         return 0
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="session")
 def whole(tmp_path_factory) -> Path:
-    """An uninterrupted ``GENERATE``: what every killed and rerun one must equal, byte for byte."""
-    out = tmp_path_factory.mktemp("whole") / "whole"
-    assert _cli(*GENERATE, "--out", str(out)).wait(timeout=300) == 0
-    return out
+    """An uninterrupted ``GENERATE``: what every killed and rerun one must equal, byte for byte
+    (rendered once for all the test run's processes)."""
+
+    def make(folder: Path) -> None:
+        assert _cli(*GENERATE, "--out", str(folder / "whole")).wait(timeout=300) == 0
+
+    return made_once(tmp_path_factory, "dataset-whole", make) / "whole"
 
 
 def _group(pgid: int) -> dict[int, str]:
@@ -82,6 +100,7 @@ def test_missing_bpy_is_one_clear_line(monkeypatch):
     assert str(err.value) == INSTALL_HINT and "pip install" in INSTALL_HINT
 
 
+@pytest.mark.slow
 def test_a_killed_generation_resumes_to_the_same_result(whole, tmp_path):
     killed = tmp_path / "killed"
     proc = _cli(*GENERATE, "--out", str(killed))
@@ -105,7 +124,7 @@ def test_a_killed_generation_resumes_to_the_same_result(whole, tmp_path):
     table = (killed / "frames.parquet").read_bytes()
     journal_path(killed).write_bytes(journal)
     assert pending(killed) == left and (killed / "frames.parquet").read_bytes() == table
-    assert _cli(*GENERATE, "--out", str(killed)).wait(timeout=300) == 0
+    _generate("--out", str(killed))
     a = pd.read_parquet(whole / "frames.parquet")
     b = pd.read_parquet(killed / "frames.parquet")
     pd.testing.assert_series_equal(a.image_sha256, b.image_sha256)
@@ -115,7 +134,7 @@ def test_a_killed_generation_resumes_to_the_same_result(whole, tmp_path):
     # A damaged file is found by its checksum and rendered again, alone.
     (killed / b.image[0]).write_bytes(b"not a png")
     assert pending(killed) == [(0, "cam0")]
-    assert _cli(*GENERATE, "--out", str(killed)).wait(timeout=300) == 0
+    _generate("--out", str(killed))
     assert pd.read_parquet(killed / "frames.parquet").image_sha256[0] == a.image_sha256[0]
 
 
@@ -161,6 +180,7 @@ def test_a_worker_dies_with_its_parent(tmp_path, when):
     assert _group(parent.pid) == {}
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not Path("/proc/self/stat").is_file(), reason="reads the process table in /proc")
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM], ids=["SIGKILL", "SIGTERM"])
 def test_a_parent_killed_mid_render_leaves_no_worker_and_nothing_more_is_written(whole, tmp_path, sig):
@@ -218,11 +238,14 @@ def test_a_parent_killed_mid_render_leaves_no_worker_and_nothing_more_is_written
     assert not (out / ".work").exists() and not list(tmp.rglob("blender_*")), list(tmp.rglob("*"))
 
 
+@pytest.mark.slow
 def test_parallel_workers_render_the_same_images(tmp_path):
-    args = ["generate", "hills", "--frames", "2", "--resolution", "48x36", "--samples", "1", "--chunk-frames", "1"]
+    args = ["generate", "hills", "--frames", "2", "--resolution", "48x36", "--samples", "1"]
     one, two = tmp_path / "one", tmp_path / "two"
-    assert _cli(*args, "--out", str(one)).wait(timeout=300) == 0
-    assert _cli(*args, "--out", str(two), "--workers", "2").wait(timeout=300) == 0
+    # One chunk in one worker here; there a chunk a frame, so that the two workers share the work.
+    res = runner.invoke(app, [*args, "--out", str(one)])
+    assert res.exit_code == 0, res.output
+    assert _cli(*args, "--chunk-frames", "1", "--out", str(two), "--workers", "2").wait(timeout=300) == 0
     a = pd.read_parquet(one / "frames.parquet")
     b = pd.read_parquet(two / "frames.parquet")
     assert a.image_sha256.notna().all()

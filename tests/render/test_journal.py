@@ -15,13 +15,20 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from horizon_bench.benchmark.cli import app
 from horizon_bench.core.errors import HorizonBenchError
 from horizon_bench.core.journal import Journal, journal_path, read_journal, replay
 from horizon_bench.render.dataset import RenderJob, pending, render_pending
+from typer.testing import CliRunner
+
+from tests.conftest import made_once
 
 ROOT = Path(__file__).resolve().parents[2]
-ARGS = ["generate", "paper-plains", "--frames", "6", "--resolution", "64x48", "--renderer", "analytic",
-        "--chunk-frames", "1"]  # fmt: skip
+ARGS = ["generate", "paper-plains", "--frames", "6", "--resolution", "64x48", "--renderer", "analytic"]
+# A worker a frame in the run to kill: the analytic renderer is so quick that the workers' starts
+# are what leaves time for the kill to land mid-run. The whole run and the reruns take one chunk.
+KILLED = [*ARGS, "--chunk-frames", "1"]
+runner = CliRunner()
 
 
 def _cli(*args: str) -> subprocess.Popen:
@@ -35,11 +42,19 @@ def _digest(seq: Path) -> dict[str, str]:
     return {p.relative_to(seq).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest() for p in files}
 
 
-@pytest.fixture(scope="module")
+def _invoke(*args: str) -> None:
+    """A command in this process: for what is not about processes."""
+    res = runner.invoke(app, list(args))
+    assert res.exit_code == 0, res.output
+
+
+def _render_whole(folder: Path) -> None:
+    _invoke(*ARGS, "--out", str(folder / "whole"))
+
+
+@pytest.fixture(scope="session")
 def whole(tmp_path_factory) -> Path:
-    out = tmp_path_factory.mktemp("journal") / "whole"
-    assert _cli(*ARGS, "--out", str(out)).wait(timeout=300) == 0
-    return out
+    return made_once(tmp_path_factory, "journal-whole", _render_whole) / "whole"
 
 
 def test_a_run_leaves_no_journal_and_a_complete_table(whole):
@@ -48,10 +63,11 @@ def test_a_run_leaves_no_journal_and_a_complete_table(whole):
     assert f.image_sha256.notna().all() and len(f) == 12
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("after", [1, 4, 9])
 def test_killed_after_n_items_the_journal_holds_them_and_the_rerun_equals_a_whole_run(whole, tmp_path, after):
     out = tmp_path / "killed"
-    proc = _cli(*ARGS, "--out", str(out))
+    proc = _cli(*KILLED, "--out", str(out))
     deadline = time.monotonic() + 240
     while proc.poll() is None and time.monotonic() < deadline and len(read_journal(out)) < after:
         time.sleep(0.02)
@@ -59,18 +75,15 @@ def test_killed_after_n_items_the_journal_holds_them_and_the_rerun_equals_a_whol
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
     got = len(read_journal(out))
-    assert got >= after
+    assert after <= got < 12  # killed while items were in flight: some journalled, not all
     # The table was not rewritten per image: the finished items are in the journal alone.
     assert pd.read_parquet(out / "frames.parquet").get("image_sha256") is None
     # detect folds the journal in first: every image the killed run finished is detected on.
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    cmd = [sys.executable, "-m", "horizon_bench.benchmark.cli", "detect", str(out), "--detector", "ahrs-only"]
-    r = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)
-    assert r.returncode == 0, r.stderr
+    _invoke("detect", str(out), "--detector", "ahrs-only")
     assert int(pd.read_parquet(out / "detections/ahrs-only.parquet").valid.sum()) == got
     assert not journal_path(out).exists()
     assert len(pending(out)) == 12 - got
-    assert _cli(*ARGS, "--out", str(out)).wait(timeout=300) == 0
+    _invoke(*ARGS, "--out", str(out))
     assert _digest(out) == _digest(whole)
 
 

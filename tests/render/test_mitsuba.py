@@ -3,58 +3,45 @@ boundary, flat and spherical earth, with and without distortion; on clear preset
 horizon at its label and the gradient-sampling search finds the same horizon on both; Mitsuba's
 images are reproducible and have exactly the samples per pixel asked for."""
 
-import json
 import math
-import subprocess
-import sys
 
 import cv2
 import numpy as np
 import pytest
-from horizon_bench.core.tables import write_frames
 from horizon_bench.detector.base import FrameInput, make_detector
 from horizon_bench.detector.runner import read_image
 from horizon_bench.render import visibility
 from horizon_bench.render.dataset import RenderJob, render_pending
-from horizon_bench.render.mitsuba.sky import sky_path
 from horizon_bench.scenes.attitude import Attitude, camera_down
 from horizon_bench.scenes.calibration import Calibration
 from horizon_bench.scenes.horizon import true_horizon
-from horizon_bench.scenes.labels import make_labels, sequence_meta
-from horizon_bench.scenes.sequence import read_sequence, write_json
+from horizon_bench.scenes.labels import make_labels
+from horizon_bench.scenes.sequence import read_sequence
 from horizon_bench.scenes.spec import load_spec, parse_spec, with_overrides
 from scipy.spatial import cKDTree
 
-from tests.render.test_truth_agreement import _boundary_midpoints, _spec
+from tests.render.conftest import TRUTH_CASES, labelled, truth_spec
+from tests.render.test_truth_agreement import boundary_midpoints
 
 pytest.importorskip("mitsuba")
-SKY_WIDTH = 256  # a coarse bake: the masks do not depend on it, and it takes seconds
 
 
-def _sequence(root, spec, renderer: str, samples: int):
-    labels = make_labels(spec)
-    write_frames(root / "frames.parquet", labels.frames)
-    write_json(root / "sequence.json", sequence_meta(labels, {"name": renderer, "version": "test"}))
+def _sequence(root, spec, renderer: str, samples: int, sky_bake):
+    """A sequence of ``spec`` rendered afresh at ``root`` (its sky bake shared: ``sky_bake``)."""
+    labelled(root, spec, renderer)
     if renderer == "mitsuba":
-        spec_file = root / "spec.json"
-        spec_file.write_text(json.dumps(spec.resolved()))
-        out = sky_path(root, spec)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        cmd = [sys.executable, "-m", "horizon_bench.render.blender.envmap", str(spec_file), str(out), str(SKY_WIDTH)]
-        subprocess.run(cmd, check=True, capture_output=True)
+        sky_bake(root, spec)
     render_pending(root, RenderJob(renderer=renderer, quality={"samples": samples}))
     return read_sequence(root)
 
 
-@pytest.mark.parametrize(
-    ("earth", "k1", "k2", "altitude"),
-    [("flat", 0.0, 0.0, 300.0), ("flat", -0.3, 0.08, 300.0), ("spherical", 0.0, 0.0, 100.0),
-     ("spherical", -0.3, 0.08, 1000.0)],
-    ids=["flat", "flat-distorted", "sphere-100m", "sphere-1000m-distorted"],
-)  # fmt: skip
-def test_mitsuba_and_blender_masks_differ_only_along_the_boundary(tmp_path, earth, k1, k2, altitude):
-    spec = parse_spec({**_spec(earth, k1, k2, altitude), "frames": 1})
-    seqs = {r: _sequence(tmp_path / r, spec, r, 1) for r in ("blender", "mitsuba")}
+# Blender's renders are test_truth_agreement's (the same spec, rendered once: render_once).
+@pytest.mark.slow
+@pytest.mark.parametrize("case", TRUTH_CASES)
+def test_mitsuba_and_blender_masks_differ_only_along_the_boundary(render_once, case):
+    spec = parse_spec(truth_spec(*TRUTH_CASES[case]))
+    seqs = {r: render_once(f"{r}-{case}", spec, r, 1) for r in ("blender", "mitsuba")}
+    assert len(seqs["mitsuba"].frames) == 4 and seqs["mitsuba"].frames["mask"].notna().all()
     for row in seqs["mitsuba"].frames.itertuples():
         seq = seqs["mitsuba"]
         cam = seq.calibration(row.camera).camera
@@ -65,7 +52,7 @@ def test_mitsuba_and_blender_masks_differ_only_along_the_boundary(tmp_path, eart
         v, u = np.nonzero(masks["mitsuba"] != masks["blender"])
         if len(u):
             assert tree.query(np.stack([u, v], -1).astype(float))[0].max() < 1.5, row.camera
-        dist = tree.query(_boundary_midpoints(masks["mitsuba"]))[0]
+        dist = tree.query(boundary_midpoints(masks["mitsuba"]))[0]
         assert dist.mean() <= 0.5, (row.camera, dist.mean())
 
 
@@ -87,12 +74,13 @@ def _clear_spec(preset: str, earth: str):
 DECISIVE_SEARCH = {"shift_step_px": 1.0, "shift_range_px": 20.0}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("earth", ["flat", "spherical"])
 @pytest.mark.parametrize("preset", ["paper-plains", "sea"])
-def test_both_renderers_show_the_horizon_and_give_the_same_detection(tmp_path, preset, earth):
+def test_both_renderers_show_the_horizon_and_give_the_same_detection(tmp_path, sky_bake, preset, earth):
     spec = _clear_spec(preset, earth)
     assert spec.rig.cameras[0].k1 != 0.0
-    seqs = {r: _sequence(tmp_path / r, spec, r, 4) for r in ("blender", "mitsuba")}
+    seqs = {r: _sequence(tmp_path / r, spec, r, 4, sky_bake) for r in ("blender", "mitsuba")}
     detector = make_detector("gradient-sampling", DECISIVE_SEARCH)
     paper = make_detector("gradient-sampling", {})
     found, from_prior = {}, {}
@@ -119,14 +107,17 @@ def test_both_renderers_show_the_horizon_and_give_the_same_detection(tmp_path, p
         assert b.valid and m.valid and abs(b.pitch_deg - m.pitch_deg) <= 0.1, (cam.name, b.pitch_deg, m.pitch_deg)
 
 
-def test_mitsuba_images_are_reproducible(tmp_path):
-    spec = parse_spec({**_spec("spherical", -0.3, 0.08, 300.0), "frames": 1})
-    a = _sequence(tmp_path / "a", spec, "mitsuba", 2).frames
-    b = _sequence(tmp_path / "b", spec, "mitsuba", 2).frames
+@pytest.mark.slow
+def test_mitsuba_images_are_reproducible(tmp_path, sky_bake):
+    spec = parse_spec({**truth_spec("spherical", -0.3, 0.08, 300.0), "frames": 1})
+    a = _sequence(tmp_path / "a", spec, "mitsuba", 2, sky_bake).frames
+    b = _sequence(tmp_path / "b", spec, "mitsuba", 2, sky_bake).frames
+    assert a.image_sha256.notna().all() and len(a) == 2
     assert list(a.image_sha256) == list(b.image_sha256)
     assert list(a.mask_sha256) == list(b.mask_sha256)
 
 
+@pytest.mark.slow
 def test_mitsuba_draws_the_urban_edge_buildings():
     from horizon_bench.render.mitsuba.scene import MitsubaScene
     from horizon_bench.render.sky_band import COLUMNS

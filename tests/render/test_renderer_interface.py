@@ -13,8 +13,9 @@ import pandas as pd
 import pytest
 from horizon_bench.core.errors import HorizonBenchError
 from horizon_bench.render.base import REGISTRY, renderer_class, renderer_info
+from horizon_bench.render.chunk import LOG_DIR, run_chunk_streaming
 from horizon_bench.render.create import create_or_open
-from horizon_bench.render.dataset import LOG_DIR, RenderJob, pending, render_pending, run_chunk_streaming
+from horizon_bench.render.dataset import RenderJob, pending, render_pending
 from horizon_bench.render.ground_mesh import earth_mesh
 from horizon_bench.render.protocol import VERSION, ItemRecord, RecordReader, RecordWriter
 from horizon_bench.render.settings import render_settings

@@ -5,44 +5,15 @@ import math
 import cv2
 import numpy as np
 import pytest
-from horizon_bench.core.tables import write_frames
-from horizon_bench.render.dataset import RenderJob, render_pending
 from horizon_bench.scenes.attitude import Attitude, camera_down
 from horizon_bench.scenes.horizon import sky_mask, true_horizon
-from horizon_bench.scenes.labels import make_labels, sequence_meta
-from horizon_bench.scenes.sequence import read_sequence, write_json
 from horizon_bench.scenes.spec import parse_spec
 from scipy.spatial import cKDTree
 
-
-def _spec(earth: str, k1: float, k2: float, altitude: float) -> dict:
-    cams = [
-        {"name": "cam0", "width": 128, "height": 96, "hfov_deg": 60.0, "k1": k1, "k2": k2, "mount": {"yaw_deg": -20.0}},
-        # An off-centre principal point checks the render's lens shift.
-        {
-            "name": "cam1",
-            "width": 128,
-            "height": 96,
-            "fx": 110.0,
-            "fy": 110.0,
-            "cx": 70.0,
-            "cy": 41.0,
-            "k1": k1,
-            "k2": k2,
-        },
-    ]
-    return {
-        "name": "truth",
-        "seed": 5,
-        "frames": 2,
-        "world": {"earth": earth},
-        "terrain": {"kind": "plains", "relief_height_m": 0.0},
-        "rig": {"cameras": cams},
-        "flight": {"altitude_m": altitude, "segments": [{"kind": "turn", "duration_s": 10.0, "bank_deg": 20.0}]},
-    }
+from tests.render.conftest import TRUTH_CASES, truth_spec
 
 
-def _boundary_midpoints(mask: np.ndarray) -> np.ndarray:
+def boundary_midpoints(mask: np.ndarray) -> np.ndarray:
     """Midpoints between 4-neighbours of different class, in pixel coordinates (u, v)."""
     m = mask > 0
     pts = []
@@ -53,29 +24,17 @@ def _boundary_midpoints(mask: np.ndarray) -> np.ndarray:
     return np.concatenate(pts).astype(float)
 
 
-@pytest.mark.parametrize(
-    ("earth", "k1", "k2", "altitude"),
-    [
-        ("flat", 0.0, 0.0, 300.0),
-        ("flat", -0.3, 0.08, 300.0),
-        ("spherical", 0.0, 0.0, 100.0),
-        ("spherical", -0.3, 0.08, 1000.0),
-    ],
-    ids=["flat", "flat-distorted", "sphere-100m", "sphere-1000m-distorted"],
-)
-def test_rendered_mask_agrees_with_the_analytic_horizon(tmp_path, earth, k1, k2, altitude):
-    spec = parse_spec(_spec(earth, k1, k2, altitude))
-    labels = make_labels(spec)
-    write_frames(tmp_path / "frames.parquet", labels.frames)
-    write_json(tmp_path / "sequence.json", sequence_meta(labels, {"name": "blender", "version": "test"}))
-    assert render_pending(tmp_path, RenderJob(quality={"samples": 1})) == 4
-    seq = read_sequence(tmp_path)
+@pytest.mark.slow
+@pytest.mark.parametrize("case", TRUTH_CASES)
+def test_rendered_mask_agrees_with_the_analytic_horizon(render_once, case):
+    seq = render_once(f"blender-{case}", parse_spec(truth_spec(*TRUTH_CASES[case])), "blender", 1)
+    assert len(seq.frames) == 4 and seq.frames["mask"].notna().all()  # 2 frames x 2 cameras
     for row in seq.frames.itertuples():
         cam = seq.calibration(row.camera).camera
         g = camera_down(Attitude(row.yaw_deg, row.pitch_deg, row.roll_deg), seq.true_mount(row.camera))
         dip = math.radians(row.dip_deg)
         truth = sky_mask(cam, g, dip)
-        rendered = cv2.imread(str(tmp_path / row.mask), cv2.IMREAD_UNCHANGED)
+        rendered = cv2.imread(str(seq.root / row.mask), cv2.IMREAD_UNCHANGED)
         assert rendered.shape == truth.shape
         pieces = true_horizon(cam, g, dip, spacing_px=0.05).polyline_px
         curve = np.concatenate(pieces)
@@ -85,7 +44,7 @@ def test_rendered_mask_agrees_with_the_analytic_horizon(tmp_path, earth, k1, k2,
         if len(u):
             assert tree.query(np.stack([u, v], -1).astype(float))[0].max() < 1.5
         # The rendered boundary sits on the analytic curve: mean distance under 0.5 px.
-        mid = _boundary_midpoints(rendered)
+        mid = boundary_midpoints(rendered)
         dist = tree.query(mid)[0]
         assert dist.mean() < 0.5, (row.camera, dist.mean())
         # The renderer's sky fraction against the analytic one (scenes.horizon's mask of the same

@@ -19,6 +19,8 @@ from horizon_bench.scenes.labels import make_labels, sequence_meta
 from horizon_bench.scenes.sequence import read_sequence, write_json
 from horizon_bench.scenes.spec import load_spec, with_overrides
 
+pytestmark = pytest.mark.slow  # a Blender render each
+
 SIZE = (160, 120)
 
 

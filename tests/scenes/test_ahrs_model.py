@@ -61,16 +61,20 @@ def test_gyro_noise_matches_angle_random_walk():
 
 
 def test_accelerometer_levelled_filter_errs_in_a_sustained_turn():
+    # 12 s straight, then a 30 deg turn held for 12 s: the filters (pure-Python loops at 200 Hz)
+    # are misled within a few seconds of the roll-in, so a longer flight would only cost time.
     tr = _traj(
-        [SegmentSpec(kind="straight", duration_s=20), SegmentSpec(kind="turn", duration_s=60, bank_deg=30)], 80.0
+        [SegmentSpec(kind="straight", duration_s=12), SegmentSpec(kind="turn", duration_s=12, bank_deg=30)],
+        24.0,
+        lead=2.0,
     )
-    t = np.arange(0, 80, 0.125)
+    t = np.arange(0, 24, 0.125)
     truth = np.degrees(np.stack(tr.attitude_at(t), -1))
     for kind in ("ekf", "mahony"):
         est = np.degrees(ahrs_model.ahrs_attitude(tr, AhrsSpec(tier="good", model="filter", filter=kind), t, seed=3))
         err_roll = est[:, 2] - truth[:, 2]
-        straight = (t > 5) & (t < 18)
-        late_turn = t > 70
+        straight = (t > 3) & (t < 11)
+        late_turn = t > 19
         assert np.abs(err_roll[straight]).max() < 0.5, kind
         # The filter takes the turn's specific force for gravity and levels towards it: the
         # estimated roll falls short of the true 30 deg bank.

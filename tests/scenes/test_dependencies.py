@@ -9,7 +9,7 @@ from horizon_bench import scenes
 
 SCENES = Path(scenes.__file__).resolve().parent
 PROJECT = {"core", "scenes", "render", "detector", "benchmark"}
-THIRD_PARTY = {"numpy", "scipy", "pandas", "pydantic", "yaml", "tomli_w", "ahrs"}
+THIRD_PARTY = {"numpy", "scipy", "pandas", "pydantic", "yaml", "tomli_w", "ahrs", "cv2"}
 
 
 def _package(module: str) -> str:
@@ -34,5 +34,5 @@ def test_scenes_imports_no_other_project_package_and_only_the_named_third_party_
     assert outside & PROJECT == {"core", "scenes"}
     assert outside - PROJECT == THIRD_PARTY
     doc = scenes.__doc__
-    for name in ("numpy", "scipy", "pandas", "pydantic", "PyYAML", "tomli-w", "ahrs"):
+    for name in ("numpy", "scipy", "pandas", "pydantic", "PyYAML", "tomli-w", "ahrs", "OpenCV"):
         assert name in doc

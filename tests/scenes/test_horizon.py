@@ -6,7 +6,17 @@ import pytest
 from horizon_bench.core.errors import InvalidParameterError
 from horizon_bench.scenes.attitude import Attitude, Mount, camera_down
 from horizon_bench.scenes.camera import Camera
-from horizon_bench.scenes.horizon import Earth, cone_curve, dip_angle, sky_mask, true_horizon
+from horizon_bench.scenes.horizon import (
+    Earth,
+    attitude_from_line,
+    below_horizon,
+    cone_curve,
+    dip_angle,
+    flat_horizon_line,
+    ground_mask_of_rays,
+    sky_mask,
+    true_horizon,
+)
 from horizon_bench.scenes.lines import wrap_deg
 from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
@@ -149,3 +159,25 @@ def test_sky_mask_matches_a_per_pixel_reference(cam, earth_alt):
     assert got.dtype == np.uint8 and got.shape == (cam.height, cam.width)
     assert 0 < (expected == 255).sum() < expected.size  # the horizon crosses the image
     np.testing.assert_array_equal(got.ravel(), expected)
+
+
+def test_attitude_from_line_inverts_the_horizon():
+    for mount in (Mount(), Mount(yaw_deg=27.5), Mount(yaw_deg=-27.5, pitch_deg=-3.0)):
+        att = Attitude(12.0, 4.0, -17.0)
+        line = flat_horizon_line(camera_down(att, mount))
+        pitch, roll = attitude_from_line(line.nx, line.ny, line.d, mount.body_from_camera())
+        assert float(pitch) == pytest.approx(4.0, abs=1e-9) and float(roll) == pytest.approx(-17.0, abs=1e-9)
+
+
+@pytest.mark.parametrize("dip", [0.0, math.radians(0.8)])
+def test_the_angle_below_the_horizon_is_positive_exactly_on_the_ground(dip):
+    cam = SMALL_BARREL
+    g = camera_down(Attitude(0.0, 3.0, 21.0), Mount())
+    below = below_horizon(cam, g, dip)
+    ground = ground_mask_of_rays(cam.pixel_rays(), g, dip)
+    assert ground.any() and (~ground).any()
+    np.testing.assert_array_equal(below > 0, ground)
+    # The angle itself: a ray's elevation below the horizontal, less the dip.
+    rays = cam.pixel_rays()
+    want = np.degrees(np.arcsin(rays @ g) - dip)
+    np.testing.assert_allclose(np.degrees(below), want, atol=1e-9)

@@ -74,6 +74,7 @@ def _tls(points: np.ndarray) -> tuple[np.ndarray, float]:
     return n, float(n @ c)
 
 
+@pytest.mark.slow
 def test_truth_uses_the_true_mount_and_sky_fraction_the_true_mask():
     # The truth, derived here independently of scenes.horizon: the true mount is the calibrated
     # one turned by the tier's misalignment (scipy rotations); a pixel is ground when its ray
@@ -125,6 +126,7 @@ def test_truth_uses_the_true_mount_and_sky_fraction_the_true_mask():
         assert true_mount != cal.mount  # the tier's misalignment
 
 
+@pytest.mark.slow
 def test_paper_like_tier_reproduces_the_papers_ahrs_horizon_error():
     # The AHRS-only horizon of paper-plains errs by about 4.01 deg in roll and 6.75 deg in pitch,
     # as the paper measured on real flights (tiny images: line errors do not depend on pixels).

@@ -1,4 +1,5 @@
 import hashlib
+import re
 
 import pytest
 from horizon_bench.core.errors import HorizonBenchError
@@ -14,6 +15,7 @@ from horizon_bench.scenes.spec import (
     parse_spec,
     with_overrides,
 )
+from pydantic import ValidationError
 
 REQUIRED_PRESETS = {"paper-plains", "sea", "hills", "urban-edge", "low-sun", "haze", "wide-fov", "aggressive"}
 
@@ -87,8 +89,10 @@ def test_one_list_of_ahrs_tiers():
     # The named tiers have their parameter sets, in the same order; "custom" is only for specs.
     assert AHRS_TIERS == ("good", "typical", "poor", "paper-like")
     assert tuple(ahrs_model.TIERS) == AHRS_TIERS
-    for tier in (*AHRS_TIERS, "custom"):
-        assert AhrsSpec(tier=tier).tier == tier
+    # A tier outside them is refused, the message naming the field and every allowed tier in order.
+    allowed = " or ".join([", ".join(f"'{x}'" for x in AHRS_TIERS), "'custom'"])
+    with pytest.raises(ValidationError, match=re.escape(f"tier\n  Input should be {allowed}")):
+        AhrsSpec(tier="excellent")
 
 
 def test_load_toml_model_reports_one_line_per_failure(tmp_path):

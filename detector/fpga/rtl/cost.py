@@ -17,8 +17,12 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from horizon_bench.core.jsontext import json_text
+from horizon_bench.detector.base import make_detector
 from horizon_bench.detector.fpga.roms import Roms
-from horizon_bench.detector.fpga.rtl.core import CoreParams
+from horizon_bench.detector.fpga.rtl import synth
+from horizon_bench.detector.fpga.rtl.core import CoreParams, cycles_per_frame
+from horizon_bench.detector.fpga.rtl.table1 import CONFIGS, PAPER, frame_ms
+from horizon_bench.scenes.sequence import open_sequence, write_json
 
 DEFAULT_CORE = CoreParams("speed", 1)  # the smallest pipelined core: one rotation at a time
 COST_KEYS = ("cycles", "clock_mhz", "time_ms", "LUT", "FF", "DSP", "BRAM_18K")
@@ -31,8 +35,6 @@ def synth_command(meta_path: Path | str) -> str:
 
 def paper_clock_mhz(params: CoreParams, distort: bool) -> tuple[float, str]:
     """The paper's Table 1 clock (MHz) for the column of the same strategy and distortion, and its name."""
-    from horizon_bench.detector.fpga.rtl.table1 import CONFIGS, PAPER
-
     for k, c in enumerate(CONFIGS):
         if c.distort == distort and c.params.strategy == params.strategy:
             return float(PAPER["clock_mhz"][k]), c.label
@@ -49,10 +51,6 @@ def hardware_cost(roms: Roms, params: CoreParams = DEFAULT_CORE, synthesize_miss
     counts) and ``key`` (the xcup netlist hash). With ``synthesize_missing`` a missing xcup result
     is synthesized (written to ``cache_dir``, default the user cache); with ``route_missing`` a missing
     ECP5 synthesis and place-and-route too (minutes)."""
-    from horizon_bench.detector.fpga.rtl import synth
-    from horizon_bench.detector.fpga.rtl.core import cycles_per_frame
-    from horizon_bench.detector.fpga.rtl.table1 import frame_ms
-
     text = synth.rtlil(roms, params)
     distort = bool(roms.spec.distort)
     cam = roms.camera
@@ -120,16 +118,13 @@ def detection_cost(detector, calibrations: Mapping, meta_path: Path | str, synth
 def update_detection(meta_path: Path, cache_dir: Path | None = None) -> dict:
     """Synthesize what the detections at ``meta_path`` (``SEQ/detections/NAME.json``) lack and
     rewrite its ``hardware`` object; returns it."""
-    from horizon_bench.detector.base import make_detector
-    from horizon_bench.scenes.sequence import read_sequence, write_json
-
-    meta = json.loads(Path(meta_path).read_text(encoding="utf-8"))
-    det = make_detector(meta["detector"], meta["params"])
-    seq = read_sequence(Path(meta_path).resolve().parent.parent)
-    cals = {c: seq.calibration(c) for c in seq.camera_names}
-    per = {c: hardware_cost(det.roms(cal), DEFAULT_CORE, True, cache_dir) for c, cal in cals.items()}
-    meta["hardware"] = combine(per)
-    write_json(Path(meta_path), meta)
+    with open_sequence(Path(meta_path).resolve().parent.parent, "synthesize") as seq:
+        meta = json.loads(Path(meta_path).read_text(encoding="utf-8"))
+        det = make_detector(meta["detector"], meta["params"])
+        cals = {c: seq.calibration(c) for c in seq.camera_names}
+        per = {c: hardware_cost(det.roms(cal), DEFAULT_CORE, True, cache_dir) for c, cal in cals.items()}
+        meta["hardware"] = combine(per)
+        write_json(Path(meta_path), meta)
     return meta["hardware"]
 
 

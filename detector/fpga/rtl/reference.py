@@ -1,8 +1,9 @@
 """The emulation's per-candidate sums, for comparing the simulated core with it sum by sum.
 
-``fast.run_kernel`` keeps its accumulators to itself; :func:`candidate_sums` repeats its search loop
-with the same compiled primitives (``fast._rq``, ``fast._add``, ``fast._distort``) and returns every
-candidate's accumulated difference and pair count, and the search's overflow counts per signal.
+``fast.run_kernel`` keeps its accumulators to itself; :func:`candidate_sums` repeats its search
+loop with the same compiled primitives (``fast.quantize_signal``, ``fast.exact_add``,
+``fast.distort_point``) and returns every candidate's accumulated difference and pair count,
+and the search's overflow counts per signal.
 The tests check that its winner is the one ``FastPath.run`` returns, so the two loops cannot drift
 apart unnoticed.
 """
@@ -30,34 +31,34 @@ def _sums(img, F, C, prior, rot_cos, rot_sin, offsets, shifts, acc, cnt, counts)
     vals = np.empty(n_grid, np.int64)
     distort = C[fast.C_DISTORT] != 0
     for r in range(rot_cos.shape[0]):
-        nru = fast._rq(rot_cos[r] * nu - rot_sin[r] * nv, ftr + fnl, F, NORMAL, counts, True)
-        nrv = fast._rq(rot_sin[r] * nu + rot_cos[r] * nv, ftr + fnl, F, NORMAL, counts, True)
+        nru = fast.quantize_signal(rot_cos[r] * nu - rot_sin[r] * nv, ftr + fnl, F, NORMAL, counts, True)
+        nrv = fast.quantize_signal(rot_sin[r] * nu + rot_cos[r] * nv, ftr + fnl, F, NORMAL, counts, True)
         for i in range(offsets.shape[0]):
-            s2, f2 = fast._add(cu, fc, offsets[i] * nrv, fc + fnl)
-            bu = fast._rq(s2, f2, F, COORD, counts, True)
-            s2, f2 = fast._add(cv, fc, -(offsets[i] * nru), fc + fnl)
-            bv = fast._rq(s2, f2, F, COORD, counts, True)
+            s2, f2 = fast.exact_add(cu, fc, offsets[i] * nrv, fc + fnl)
+            bu = fast.quantize_signal(s2, f2, F, COORD, counts, True)
+            s2, f2 = fast.exact_add(cv, fc, -(offsets[i] * nru), fc + fnl)
+            bv = fast.quantize_signal(s2, f2, F, COORD, counts, True)
             for j in range(n_grid):
-                s2, f2 = fast._add(bu, fc, shifts[j] * nru, fc + fnl)
-                pu = fast._rq(s2, f2, F, COORD, counts, True)
-                s2, f2 = fast._add(bv, fc, shifts[j] * nrv, fc + fnl)
-                pv = fast._rq(s2, f2, F, COORD, counts, True)
+                s2, f2 = fast.exact_add(bu, fc, shifts[j] * nru, fc + fnl)
+                pu = fast.quantize_signal(s2, f2, F, COORD, counts, True)
+                s2, f2 = fast.exact_add(bv, fc, shifts[j] * nrv, fc + fnl)
+                pv = fast.quantize_signal(s2, f2, F, COORD, counts, True)
                 ok = pu >= C[fast.C_BU0] and pu <= C[fast.C_BU1] and pv >= C[fast.C_BV0] and pv <= C[fast.C_BV1]
                 inside[j] = False
                 vals[j] = 0
                 if ok:
                     if distort:
-                        pu, pv = fast._distort(pu, pv, F, counts, C, True)
-                    iu = fast._rq(pu, fc, F, ADDRESS, counts, True)
-                    iv = fast._rq(pv, fc, F, ADDRESS, counts, True)
+                        pu, pv = fast.distort_point(pu, pv, F, counts, C, True)
+                    iu = fast.quantize_signal(pu, fc, F, ADDRESS, counts, True)
+                    iv = fast.quantize_signal(pv, fc, F, ADDRESS, counts, True)
                     if iu >= 0 and iu < w and iv >= 0 and iv < h:
                         inside[j] = True
                         vals[j] = np.int64(img[iv, iu])
             for q in range(n_grid - gap2):
                 if inside[q] and inside[q + gap2]:
-                    dd = fast._rq(vals[q] - vals[q + gap2], 0, F, DIFF, counts, True)
-                    s2, f2 = fast._add(acc[r, q], facc, dd, fdiff)
-                    acc[r, q] = fast._rq(s2, f2, F, ACC, counts, True)
+                    dd = fast.quantize_signal(vals[q] - vals[q + gap2], 0, F, DIFF, counts, True)
+                    s2, f2 = fast.exact_add(acc[r, q], facc, dd, fdiff)
+                    acc[r, q] = fast.quantize_signal(s2, f2, F, ACC, counts, True)
                     cnt[r, q] += 1
 
 

@@ -23,7 +23,9 @@ import tempfile
 import time
 from pathlib import Path
 
+from horizon_bench.core.files import atomic_write_text
 from horizon_bench.core.jsontext import json_text
+from horizon_bench.core.locking import output_lock
 from horizon_bench.detector.fpga.roms import Roms
 from horizon_bench.detector.fpga.rtl.core import CoreParams, SearchCore
 
@@ -157,10 +159,18 @@ def synthesize(roms: Roms, params: CoreParams, what: str = "xcup", cache_dir: Pa
             result.update(_pnr(wd, timeout_s))
     result["seconds"] = round(time.perf_counter() - t0, 1)
     result["key"] = design_key(roms, params, what, text)
-    out_dir = cache_dir or CACHE_DIR
-    out_dir.mkdir(parents=True, exist_ok=True)
-    (out_dir / f"{what}-{result['key']}.json").write_text(json_text(result, indent=1, sort_keys=True) + "\n")
+    store(cache_dir or CACHE_DIR, what, result)
     return result
+
+
+def store(cache_dir: Path, what: str, result: dict) -> Path:
+    """Write one synthesis ``result`` (its ``key`` set) into the cache folder ``cache_dir`` (made if
+    missing) as ``WHAT-KEY.json``; returns its path. Under the folder's lock and atomically, so two
+    sweeps synthesizing at once (``results/hardware/`` is shared) can neither tear an entry nor
+    leave half of one for :func:`cached` to read."""
+    name = f"{what}-{result['key']}.json"
+    with output_lock(cache_dir, [name], "synthesis cache"):
+        return atomic_write_text(Path(cache_dir) / name, json_text(result, indent=1, sort_keys=True) + "\n")
 
 
 def _pnr(wd: Path, timeout_s: float) -> dict:

@@ -6,11 +6,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+from horizon_bench.detector.fpga.fast import FastPath
 from horizon_bench.detector.fpga.formats import load_design
 from horizon_bench.detector.fpga.roms import Roms, SearchSpec, build_roms
 from horizon_bench.detector.fpga.rtl.core import CoreParams
-from horizon_bench.scenes.attitude import Mount
+from horizon_bench.scenes.attitude import Attitude, Mount
 from horizon_bench.scenes.camera import Camera
+from horizon_bench.scenes.synthetic import horizon_image
 
 # The default design's camera: 1928x1208 (the paper's AR0231 sensors), 60 deg, mild barrel distortion.
 PAPER_CAMERA = Camera.from_fov(1928, 1208, 60.0, -0.08, 0.02)
@@ -64,11 +67,6 @@ SMALL_SPEC = SearchSpec(samples=8, deg_range=2.0, deg_step=1.0, shift_range_px=1
 
 def small_frames(distort: bool, n: int = 3, seed: int = 7):
     """(roms, image, prior, fast-path result) for ``n`` synthetic 160x120 frames at the small search."""
-    import numpy as np
-    from horizon_bench.benchmark.synthetic import horizon_image
-    from horizon_bench.detector.fpga.fast import FastPath
-    from horizon_bench.scenes.attitude import Attitude
-
     spec = SearchSpec(**{**SMALL_SPEC.__dict__, "distort": distort})
     roms = build_roms(load_design("default"), SMALL_CAMERA, Mount(), spec)
     fast = FastPath(roms)

@@ -12,7 +12,6 @@ import pandas as pd
 import pytest
 from horizon_bench.benchmark.cli import app, run_cli
 from horizon_bench.benchmark.scoring import score_one
-from horizon_bench.benchmark.synthetic import horizon_image
 from horizon_bench.detector.base import make_detector
 from horizon_bench.detector.runner import run_on_sequence
 from horizon_bench.scenes.attitude import Attitude, Mount, camera_down
@@ -20,6 +19,7 @@ from horizon_bench.scenes.calibration import Calibration, save_calibration
 from horizon_bench.scenes.camera import Camera
 from horizon_bench.scenes.horizon import flat_horizon_line, true_horizon
 from horizon_bench.scenes.sequence import read_sequence
+from horizon_bench.scenes.synthetic import horizon_image
 from typer.testing import CliRunner
 
 runner = CliRunner()

@@ -13,12 +13,12 @@ import scipy.io
 from horizon_bench.benchmark.cli import app
 from horizon_bench.benchmark.importers.common import ImportInputError
 from horizon_bench.benchmark.scoring import score_one
-from horizon_bench.benchmark.synthetic import horizon_image
 from horizon_bench.core import tables
 from horizon_bench.scenes.attitude import Attitude, camera_down
 from horizon_bench.scenes.camera import Camera
 from horizon_bench.scenes.horizon import flat_horizon_line
 from horizon_bench.scenes.sequence import read_sequence
+from horizon_bench.scenes.synthetic import horizon_image
 from typer.testing import CliRunner
 
 from tests.benchmark.importers.test_flight import refused

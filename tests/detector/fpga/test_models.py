@@ -8,16 +8,16 @@ import math
 
 import numpy as np
 import pytest
-from horizon_bench.benchmark.synthetic import horizon_image
 from horizon_bench.detector.base import FrameInput, make_detector
 from horizon_bench.detector.fpga import apy_model
 from horizon_bench.detector.fpga.fast import FastPath
 from horizon_bench.detector.fpga.formats import Format, load_design
 from horizon_bench.detector.fpga.roms import SearchSpec, build_roms
-from horizon_bench.detector.runner import detection_row
+from horizon_bench.detector.frames import detection_row
 from horizon_bench.scenes.attitude import Attitude, Mount
 from horizon_bench.scenes.calibration import Calibration
 from horizon_bench.scenes.camera import Camera
+from horizon_bench.scenes.synthetic import horizon_image
 
 PAPER_CAM = Camera.from_fov(1928, 1208, 60.0, -0.08, 0.02)
 SMALL_CAM = Camera.from_fov(640, 480, 60.0, -0.1, 0.02)
@@ -43,7 +43,7 @@ def narrow_design():
 
 CASES = [
     ("default", PAPER_CAM, Mount(), SearchSpec()),
-    ("generous", PAPER_CAM, Mount(), SearchSpec()),
+    pytest.param("generous", PAPER_CAM, Mount(), SearchSpec(), marks=pytest.mark.slow),
     ("default", SMALL_CAM, Mount(27.5, 2.0, 1.0), SearchSpec()),
     ("default", SMALL_CAM, Mount(), SearchSpec(distort=False)),
     ("default", WIDE_CAM, Mount(), SearchSpec(samples=12, deg_step=2.0, gap_steps=2)),
@@ -65,6 +65,7 @@ def test_fast_path_is_bit_identical_to_apytypes(design, camera, mount, spec):
     assert valid >= 3
 
 
+@pytest.mark.slow
 def test_narrow_design_counts_overflows():
     d = narrow_design()
     roms = build_roms(d, SMALL_CAM, Mount(), SearchSpec(length_factor=3.0))  # base lines reach +-960 px
@@ -77,6 +78,7 @@ def test_narrow_design_counts_overflows():
     assert sum(FastPath(build_roms(g, SMALL_CAM, Mount(), SearchSpec())).run(img, pitch, roll).overflows.values()) == 0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("camera", [PAPER_CAM, SMALL_CAM], ids=["1928x1208", "640x480"])
 def test_generous_formats_choose_the_float_candidate(camera):
     cal = Calibration(camera)

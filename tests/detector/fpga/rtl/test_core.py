@@ -100,6 +100,7 @@ def test_cycle_formula_at_another_size():
         assert sim.best == ref.best
 
 
+@pytest.mark.slow
 def test_simulation_equals_emulation_on_rendered_frames(tmp_path):
     """Blender frames (paper-plains at 160x120, its AHRS prior), not synthetic ones."""
     import dataclasses

@@ -29,7 +29,7 @@ resolution = "160x120"
 [words]
 trig = [12, 16]
 """
-HARDWARE = (Path(__file__).parents[2] / "results" / "sweeps" / "hardware.toml").read_text()
+HARDWARE = (Path(__file__).parents[3] / "results" / "sweeps" / "hardware.toml").read_text()
 KINDS = {"grid": GRID, "fixed": FIXED, "hardware": HARDWARE}
 SEARCH = "[[searches]]\nsamples = 20\ndeg_step = 1.0\nshift_step_px = 5.0\n"
 

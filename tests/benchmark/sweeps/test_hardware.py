@@ -1,5 +1,5 @@
 """The hardware sweep: its file, the Pareto front over error, latency and LUTs, a tiny run (synthesis
-replaced by a stub) and the leaderboard's section."""
+replaced by a stub, through the loader of every kind) and the leaderboard's section."""
 
 from __future__ import annotations
 
@@ -9,33 +9,36 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from horizon_bench.benchmark import hw_sweep
-from horizon_bench.benchmark.fxp_sweep import is_fixed_point_sweep, run_fixed_point_sweep
+from horizon_bench.benchmark.sweeps import hardware
+from horizon_bench.benchmark.sweeps.common import pareto_front
+from horizon_bench.benchmark.sweeps.files import display_grid, run_sweep_file, sweep_kind
 from horizon_bench.core.errors import HorizonBenchError
 
 from tests.conftest import write_analytic_sequence
 
+RESULTS = str(Path(__file__).parents[3] / "results" / "sweeps")
+
 
 def test_the_committed_sweep_file_loads_and_dispatches():
-    path = "results/sweeps/hardware.toml"
-    sweep = hw_sweep.load_hardware_sweep(path)
-    assert hw_sweep.is_hardware_sweep(path) and is_fixed_point_sweep(path)
-    assert not hw_sweep.is_hardware_sweep("results/sweeps/fixed-point.toml")
-    assert len(sweep.designs) * len(sweep.searches) <= hw_sweep.MAX_CONFIGS
+    path = RESULTS + "/hardware.toml"
+    sweep = hardware.load_hardware_sweep(path)
+    assert sweep_kind(path) == "hardware"
+    assert sweep_kind(RESULTS + "/fixed-point.toml") == "fixed-point"
+    assert len(sweep.designs) * len(sweep.searches) <= hardware.MAX_CONFIGS
 
 
 def test_a_bad_design_is_refused(tmp_path):
-    text = open("results/sweeps/hardware.toml").read().replace("narrow = {", "narrow = { wires = 3,")
+    text = open(RESULTS + "/hardware.toml").read().replace("narrow = {", "narrow = { wires = 3,")
     (tmp_path / "bad.toml").write_text(text)
     with pytest.raises(HorizonBenchError, match="wires"):
-        hw_sweep.load_hardware_sweep(tmp_path / "bad.toml")
+        hardware.load_hardware_sweep(tmp_path / "bad.toml")
 
 
 def test_pareto_front_minimizes_all_three():
     t = pd.DataFrame({"error_deg": [1.0, 0.5, 0.5, 2.0, 0.4], "latency_ms": [1.0, 2.0, 2.0, 3.0, 0.5],
                       "LUT": [100, 200, 300, 50, math.nan]})  # fmt: skip
     # row 2 is row 1 with more LUTs; row 3 has the fewest LUTs; row 4 is not synthesized
-    assert hw_sweep.pareto_front(t).tolist() == [True, True, False, True, False]
+    assert pareto_front(t.error_deg, t.latency_ms, t.LUT).tolist() == [True, True, False, True, False]
 
 
 def test_a_tiny_sweep_writes_csv_png_and_section(tmp_path, monkeypatch):
@@ -67,20 +70,20 @@ samples = 8
 deg_step = 1.0
 shift_step_px = 2.5
 """)
-    csv = run_fixed_point_sweep(tmp_path / "hw.toml", data=tmp_path / "data", out_dir=tmp_path / "out")
+    csv = run_sweep_file(tmp_path / "hw.toml", data=tmp_path / "data", out_dir=tmp_path / "out").csv
     t = pd.read_csv(csv)
     assert len(t) == 4 and t.pareto_front.any() and (tmp_path / "out" / "hw.png").stat().st_size > 10_000
     assert np.allclose(t.error_deg, (t.roll_mae_deg + t.pitch_mae_deg) / 2) and t.error_deg.notna().all()
     assert (t[t.design == "narrow"].LUT.to_numpy() < t[t.design == "default"].LUT.to_numpy()).all()
-    md = hw_sweep.hardware_section(csv, level=3)
+    md = hardware.hardware_section(csv, level=3)
     assert md.startswith("### Resource-time trade-offs") and md.count("\n| ") == 5  # header + 4 rows
-    assert hw_sweep.hardware_table(csv).shape[0] == 4
-    assert hw_sweep.hardware_section(tmp_path / "missing.csv") == ""
-    assert hw_sweep.display_grid(csv).equals(hw_sweep.hardware_table(csv))
+    assert hardware.hardware_table(csv).shape[0] == 4
+    assert hardware.hardware_section(tmp_path / "missing.csv") == ""
+    assert display_grid(csv).equals(hardware.hardware_table(csv))
 
 
 def test_display_grid_prefers_the_parameter_sweeps_grid(tmp_path):
-    assert hw_sweep.display_grid(tmp_path / "none.csv") is None
-    p = Path("results/sweeps/gradient-sampling.csv")
+    assert display_grid(tmp_path / "none.csv") is None
+    p = Path(RESULTS + "/gradient-sampling.csv")
     if p.is_file():
-        assert "Pareto" in hw_sweep.display_grid(p).columns
+        assert "Pareto" in display_grid(p).columns

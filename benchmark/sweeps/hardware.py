@@ -2,42 +2,59 @@
 
 A hardware sweep file (a ``[designs]`` table and a ``[[searches]]`` list; ``results/sweeps/hardware.toml``)
 names one sequence as a fixed-point sweep does, the designs (a base format file and per design the
-word lengths of :data:`benchmark.fxp_sweep.GROUPS` changed from it) and the search sizes (samples,
+word lengths of :data:`sweeps.fixed_point.GROUPS` changed from it) and the search sizes (samples,
 rotation step, shift step). Every design x search runs ``gradient-sampling-fxp`` on the sequence and
 is scored; its core (``strategy``, ``lanes``, ``split``) gives cycles per frame from the exact cycle formula,
 latency at the clock (ECP5 P&R if cached, else the paper's Table 1 clock, said in ``clock_source``)
 and LUT/FF/DSP/BRAM from Yosys xcup synthesis, each distinct netlist synthesized once and cached in
 ``results/hardware/`` (committed, so a fresh clone re-synthesizes nothing). The Pareto front
-minimizes error (mean of roll and pitch MAE), latency and LUTs together. ``run_fixed_point_sweep``
-hands such files here, so ``horizon-bench sweep results/sweeps/hardware.toml`` runs it.
+minimizes error (mean of roll and pitch MAE), latency and LUTs together. ``horizon-bench sweep
+results/sweeps/hardware.toml`` runs it (``sweeps.files`` tells the kinds apart).
 """
 
 from __future__ import annotations
 
 import math
-import tomllib
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-import numpy as np
 import pandas as pd
 from horizon_bench.benchmark.publish import publish_table
-from horizon_bench.benchmark.suite import DEFAULT_DATA, SequenceEntry
-from horizon_bench.benchmark.sweep import Distinct, read_sweep_csv
+from horizon_bench.benchmark.scoring import detached
+from horizon_bench.benchmark.suite import DEFAULT_DATA
+from horizon_bench.benchmark.sweeps.common import (
+    DEFAULT_OUT,
+    Distinct,
+    SweepModel,
+    grid_points,
+    markdown_table,
+    pareto_front,
+    read_sweep_csv,
+)
+from horizon_bench.benchmark.sweeps.fixed_point import (
+    GROUPS,
+    DesignSweep,
+    check_cameras,
+    detect_all,
+    frame_images,
+    prepare_sequence,
+    score,
+    vary,
+)
+from horizon_bench.benchmark.sweeps.plots import plot_hardware
 from horizon_bench.core.errors import HorizonBenchError
+from horizon_bench.core.progress import Progress, Ticks
+from horizon_bench.core.tasks import map_tasks, open_client
+from horizon_bench.detector.base import Detector, make_detector
+from horizon_bench.detector.fpga.formats import load_design
 from horizon_bench.scenes.spec import load_toml_model
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import Field, field_validator
 
-DEFAULT_OUT = Path("results/sweeps")
 MAX_CONFIGS = 24  # each is a detection run and (once) a synthesis of up to a minute
 OBJECTIVES = ("error_deg", "latency_ms", "LUT")
 
 
-class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-
-class Search(_Model):
+class Search(SweepModel):
     """One search size: base points per line, rotation step (deg), shift step along the normal (px)."""
 
     samples: Annotated[int, Field(ge=3, le=200)]
@@ -49,13 +66,10 @@ class Search(_Model):
         return f"S{self.samples}/{self.deg_step:g}deg/{self.shift_step_px:g}px"
 
 
-class HardwareSweep(_Model):
-    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9_.-]{1,64}$")]
-    description: str = ""
-    formats: str = "default"  # the base design of every entry of ``designs``
-    sequence: SequenceEntry
-    images: Literal["rendered", "analytic"] = "rendered"
-    params: dict[str, Any] = {}  # other search parameters, the same for every configuration
+class HardwareSweep(DesignSweep):
+    """``formats`` is the base design of every entry of ``designs``; ``params`` the search parameters
+    other than a search size's, the same for every configuration."""
+
     strategy: Literal["speed", "area"] = "speed"
     lanes: Annotated[int, Field(ge=1, le=8)] = 1
     split: Literal["rotations", "samples"] = "rotations"  # what the speed core's lanes run side by side
@@ -68,8 +82,6 @@ class HardwareSweep(_Model):
     @field_validator("designs")
     @classmethod
     def _designs(cls, v: dict[str, dict[str, int]]) -> dict[str, dict[str, int]]:
-        from horizon_bench.benchmark.fxp_sweep import GROUPS
-
         if not v:
             raise ValueError("give at least one design")
         for name, words in v.items():
@@ -85,20 +97,8 @@ class HardwareSweep(_Model):
         return v
 
 
-def is_hardware_sweep(path: str | Path) -> bool:
-    """Whether the TOML file at ``path`` is a hardware sweep (a ``[designs]`` table)."""
-    try:
-        return isinstance(tomllib.loads(Path(path).read_text(encoding="utf-8")).get("designs"), dict)
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
-        return False
-
-
 def load_hardware_sweep(path: str | Path) -> HardwareSweep:
     """Read and check a hardware sweep file (designs buildable, at most :data:`MAX_CONFIGS` runs)."""
-    from horizon_bench.benchmark.fxp_sweep import check_cameras, vary
-    from horizon_bench.detector.base import make_detector
-    from horizon_bench.detector.fpga.formats import load_design
-
     p = Path(path)
     sweep = load_toml_model(p, HardwareSweep, "hardware sweep")[0]
     n = len(sweep.designs) * len(sweep.searches)
@@ -119,23 +119,8 @@ def load_hardware_sweep(path: str | Path) -> HardwareSweep:
     return sweep
 
 
-def pareto_front(table: pd.DataFrame, objectives: tuple[str, ...] = OBJECTIVES) -> np.ndarray:
-    """Booleans: rows no other row beats in every objective (all minimized; a NaN keeps a row off)."""
-    v = table[list(objectives)].to_numpy(float)
-    ok = np.isfinite(v).all(axis=1)
-    front = np.zeros(len(v), dtype=bool)
-    for i in np.flatnonzero(ok):
-        others = v[ok]
-        dominated = ((others <= v[i]).all(axis=1) & (others < v[i]).any(axis=1)).any()
-        front[i] = not dominated
-    return front
-
-
-def _detector(sweep: HardwareSweep, design_name: str, search: Search):
-    from horizon_bench.benchmark.fxp_sweep import vary
-    from horizon_bench.detector.base import make_detector
-    from horizon_bench.detector.fpga.formats import load_design
-
+def _detector(sweep: HardwareSweep, design_name: str, search: Search) -> Detector:
+    """``gradient-sampling-fxp`` with design ``design_name`` of the sweep and ``search``'s size."""
     det = make_detector("gradient-sampling-fxp", {**sweep.params, **search.model_dump(), "formats": sweep.formats})
     det.design = vary(load_design(sweep.formats), sweep.designs[design_name], design_name)
     return det
@@ -144,8 +129,6 @@ def _detector(sweep: HardwareSweep, design_name: str, search: Search):
 def accuracy(seq, images, masks, sweep: HardwareSweep, design_name: str, search: Search) -> dict:
     """Detect and score one design x search (a Dask task on a cluster: it reads nothing from disk
     when given ``masks``, the sky masks' bytes)."""
-    from horizon_bench.benchmark.fxp_sweep import detect_all, score
-
     det = _detector(sweep, design_name, search)
     table, _ = detect_all(seq, det, images)
     s = score(seq, table, masks)
@@ -157,23 +140,28 @@ def accuracy(seq, images, masks, sweep: HardwareSweep, design_name: str, search:
 def run_configuration(seq, sweep: HardwareSweep, design_name: str, search: Search, accurate: dict) -> dict:
     """One row of the table: ``accurate`` (:func:`accuracy`) with the core's cycles, latency and
     synthesis counts (from ``results/hardware/``, synthesized here where missing)."""
-    from horizon_bench.detector.fpga.rtl import synth
+    # The core's netlist is amaranth's (the [hardware] extra): imported only where a cost is made,
+    # so that reading and publishing hardware sweeps' tables needs none of it.
+    from horizon_bench.detector.fpga.rtl import cost, synth
     from horizon_bench.detector.fpga.rtl.core import CoreParams
-    from horizon_bench.detector.fpga.rtl.cost import hardware_cost
 
     det = _detector(sweep, design_name, search)
     cam = seq.camera_names[0]  # the rig's cameras share one netlist (the mount is not in the core)
     core = CoreParams(sweep.strategy, sweep.lanes, split=sweep.split)
-    cost = hardware_cost(det.roms(seq.calibration(cam)), core, synthesize_missing=True, cache_dir=synth.TABLE1_DIR,
+    hw = cost.hardware_cost(det.roms(seq.calibration(cam)), core, synthesize_missing=True, cache_dir=synth.TABLE1_DIR,
                          route_missing=sweep.clock == "ecp5")  # fmt: skip
     return {"config": f"{design_name} {search.label}", "design": design_name, **search.model_dump(), **accurate,
-            "cycles": cost["cycles"], "clock_mhz": cost["clock_mhz"], "latency_ms": cost["time_ms"],
-            "LUT": cost["LUT"], "FF": cost["FF"], "DSP": cost["DSP"], "BRAM_18K": cost["BRAM_18K"],
-            "clock_source": cost["clock_source"], "netlist": cost["key"]}  # fmt: skip
+            "cycles": hw["cycles"], "clock_mhz": hw["clock_mhz"], "latency_ms": hw["time_ms"],
+            "LUT": hw["LUT"], "FF": hw["FF"], "DSP": hw["DSP"], "BRAM_18K": hw["BRAM_18K"],
+            "clock_source": hw["clock_source"], "netlist": hw["key"]}  # fmt: skip
 
 
 def run_hardware_sweep(
-    path: str | Path, progress=None, data: Path = DEFAULT_DATA, out_dir: Path = DEFAULT_OUT, **cluster
+    path: str | Path,
+    progress: Progress | None = None,
+    data: Path = DEFAULT_DATA,
+    out_dir: Path = DEFAULT_OUT,
+    **cluster: Any,
 ) -> Path:
     """Run the hardware sweep at ``path``; writes ``out_dir/NAME.csv`` and ``NAME.png``, returns the CSV's path.
     ``cluster``: ``workers`` and ``scheduler`` (:func:`core.tasks.open_client`: the detections,
@@ -181,28 +169,18 @@ def run_hardware_sweep(
 
     Synthesis missing from ``results/hardware/`` runs here (seconds to a minute per netlist; run a cold
     sweep under ``nice``)."""
-    from horizon_bench.benchmark.fxp_sweep import frame_images, prepare_sequence
-    from horizon_bench.benchmark.plots.hw_sweep import plot_hardware
-    from horizon_bench.benchmark.scoring import detached
-    from horizon_bench.core.tasks import map_tasks, open_client
-
     sweep = load_hardware_sweep(path)
-    configs = [(d, s) for d in sweep.designs for s in sweep.searches]
-    done = [0]
-
-    def tick(n: int) -> None:
-        done[0] += n
-        if progress:
-            progress(f"hardware sweep {sweep.name}", done[0], len(configs))
-
+    points = grid_points({"design": list(sweep.designs), "search": sweep.searches})
+    configs = [(p["design"], p["search"]) for p in points]
+    ticks = Ticks(progress, f"hardware sweep {sweep.name}", len(configs))
     with open_client(cluster.get("workers", 1), cluster.get("scheduler")) as client:
         seq = prepare_sequence(sweep, data, progress, client, cluster.get("wait", False))
         images = frame_images(seq, sweep.images == "analytic")
         portable, masks = detached(seq) if client is not None else (seq, None)
-        accurate = map_tasks(client, accuracy, (portable, images, masks, sweep), configs, tick)
+        accurate = map_tasks(client, accuracy, (portable, images, masks, sweep), configs, ticks)
     rows = [run_configuration(seq, sweep, d, s, a) for (d, s), a in zip(configs, accurate, strict=True)]
     table = pd.DataFrame(rows)
-    table["pareto_front"] = pareto_front(table)
+    table["pareto_front"] = pareto_front(*(table[c] for c in OBJECTIVES))
     table["strategy"], table["lanes"], table["formats"] = sweep.strategy, sweep.lanes, sweep.formats
     table["sequence"], table["images"] = seq.root.name, sweep.images
     return publish_table(out_dir, sweep.name, table, plot_hardware(table, sweep.name))
@@ -220,7 +198,7 @@ TABLE_COUNTS = ("total_bits", "samples", "frames", "cycles", "lanes")
 
 def _read(csv_path: Path) -> pd.DataFrame | None:
     """A hardware sweep's table, or None when there is no such CSV or it is another sweep's (a
-    :class:`~horizon_bench.benchmark.sweep.SweepFileError` when it is not a readable one)."""
+    :class:`~horizon_bench.benchmark.sweeps.common.SweepFileError` when it is not a readable one)."""
     marks = {"latency_ms", "LUT", "pareto_front", "cycles"}
     texts = ("config", "design", "clock_source", "sequence", "images", "formats", "strategy")
     return read_sweep_csv(csv_path, marks, TABLE_NUMBERS, TABLE_COUNTS, texts)
@@ -267,17 +245,6 @@ def hardware_section(csv_path: Path, level: int = 2) -> str:
         + ", ".join(f"`{r.config}`" for _, r in front.iterrows())
         + ".",
         "",
-        "| " + " | ".join(shown.columns) + " |",
-        "|" + "---|" * len(shown.columns),
-        *("| " + " | ".join(row) + " |" for row in shown.itertuples(index=False)),
+        *markdown_table(shown),
     ]
     return "\n".join(lines) + "\n"
-
-
-def display_grid(csv_path: Path) -> pd.DataFrame | None:
-    """The table the HTML report shows under a sweep's plot: a parameter sweep's whole grid
-    (``benchmark.sweep.grid_table``), else a hardware sweep's configurations, else None."""
-    from horizon_bench.benchmark.sweep import grid_table
-
-    grid = grid_table(csv_path)
-    return grid if grid is not None else hardware_table(csv_path)

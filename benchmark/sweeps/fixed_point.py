@@ -11,29 +11,47 @@ plot of roll and pitch error against the design's total bits go to ``results/swe
 
 A configuration *keeps the float accuracy* when its roll and pitch MAE are each at most the float
 detector's plus ``tolerance_deg`` and it has as many valid frames.
+
+What a hardware sweep (``sweeps.hardware``) shares with this one is here too: the base of its
+file (:class:`DesignSweep`), the signal groups and :func:`vary`, the sequence and its images.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import itertools
 import math
-import tomllib
-from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
 import pandas as pd
-from horizon_bench.benchmark.fxp_compare import Agreement, tally
+from horizon_bench.benchmark.fxp_compare import Agreement, frame_image, tally
+from horizon_bench.benchmark.metrics import score_detections, summarize
 from horizon_bench.benchmark.publish import publish_table
+from horizon_bench.benchmark.scoring import detached
 from horizon_bench.benchmark.suite import DEFAULT_DATA, SequenceEntry, generate_sequence, sequence_dir
-from horizon_bench.benchmark.sweep import Distinct, SweepFileError, read_sweep_csv
+from horizon_bench.benchmark.sweeps.common import (
+    DEFAULT_OUT,
+    Distinct,
+    SweepFile,
+    SweepFileError,
+    SweepModel,
+    grid_points,
+    read_sweep_csv,
+)
+from horizon_bench.benchmark.sweeps.plots import plot_bits
 from horizon_bench.core.errors import HorizonBenchError, InvalidParameterError
+from horizon_bench.core.locking import Wait, sequence_lock
+from horizon_bench.core.progress import Progress, Ticks
+from horizon_bench.core.tasks import map_tasks, open_client
+from horizon_bench.detector.base import Detection, Detector, make_detector
 from horizon_bench.detector.fpga.formats import MAX_WORD, Design, design_from_dict, load_design, validated_design_name
-from horizon_bench.scenes.sequence import Sequence
+from horizon_bench.detector.frames import detect_frames, detection_row
+from horizon_bench.render.create import create_or_open
+from horizon_bench.render.dataset import pending
+from horizon_bench.scenes.sequence import Sequence, open_sequence, read_sequence
 from horizon_bench.scenes.spec import load_toml_model
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import Field, field_validator
 
 # The signal groups a sweep varies, and the format-file signals each one sets to its word length.
 GROUPS: dict[str, tuple[str, ...]] = {
@@ -42,37 +60,28 @@ GROUPS: dict[str, tuple[str, ...]] = {
     "distortion": ("norm", "r2", "poly"),  # normalized coordinates, r^2, Horner stages
     "accumulator": ("acc",),  # the candidates' sums of differences
 }
-DEFAULT_OUT = Path("results/sweeps")
 MAX_RUNS = 400  # a full grid beyond this takes more than minutes; refuse it rather than start it
-Progress = Callable[[str, int, int], None]
 Word = Annotated[int, Field(ge=1, le=MAX_WORD)]
 
 
-class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-
-class Words(_Model):
+class Words(SweepModel):
     """Word lengths (bits) to try per group; an empty list leaves the group at the base."""
 
-    coordinates: Annotated[list[Word], Distinct] = []
-    trig: Annotated[list[Word], Distinct] = []
-    distortion: Annotated[list[Word], Distinct] = []
-    accumulator: Annotated[list[Word], Distinct] = []
+    coordinates: Annotated[list[Word], Distinct] = Field(default_factory=list)
+    trig: Annotated[list[Word], Distinct] = Field(default_factory=list)
+    distortion: Annotated[list[Word], Distinct] = Field(default_factory=list)
+    accumulator: Annotated[list[Word], Distinct] = Field(default_factory=list)
 
 
-class FixedPointSweep(_Model):
-    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9_.-]{1,64}$")]
-    description: str = ""
+class DesignSweep(SweepFile):
+    """Base of a sweep of the fixed-point detector's designs (fixed-point and hardware sweeps)."""
+
     formats: str = "default"  # the base design: a name in detector/fpga/formats/ or a path
     sequence: SequenceEntry
     # rendered: the sequence's images, rendered first where missing (as a parameter sweep does);
-    # analytic: images from the exact truth (benchmark/synthetic.py), labels only, no renderer.
+    # analytic: images from the exact truth (scenes/synthetic.py), labels only, no renderer.
     images: Literal["rendered", "analytic"] = "rendered"
-    params: dict[str, Any] = {}  # search parameters, the same for the float and fixed-point runs
-    tolerance_deg: Annotated[float, Field(gt=0.0, le=5.0)] = 0.02
-    grid: Literal["one-at-a-time", "full"] = "one-at-a-time"
-    words: Words
+    params: dict[str, Any] = Field(default_factory=dict)  # search parameters, the same for every run
 
     @field_validator("formats")
     @classmethod
@@ -80,20 +89,14 @@ class FixedPointSweep(_Model):
         return validated_design_name(v)
 
 
-def is_fixed_point_sweep(path: str | Path) -> bool:
-    """Whether the TOML file at ``path`` is a fixed-point sweep (it has a ``[words]`` table) or a hardware
-    sweep (a ``[designs]`` table; ``benchmark.hw_sweep``, which :func:`run_fixed_point_sweep` hands it to)."""
-    try:
-        data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-        return isinstance(data.get("words"), dict) or isinstance(data.get("designs"), dict)
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
-        return False  # the parameter-sweep loader reports what is wrong with the file
+class FixedPointSweep(DesignSweep):
+    tolerance_deg: Annotated[float, Field(gt=0.0, le=5.0)] = 0.02
+    grid: Literal["one-at-a-time", "full"] = "one-at-a-time"
+    words: Words
 
 
 def load_fixed_point_sweep(path: str | Path) -> FixedPointSweep:
     """Read and check a fixed-point sweep file; every error names the file and the field."""
-    from horizon_bench.detector.base import make_detector
-
     p = Path(path)
     sweep = load_toml_model(p, FixedPointSweep, "fixed-point sweep")[0]
     if not sweep.sequence.imported:
@@ -115,7 +118,7 @@ def load_fixed_point_sweep(path: str | Path) -> FixedPointSweep:
                 raise HorizonBenchError(f"{p}: {InvalidParameterError(f'words.{group}.{i}', w, allowed)}")
     if not any(sweep.words.model_dump().values()):
         raise HorizonBenchError(f"{p}: words: give at least one word length for one of {', '.join(GROUPS)}")
-    runs = len(grid_points(sweep, base))
+    runs = len(design_points(sweep, base))
     if runs > MAX_RUNS:
         raise HorizonBenchError(f"{p}: grid = 'full' gives {runs} runs, more than {MAX_RUNS}; use 'one-at-a-time'")
     return sweep
@@ -125,8 +128,6 @@ def check_cameras(path: Path, entry: SequenceEntry, params: dict[str, Any]) -> N
     """Refuse, naming the sweep file at ``path`` and the camera, a synthetic sequence ``entry`` whose
     cameras' constants do not fit the base design of ``params`` (an image too narrow for the
     formats, say): before any rendering or float run rather than after."""
-    from horizon_bench.detector.base import make_detector
-
     if entry.imported:
         return  # its cameras are known once the directory is read
     try:
@@ -185,95 +186,62 @@ def base_words(base: Design) -> dict[str, int]:
     return {g: max(base[s].word for s in sigs) for g, sigs in GROUPS.items()}
 
 
-def grid_points(sweep: FixedPointSweep, base: Design) -> list[tuple[str, dict[str, int]]]:
+def design_points(sweep: FixedPointSweep, base: Design) -> list[tuple[str, dict[str, int]]]:
     """(varied, group -> bits) of every configuration: the base first, then the variations."""
     start = base_words(base)
-    tried = {g: ws for g, ws in sweep.words.model_dump().items() if ws}
+    tried = {g: sorted(set(ws)) for g, ws in sweep.words.model_dump().items() if ws}
     points: list[tuple[str, dict[str, int]]] = [("base", start)]
     if sweep.grid == "full":
-        keys = list(tried)
-        for values in itertools.product(*(sorted(set(tried[k])) for k in keys)):
-            w = {**start, **dict(zip(keys, values, strict=True))}
-            if w != start:
-                points.append(("grid", w))
+        points += [("grid", w) for w in ({**start, **p} for p in grid_points(tried)) if w != start]
         return points
     for g, ws in tried.items():
-        points += [(g, {**start, g: w}) for w in sorted(set(ws)) if w != start[g]]
+        points += [(g, {**start, g: w}) for w in ws if w != start[g]]
     return points
 
 
 def prepare_sequence(
-    sweep: FixedPointSweep, data: Path, progress: Progress | None, client: Any = None, wait: bool = False
+    sweep: DesignSweep, data: Path, progress: Progress | None, client: Any = None, wait: Wait = False
 ) -> Sequence:
     """The sweep's sequence: found or made under ``data/sequences/`` as a parameter sweep does;
     with ``images = "rendered"`` missing images are rendered (on the Dask ``client``'s cluster when
     given), with ``"analytic"`` only labels written; under the sequence's lock (``wait``)."""
-    from horizon_bench.core.locking import sequence_lock
-    from horizon_bench.render.create import create_or_open
-    from horizon_bench.render.dataset import pending
-    from horizon_bench.scenes.sequence import read_sequence
-
     entry = sweep.sequence
     root = sequence_dir(data, entry)
     if entry.imported:
-        return read_sequence(root)
-    with sequence_lock(root, wait, f"sweep {sweep.name}"):
+        return read_sequence(root)  # read only: the sweep detects in memory and writes nothing there
+    what = f"sweep {sweep.name}"
+    # The lock from before the sequence exists (it is made here), then open_sequence within it.
+    with sequence_lock(root, wait, what):
         if sweep.images == "rendered":
             generate_sequence(entry, root, 1, progress, client)
         else:
             # Labels as ``generate --labels-only`` writes them; a later rendered run fills in the images.
             create_or_open(root, entry.spec(), None, None)
-        seq = read_sequence(root)
-        if sweep.images == "rendered" and pending(root):
-            raise HorizonBenchError(f"{root}: images are still missing after rendering")
+        with open_sequence(root, what) as seq:
+            if sweep.images == "rendered" and pending(root):
+                raise HorizonBenchError(f"{root}: images are still missing after rendering")
     return seq
 
 
 def frame_images(seq: Sequence, analytic: bool) -> list[np.ndarray | None]:
-    """Every frame's image, in ``seq.frames`` order: the file, or the analytic image from the truth
-    (``analytic``); None where neither is (a frame without an image scores as a miss)."""
-    from horizon_bench.benchmark.synthetic import horizon_image
-    from horizon_bench.detector.runner import read_image
-    from horizon_bench.scenes.attitude import Attitude
-
-    out: list[np.ndarray | None] = []
-    for row in seq.frames.itertuples(index=False):
-        if analytic:
-            cal = seq.calibration(row.camera)
-            dip = math.radians(row.dip_deg) if "dip_deg" in seq.frames else 0.0
-            out.append(horizon_image(cal.camera, Attitude(row.yaw_deg, row.pitch_deg, row.roll_deg),
-                                     seq.true_mount(row.camera), dip_rad=dip, seed=int(row.frame)))  # fmt: skip
-        else:
-            out.append(read_image(seq, row.image) if isinstance(row.image, str) else None)
-    return out
+    """Every frame's image, in ``seq.frames`` order (``fxp_compare.frame_image``): the file, or the
+    analytic image from the truth (``analytic``); None where neither is (scored as a miss)."""
+    return [frame_image(seq, row, analytic) for row in seq.frames.itertuples(index=False)]
 
 
-def detect_all(seq: Sequence, detector, images: list[np.ndarray | None]) -> tuple[pd.DataFrame, list]:
-    """The detections table (the runner's rows) and the detections themselves, for every frame."""
-    from horizon_bench.detector.base import Detection, FrameInput
-    from horizon_bench.detector.runner import detection_row
-
-    rows, dets = [], []
-    prepared: set[str] = set()
-    for row, img in zip(seq.frames.itertuples(index=False), images, strict=True):
-        cal = seq.calibration(row.camera)
-        if row.camera not in prepared:
-            detector.prepare(cal)
-            prepared.add(row.camera)
-        if img is None:
-            det = Detection(valid=False)
-        else:
-            det = detector.run(img, FrameInput(cal, row.ahrs_yaw_deg, row.ahrs_pitch_deg, row.ahrs_roll_deg))
-        rows.append(detection_row(row, det))
-        dets.append(det)
-    return pd.DataFrame(rows), dets
+def detect_all(seq: Sequence, detector: Detector, images: list[np.ndarray | None]) -> tuple[pd.DataFrame, list]:
+    """The detections table (the runner's rows) and the detections themselves, for every frame
+    (``images``: :func:`frame_images`)."""
+    rows = seq.frames.reset_index(drop=True).itertuples()
+    cals = {c: seq.calibration(c) for c in seq.camera_names}
+    pairs = list(detect_frames(detector, rows, lambda row: images[row.Index], cals))
+    dets: list[Detection] = [d for _, d in pairs]
+    return pd.DataFrame([detection_row(row, d) for row, d in pairs]), dets
 
 
 def score(seq: Sequence, table: pd.DataFrame, masks: dict[str, bytes] | None = None) -> dict:
     """The project's summary scores of one detections table (roll/pitch MAE in degrees, ...);
     ``masks``: the sky masks' bytes where the sequence directory is not at hand (``scoring.detached``)."""
-    from horizon_bench.benchmark.metrics import score_detections, summarize
-
     return summarize(score_detections(seq, table, masks))
 
 
@@ -286,8 +254,6 @@ def keeps_float(row: dict | pd.Series, ref: dict, tolerance_deg: float) -> bool:
 def run_configuration(seq, images, masks, float_dets, ref: dict, sweep: FixedPointSweep, design: Design) -> dict:
     """Detect with ``design``, score and compare with the float detections; one row of the table
     (a Dask task on a cluster: it reads nothing from disk when given ``masks``)."""
-    from horizon_bench.detector.base import make_detector
-
     det = make_detector("gradient-sampling-fxp", {**sweep.params, "formats": sweep.formats})
     det.design = design  # the varied design lives in memory only; the parameters name its base file
     table, dets = detect_all(seq, det, images)
@@ -314,33 +280,18 @@ def run_fixed_point_sweep(
     and ``out_dir/NAME.png`` and returns the CSV's path. ``cluster``: ``workers`` and ``scheduler``
     (:func:`core.tasks.open_client`: the designs, and any missing images, run there) and
     ``wait`` (for the sequence's lock)."""
-    from horizon_bench.benchmark.hw_sweep import is_hardware_sweep, run_hardware_sweep
-    from horizon_bench.benchmark.plots.fxp_sweep import plot_sweep
-    from horizon_bench.benchmark.scoring import detached
-    from horizon_bench.core.tasks import map_tasks, open_client
-    from horizon_bench.detector.base import make_detector
-
-    if is_hardware_sweep(path):
-        return run_hardware_sweep(path, progress, data, out_dir, **cluster)
     sweep = load_fixed_point_sweep(path)
     base = load_design(sweep.formats)
-    label = f"fixed-point sweep {sweep.name}"
     with open_client(cluster.get("workers", 1), cluster.get("scheduler")) as client:
         seq = prepare_sequence(sweep, data, progress, client, cluster.get("wait", False))
         images = frame_images(seq, sweep.images == "analytic")
         float_table, float_dets = detect_all(seq, make_detector("gradient-sampling", sweep.params), images)
         ref = score(seq, float_table)
-        points = grid_points(sweep, base)
-        done = [0]
-
-        def tick(n: int) -> None:
-            done[0] += n
-            if progress:
-                progress(label, done[0], len(points) + 1)
-
+        points = design_points(sweep, base)
+        ticks = Ticks(progress, f"fixed-point sweep {sweep.name}", len(points) + 1)
         portable, masks = detached(seq) if client is not None else (seq, None)
         shared = (portable, images, masks, float_dets, ref, sweep)
-        got = map_tasks(client, run_configuration, shared, [(vary(base, w),) for _, w in points], tick)
+        got = map_tasks(client, run_configuration, shared, [(vary(base, w),) for _, w in points], ticks)
         rows = [{"config": _config_name(v, w), "varied": v, **w, **r} for (v, w), r in zip(points, got, strict=True)]
         # Every group at its smallest word length that kept the float accuracy on its own: a whole design.
         table = pd.DataFrame(rows)
@@ -348,13 +299,12 @@ def run_fixed_point_sweep(
         if combined not in [w for _, w in points]:
             row = map_tasks(client, run_configuration, shared, [(vary(base, combined),)])[0]
             rows.append({"config": _config_name("combined", combined), "varied": "combined", **combined, **row})
-    if progress:
-        progress(label, len(points) + 1, len(points) + 1)
+    ticks.finish()
     table = pd.DataFrame(rows)
     table["float_roll_mae_deg"], table["float_pitch_mae_deg"] = ref["roll_mae_deg"], ref["pitch_mae_deg"]
     table["float_valid_frames"], table["tolerance_deg"] = ref["valid_frames"], sweep.tolerance_deg
     table["formats"], table["sequence"], table["images"] = base.name, seq.root.name, sweep.images
-    return publish_table(out_dir, sweep.name, table, plot_sweep(table, sweep.name, GROUPS))
+    return publish_table(out_dir, sweep.name, table, plot_bits(table, sweep.name, GROUPS))
 
 
 def _config_name(varied: str, words: dict[str, int]) -> str:
@@ -393,7 +343,7 @@ SECTION_COUNTS = ("total_bits", "valid_frames", "frames", "overflow_total", *GRO
 def fixed_point_section(csv_path: Path, level: int = 2) -> str:
     """The leaderboard's Markdown section "Fixed point: what each bit costs" (a heading of ``level``)
     from a fixed-point sweep's CSV; "" when there is no such CSV or it is another sweep's, a
-    :class:`~horizon_bench.benchmark.sweep.SweepFileError` when it is not a readable one."""
+    :class:`~horizon_bench.benchmark.sweeps.common.SweepFileError` when it is not a readable one."""
     t = read_sweep_csv(csv_path, {"total_bits", "keeps_float", "varied", *GROUPS}, SECTION_NUMBERS, SECTION_COUNTS,
                        ("config", "formats", "sequence"))  # fmt: skip
     if t is None:

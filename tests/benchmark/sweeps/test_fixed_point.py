@@ -10,10 +10,10 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-from horizon_bench.benchmark.fxp_sweep import (
+from horizon_bench.benchmark.sweeps.files import sweep_kind
+from horizon_bench.benchmark.sweeps.fixed_point import (
     fixed_point_section,
     frame_images,
-    is_fixed_point_sweep,
     load_fixed_point_sweep,
     run_fixed_point_sweep,
 )
@@ -35,7 +35,7 @@ coordinates = [20]
 trig = [16]
 accumulator = [12]  # +-2047: far too few for 20 pairs of 16-bit differences
 """
-SWEEPS = Path(__file__).parents[2] / "results" / "sweeps"
+SWEEPS = Path(__file__).parents[3] / "results" / "sweeps"
 # Which format-file signals each group sets (restated here so the test checks the module).
 SIGNALS = {"coordinates": ["coord"], "trig": ["euler_trig", "rot_trig"], "distortion": ["norm", "r2", "poly"],
            "accumulator": ["acc"]}  # fmt: skip
@@ -127,10 +127,10 @@ def test_markdown_section(swept):
 
 def test_recognizes_sweep_kinds(tmp_path):
     (tmp_path / "f.toml").write_text(SWEEP)  # recognized by its [words] table, before any check
-    assert is_fixed_point_sweep(tmp_path / "f.toml")
-    assert is_fixed_point_sweep(SWEEPS / "fixed-point.toml")
-    assert not is_fixed_point_sweep(SWEEPS / "gradient-sampling.toml")
-    assert not is_fixed_point_sweep(tmp_path / "missing.toml")
+    assert sweep_kind(tmp_path / "f.toml") == "fixed-point"
+    assert sweep_kind(SWEEPS / "fixed-point.toml") == "fixed-point"
+    assert sweep_kind(SWEEPS / "gradient-sampling.toml") == "grid"
+    assert sweep_kind(tmp_path / "missing.toml") == "grid"
     shipped = load_fixed_point_sweep(SWEEPS / "fixed-point.toml")  # the published sweep file is valid
     assert shipped.images == "rendered" and shipped.sequence.resolution == "640x480"
     # Another sweep's CSV, or none, gives no section (the leaderboard can ask every sweep).
