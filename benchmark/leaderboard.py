@@ -243,7 +243,6 @@ def publish_leaderboard(suite_path: Path, data: Path, out_dir: Path) -> Path:
     """The leaderboard of the suite file at ``suite_path`` (sequences under ``data``) written into
     ``out_dir`` (:func:`write_leaderboard`), with this machine recorded; returns LEADERBOARD.md's
     path. A suite with a sequence not yet scored is refused, naming it."""
-    require_output_folder(out_dir, "--out")
     suite, sha = load_suite(suite_path)
     missing = [e.key for e in suite.sequences if not (sequence_dir(data, e) / "scores").is_dir()]
     if missing:

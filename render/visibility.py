@@ -31,6 +31,7 @@ import cv2
 import numpy as np
 import pandas as pd
 from horizon_bench.core.images import read_image
+from horizon_bench.core.tables import VISIBILITY_COLUMNS
 from horizon_bench.scenes.attitude import world_down_in_camera, world_from_body
 from horizon_bench.scenes.camera import Camera
 from horizon_bench.scenes.horizon import Earth, ground_mask_of_rays, true_horizon
@@ -61,13 +62,8 @@ class Visibility:
     points: int = 0
 
     def to_row(self) -> dict:
-        return {
-            "horizon_contrast": self.horizon_contrast,
-            "edge_offset_px": self.edge_offset_px,
-            "horizon_noise": self.horizon_noise,
-            "horizon_step": self.horizon_step,
-            "horizon_seen": self.horizon_seen,
-        }
+        """The frame table's picture-check columns (``core.tables.VISIBILITY_COLUMNS``, named as the fields)."""
+        return {col: getattr(self, col) for col in VISIBILITY_COLUMNS}
 
 
 
