@@ -153,7 +153,9 @@ def _cone_rays(basis: np.ndarray, dip_rad: float, azimuth_rad: np.ndarray) -> np
     return coef @ basis
 
 
-def _cone_inside(camera: Camera, basis: np.ndarray, dip: float, az: np.ndarray):
+def _cone_inside(camera: Camera, basis: np.ndarray, dip: float, az: np.ndarray, points: bool = True):
+    """(inside, xy, uv) of the cone's rays at azimuths ``az``; ``points`` False skips stacking
+    xy and uv (None), which the border's bisection, calling this 32 times a frame, never reads."""
     rays = _cone_rays(basis, dip, az)
     front = rays[:, 2] > 1e-9
     z = np.where(front, rays[:, 2], 1.0)
@@ -161,6 +163,8 @@ def _cone_inside(camera: Camera, basis: np.ndarray, dip: float, az: np.ndarray):
     r_max = camera.undistorted_corner_radius() * (1.0 + 1e-9)
     u, v = camera.undistorted_to_pixel(x, y)
     inside = front & (x * x + y * y <= r_max * r_max) & camera.contains(u, v)
+    if not points:
+        return inside, None, None
     return inside, np.stack([x, y], -1), np.stack([u, v], -1)
 
 
@@ -177,7 +181,7 @@ def cone_curve(camera: Camera, g_cam: np.ndarray, dip_rad: float, coarse: int = 
     basis = _cone_basis(_unit(g_cam))
     step = 2.0 * math.pi / coarse
     az = np.arange(coarse) * step
-    inside, _, _ = _cone_inside(camera, basis, dip_rad, az)
+    inside, _, _ = _cone_inside(camera, basis, dip_rad, az, points=False)
     if not inside.any():
         return [], []
     if inside.all():
@@ -190,7 +194,7 @@ def cone_curve(camera: Camera, g_cam: np.ndarray, dip_rad: float, coarse: int = 
     runs = []
     for a0, a1 in pieces:
         az_f = np.linspace(a0, a1, fine)
-        ins, _, _ = _cone_inside(camera, basis, dip_rad, az_f)
+        ins, _, _ = _cone_inside(camera, basis, dip_rad, az_f, points=False)
         runs += [(az_f, i0, i1) for i0, i1 in _runs(ins) if i1 - i0 >= 2]
     # Close each piece onto the image border: bisect, all ends at once, between the last outside
     # and the first inside azimuth.
@@ -200,7 +204,7 @@ def cone_curve(camera: Camera, g_cam: np.ndarray, dip_rad: float, coarse: int = 
     )
     for _ in range(32):  # 2^-32 of a fine step: far below a pixel
         mid = 0.5 * (a_in + a_out)
-        ok = _cone_inside(camera, basis, dip_rad, mid)[0]
+        ok = _cone_inside(camera, basis, dip_rad, mid, points=False)[0]
         a_in = np.where(ok, mid, a_in)
         a_out = np.where(ok, a_out, mid)
     norm_out, px_out = [], []

@@ -7,6 +7,8 @@ import fcntl
 import math
 import os
 import shutil
+import subprocess
+import sys
 from collections.abc import Callable
 from pathlib import Path
 
@@ -19,6 +21,27 @@ from horizon_bench.scenes.labels import make_labels, sequence_meta
 from horizon_bench.scenes.sequence import write_json
 from horizon_bench.scenes.spec import load_spec, with_overrides
 from horizon_bench.scenes.synthetic import horizon_image
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def pytest_configure(config) -> None:
+    """Under pytest-xdist, on a fresh clone, compile the numba kernels in one background process
+    (``tests.numba_warm``) while the workers start on the slow renders, which need no kernel,
+    instead of in every worker at once."""
+    if os.environ.get("PYTEST_XDIST_WORKER") or not getattr(config.option, "numprocesses", None):
+        return
+    if any((ROOT / "detector" / "fpga" / "__pycache__").glob("fast.*.nbi")):
+        return  # compiled already (numba recompiles by itself what changed)
+    config.numba_warm = subprocess.Popen([sys.executable, "-m", "tests.numba_warm"], cwd=ROOT,
+                                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+
+
+def pytest_unconfigure(config) -> None:
+    warm = getattr(config, "numba_warm", None)
+    if warm is not None and warm.poll() is None:
+        warm.kill()
+        warm.wait()
 
 
 def pytest_collection_modifyitems(config, items) -> None:

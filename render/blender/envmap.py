@@ -25,12 +25,28 @@ from horizon_bench.render.exr import find_channel, read_layers
 from horizon_bench.render.protocol import die_with_parent, while_parent_lives
 from horizon_bench.scenes.spec import SequenceSpec, parse_spec
 
-WIDTH = 2048
+WIDTH = 2048  # the widest bake: texels finer than this add nothing at the project's image sizes
+MIN_WIDTH = 256
 SAMPLES = 16
 
 
-def bake_sky(spec: SequenceSpec, width: int = WIDTH, samples: int = SAMPLES) -> dict[str, np.ndarray]:
-    """The spec's corrected sky as an equirectangular map and its haze path radiance."""
+def width_for(spec: SequenceSpec) -> int:
+    """The bake's width in texels for ``spec``'s cameras: a power of two with at least one texel
+    per pixel where the rig's pixels are densest in angle (a pinhole's image edge, ``f / cos^2``
+    of the edge's angle, per radian), between :data:`MIN_WIDTH` and :data:`WIDTH`. A finer map
+    than the pixels only costs bake time: a 48x36 test render needs 512 texels, not 2048."""
+    densest = 0.0
+    for cam in (c.camera() for c in spec.rig.cameras):
+        edge = max(cam.cx, cam.width - cam.cx, cam.cy, cam.height - cam.cy)
+        densest = max(densest, max(cam.fx, cam.fy) + edge**2 / min(cam.fx, cam.fy))
+    needed = 2.0 * math.pi * densest
+    return int(min(WIDTH, max(MIN_WIDTH, 2 ** math.ceil(math.log2(needed)))))
+
+
+def bake_sky(spec: SequenceSpec, width: int | None = None, samples: int = SAMPLES) -> dict[str, np.ndarray]:
+    """The spec's corrected sky as an equirectangular map (``width`` texels wide, by default
+    :func:`width_for` the spec) and its haze path radiance."""
+    width = width_for(spec) if width is None else width
     from horizon_bench.render.blender.scene import BlenderScene, Quality
 
     scene = BlenderScene(spec, Quality(samples=samples))
@@ -66,7 +82,7 @@ def save(path: str | Path, maps: dict[str, np.ndarray]) -> None:
 if __name__ == "__main__":
     die_with_parent()  # started by render.mitsuba.sky: a bake of a killed run stops with it
     spec_path, out_path = sys.argv[1:3]
-    width = int(sys.argv[3]) if len(sys.argv) > 3 else WIDTH
+    width = int(sys.argv[3]) if len(sys.argv) > 3 else None
     maps = bake_sky(parse_spec(json.loads(Path(spec_path).read_text())), width)
     with while_parent_lives():  # an orphan writes nothing
         save(out_path, maps)

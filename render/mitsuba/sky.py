@@ -27,7 +27,7 @@ def sky_path(root: Path, spec: SequenceSpec) -> Path:
     # What Blender's world depends on (the sky, the altitude it is seen from, the seed of the
     # clouds), so sequences of one sky share a bake; extend this when the world reads more.
     world = {"sky": spec.sky.model_dump(mode="json"), "altitude_m": spec.flight.altitude_m, "seed": spec.seed}
-    key = json.dumps({**world, "width": envmap.WIDTH, "samples": envmap.SAMPLES}, sort_keys=True)
+    key = json.dumps({**world, "width": envmap.width_for(spec), "samples": envmap.SAMPLES}, sort_keys=True)
     return Path(root) / "cache" / f"sky-{hashlib.sha256(key.encode()).hexdigest()[:16]}.npz"
 
 
