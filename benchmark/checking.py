@@ -3,6 +3,8 @@
 First every image and mask is verified against the SHA-256 frames.parquet records; then the
 picture columns (``render.visibility``) are read from frames.parquet, where rendering stores
 them, or measured anew from the images (and stored) when asked or when the table lacks them.
+Beside it, the pictures' appearance (``benchmark.appearance``: medians over frames against real
+footage's range), which is reported, never failed on.
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 import pandas as pd
+from horizon_bench.benchmark.appearance import sequence_appearance
 from horizon_bench.core.progress import Progress
 from horizon_bench.core.tables import VISIBILITY_COLUMNS, frames_path, write_frames
 from horizon_bench.render import visibility
@@ -38,8 +41,9 @@ def check_sequence(
 ) -> dict[str, Any]:
     """The check of the sequence at ``root``: ``images`` (how many rows have one), ``problems``
     (one line per image or mask that is missing or differs from its recorded SHA-256),
-    ``imported``, and ``render.visibility.summary`` (``failures``: clear-air frames that do not
-    show their horizon within 1 px of the label).
+    ``imported``, ``render.visibility.summary`` (``failures``: clear-air frames that do not
+    show their horizon within 1 px of the label) and ``appearance``
+    (``benchmark.appearance.sequence_appearance``; None while a file is wrong).
 
     Nothing is measured while a file is wrong. Measuring (``remeasure_images``, or a table
     without the picture columns) rewrites frames.parquet, under the sequence's lock; a check
@@ -55,4 +59,8 @@ def check_sequence(
         with open_sequence(root, "check") as s:  # the table as it is once the lock is held
             frames = remeasure(s, progress)
             write_frames(frames_path(s.root), frames)
-    return {"images": images, "problems": problems, "imported": "truth" in s.meta, **visibility.summary(s, frames)}
+    looks = None if problems else sequence_appearance(s)
+    return {
+        "images": images, "problems": problems, "imported": "truth" in s.meta, **visibility.summary(s, frames),
+        "appearance": looks,
+    }  # fmt: skip

@@ -1,5 +1,6 @@
-"""The published comparison of a suite: results/LEADERBOARD.md, results/leaderboard.csv and a
-self-contained HTML report with plots. Every figure comes from the suite's sequence directories,
+"""The published comparison of a suite: results/LEADERBOARD.md, results/leaderboard.csv (with the
+pictures' appearance per sequence in appearance.csv beside it) and a self-contained HTML report
+with plots. Every figure comes from the suite's sequence directories,
 which come from the suite file and its seeds; rerunning reproduces every number but the timings
 (which are measurements of the machine named in the report)."""
 
@@ -14,6 +15,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pandas as pd
+from horizon_bench.benchmark.appearance import ISSUE_STATISTICS, STATISTICS, sequence_appearance
 from horizon_bench.benchmark.figures import error_distributions, frame_figure
 from horizon_bench.benchmark.machine import machine
 from horizon_bench.benchmark.metrics import summarize
@@ -171,6 +173,35 @@ def picture_check(seq) -> str | None:
     return text
 
 
+def appearance_table(looks: dict) -> str | None:
+    """The issue #21 appearance medians of a sequence (``benchmark.appearance.sequence_appearance``)
+    as a Markdown table, each marked inside or outside real footage's range; None without pictures."""
+    if not looks["medians"]:
+        return None
+    mark = {True: "in", False: "**out**", None: "-"}
+    head = "| | " + " | ".join(ISSUE_STATISTICS) + " |"
+    median = " | ".join(f"{looks['medians'][s]:.3g} {mark[looks['in_band'][s]]}" for s in ISSUE_STATISTICS)
+    band = " | ".join(looks["band"][s] for s in ISSUE_STATISTICS)
+    return "\n".join([
+        head, "|---|" + "---|" * len(ISSUE_STATISTICS), f"| median over {looks['frames']} frames | {median} |",
+        f"| real footage, 10-90 % | {band} |",
+    ])  # fmt: skip
+
+
+APPEARANCE_NOTE = (
+    "Appearance (`horizon-bench appearance`, issue #21): medians over frames, with the true sky mask eroded"
+    " by 3 px, against the 10-90 % range of real aerial footage; reported, not required."
+)
+
+
+def appearance_row(key: str, preset: str, looks: dict) -> dict:
+    """A sequence's row of appearance.csv: its medians and whether each of the five is in the band."""
+    row = {"sequence": key, "preset": preset, "frames": looks["frames"], "open_water": looks["open_water"]}
+    row.update({s: looks["medians"].get(s, math.nan) for s in STATISTICS})
+    row.update({f"{s}_in_band": looks["in_band"].get(s) for s in ISSUE_STATISTICS})
+    return row
+
+
 def ranked(rows: pd.DataFrame) -> pd.DataFrame:
     """One sequence's rows, best AUC HLW first. AUCs equal to the CSV's 6 significant digits are
     a tie, broken by the detector's name: the last digits of a float differ between CPU kinds,
@@ -251,7 +282,7 @@ def publish_leaderboard(suite_path: Path, data: Path, out_dir: Path) -> Path:
 
 
 def write_leaderboard(suite: Suite, suite_path: Path, suite_sha: str, data: Path, out_dir: Path, machine: dict) -> Path:
-    """Write LEADERBOARD.md, leaderboard.csv, leaderboard.html and the figures into ``out_dir``
+    """Write LEADERBOARD.md, leaderboard.csv, appearance.csv, leaderboard.html and the figures into ``out_dir``
     (all made first, then published together: ``benchmark.publish``); an ``out_dir`` that is a
     plain file is refused first (``core.files.require_output_folder``)."""
     require_output_folder(out_dir, "--out")  # before the work, not when it comes to write
@@ -276,15 +307,21 @@ def write_leaderboard(suite: Suite, suite_path: Path, suite_sha: str, data: Path
     if head:
         md += ["## The paper's headline", "", head, "", HEADLINE_NOTES, ""]
     sections = []
+    looks_rows = []
     for entry in suite.sequences:
         sub = ranked(table[table.sequence == entry.key])
         seed = "none" if pd.isna(sub.seed.iloc[0]) else int(sub.seed.iloc[0])  # imported sequences have none
         preset = entry.preset or "imported"
         seq = read_sequence(sequence_dir(data, entry))
         check = picture_check(seq)
+        looks = sequence_appearance(seq)
+        looks_rows.append(appearance_row(entry.key, preset, looks))
+        looks_md = appearance_table(looks)
         md += [f"## {entry.key}", "", f"Preset `{preset}`, seed {seed}, AHRS tier `{sub.ahrs.iloc[0]}`.", ""]
         if check:
             md += [check, ""]
+        if looks_md:
+            md += [APPEARANCE_NOTE, "", looks_md, ""]
         md += [_md_table(sub), ""]
         scores = {d.label: read_scores(scores_path(seq.root, d.label)) for d in suite.detectors}
         dist_png = error_distributions(scores, f"{entry.key}: error distributions")
@@ -308,7 +345,9 @@ def write_leaderboard(suite: Suite, suite_path: Path, suite_sha: str, data: Path
             " where the true horizon is visible and the detector gave a line; the legend gives each mean.",
             frame_caption=f"Frame {mid}, camera `{cam}`: the true horizon (blue), the AHRS prior's (red) and"
             f" `{shown_det}`'s (cyan).",
+            appearance=looks_md, appearance_note=APPEARANCE_NOTE,
         ))  # fmt: skip
+    files["appearance.csv"] = pd.DataFrame(looks_rows).to_csv(index=False, float_format="%.6g").encode("utf-8")
     sweep_md, sweep_parts = sweeps_sections(out_dir / "sweeps", suite.name)
     if sweep_md:
         md += ["## Sweeps", "", *sweep_md]

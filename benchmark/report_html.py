@@ -1,5 +1,6 @@
 """The leaderboard as one self-contained HTML page: contents, the paper's headline as a table with
-its notes, a section per sequence (table, error distributions, a frame) and the sweeps.
+its notes, a section per sequence (the pictures' appearance, table, error distributions, a frame)
+and the sweeps.
 
 Everything is inline (stylesheet, a small sorting script, figures as data: URLs), so the page
 works offline and from any folder. The data and their Markdown come from
@@ -30,6 +31,8 @@ class SequenceSection:
     errors_caption: str  # Markdown
     frame_png: bytes
     frame_caption: str  # Markdown
+    appearance: str | None = None  # Markdown table: the pictures' appearance medians, if it has pictures
+    appearance_note: str = ""  # Markdown: what that table is
 
 
 @dataclass(frozen=True)
@@ -191,6 +194,10 @@ def detector_rows(table: pd.DataFrame, columns: Sequence[tuple[str, str]], fmt: 
     return headers, rows
 
 
+def _appearance(s: SequenceSection) -> str:
+    return f"<p>{inline(s.appearance_note)}</p>" + markdown_table_html(s.appearance or "", "appearance")
+
+
 def _figure(png: bytes, alt: str, caption_md: str) -> str:
     src = "data:image/png;base64," + base64.b64encode(png).decode()
     return (
@@ -228,6 +235,7 @@ def render_page(
         body.append(
             f"<section id='{sid}'><h2>{html.escape(s.key)}</h2><p>{inline(s.about)}</p>"
             + (f"<p>{inline(s.check)}</p>" if s.check else "")
+            + (_appearance(s) if s.appearance else "")
             + table_html(headers, rows)
             + _figure(s.errors_png, f"{s.key}: error distributions", s.errors_caption)
             + _figure(s.frame_png, f"{s.key}: a frame with its horizons", s.frame_caption)

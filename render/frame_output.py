@@ -1,23 +1,27 @@
 """After a renderer's render, everything else about a frame (renderer-independent).
 
 Warp to the camera's k1/k2 image (unless the render is in the camera's geometry already), the
-sensor's exposure and noise, the 16-bit image and 8-bit sky mask as PNG, their checksums, the
-optional EXR and the picture check of ``render.visibility``: one definition, so images from
-every renderer are made the same way.
+camera (``render.sensor``: exposure, noise, colour, tone curve, encoder, the sun's glare), the
+16-bit monochrome or RGB image and 8-bit sky mask as PNG, their checksums, the optional EXR and the
+picture check of ``render.visibility`` (on the luminance of a colour image, ``core.images.grey``,
+as every reader sees it): one definition, so images from every renderer are made the same way.
 """
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
 from horizon_bench.core.files import sha256_file
-from horizon_bench.core.images import write_png
+from horizon_bench.core.images import LUMA, grey, write_png
 from horizon_bench.render import visibility
 from horizon_bench.render.exr import write_exr
+from horizon_bench.render.glare import sun_in_camera
 from horizon_bench.render.protocol import ItemRecord
-from horizon_bench.render.sensor import LUMA, expose
+from horizon_bench.render.sensor import expose
 from horizon_bench.render.warp import Overscan, warp
+from horizon_bench.scenes.attitude import world_from_body
 from horizon_bench.scenes.sequence import Sequence
 from horizon_bench.scenes.spec import SequenceSpec
 
@@ -51,11 +55,13 @@ def write_frame(
         rgb_cam = warp(rgb, over)
         sky_cam = warp(sky.astype(np.uint8), over, nearest=True) > 0
         depth_cam = warp(depth, over, nearest=True)
-    image = expose(rgb_cam, cal.camera, spec.rig.sensor, spec.seed, frame, camera_name)
-    seen = visibility.measure(image, cal.camera, g_cam, dip_rad)
+    sensor = spec.rig.sensor
+    sun = _sun(seq, spec, frame, camera_name) if sensor.bloom + sensor.glare > 0.0 else None
+    image = expose(rgb_cam, cal.camera, sensor, spec.seed, frame, camera_name, sun, sky_cam)
+    seen = visibility.measure(grey(image) if image.ndim == 3 else image, cal.camera, g_cam, dip_rad)
     rel_img = Path("images") / camera_name / f"{frame:06d}.png"
     rel_mask = Path("masks") / camera_name / f"{frame:06d}.png"
-    write_png(seq.root / rel_img, image)
+    write_png(seq.root / rel_img, image, rgb=True)
     write_png(seq.root / rel_mask, np.where(sky_cam, 255, 0).astype(np.uint8))
     rel_exr = None
     if exr:
@@ -77,3 +83,10 @@ def write_frame(
         visibility=seen.to_row(),
         exr=None if rel_exr is None else rel_exr.as_posix(),
     )
+
+
+def _sun(seq: Sequence, spec: SequenceSpec, frame: int, camera_name: str) -> np.ndarray | None:
+    """The direction to the sun in this item's camera frame (true attitude and mount), or None."""
+    rows = seq.frames[(seq.frames["frame"] == frame) & (seq.frames["camera"] == camera_name)]
+    r_wb = world_from_body(*(math.radians(float(rows.iloc[0][c])) for c in ("yaw_deg", "pitch_deg", "roll_deg")))
+    return sun_in_camera(spec.sky, r_wb, seq.true_mount(camera_name).body_from_camera())

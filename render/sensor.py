@@ -1,10 +1,23 @@
-"""The camera's monochrome response: linear radiance to stored pixel values.
+"""The camera's response: linear radiance to stored pixel values.
 
-Luminance (Rec. 709 weights) times ``2^exposure_ev`` is the fraction of full well each pixel
-collects, dimmed towards the corners by vignetting (``(1 - v) + v cos^4`` of the ray's angle
-off axis). Photon shot noise is Poisson in electrons, read noise Gaussian; the result is
-quantized to ``bit_depth`` bits and stored MSB-aligned in 16 bits, as many cameras deliver it.
+Today's raw machine-vision sensor, and the default: luminance (Rec. 709 weights) times
+``2^exposure_ev`` is the fraction of full well each pixel collects, dimmed towards the corners by
+vignetting (``(1 - v) + v cos^4`` of the ray's angle off axis). Photon shot noise is Poisson in
+electrons, read noise Gaussian; the result is quantized to ``bit_depth`` bits and stored
+MSB-aligned in 16 bits, as many cameras deliver it.
+
+The camera beyond it (``SensorSpec``), in a camera's order: the sun's glare and bloom added to
+the linear image (``render.glare``); the exposure, fixed or metered from the frame
+(``render.exposure``); an RGB sensor, each channel with its own shot and read noise, optionally
+as a Bayer mosaic whose raw image (quantized by the ADC) OpenCV demosaics (``render.bayer``); a
+monochrome camera stores the luminance of that colour image; the ISP's tone curve
+(``render.camera_response``), quantized again to ``bit_depth``; and optionally an encoder on the
+8-bit image (``render.compression``), decoded back and stored at 16 bits (``x 257``).
 Every draw comes from a generator seeded by the sequence seed, the frame and the camera.
+
+The exposure has no lag across frames: a lag needs the meters of earlier frames, which a chunk
+rendered in its own process, on any worker, or resumed partway, does not have; each frame is
+metered alone, so a sequence is the same whatever its chunking.
 """
 
 from __future__ import annotations
@@ -12,11 +25,17 @@ from __future__ import annotations
 import functools
 
 import numpy as np
+from horizon_bench.core.images import LUMA
 from horizon_bench.core.seeding import rng
+from horizon_bench.render import bayer, camera_response, compression, exposure, glare
 from horizon_bench.scenes.camera import Camera
 from horizon_bench.scenes.spec import SensorSpec
 
-LUMA = np.array([0.2126, 0.7152, 0.0722])
+__all__ = ["LUMA", "expose", "is_raw_mono", "vignetting"]
+
+# The fields whose defaults make today's raw monochrome sensor (and its exact code path).
+RAW_MONO = {"response": "linear", "exposure": "fixed", "colour": "mono", "bayer": "none",
+            "compression": "none", "bloom": 0.0, "glare": 0.0}  # fmt: skip
 
 
 @functools.lru_cache(maxsize=8)
@@ -29,10 +48,26 @@ def vignetting(camera: Camera, strength: float) -> np.ndarray:
     return out
 
 
+def is_raw_mono(sensor: SensorSpec) -> bool:
+    """True for today's raw monochrome sensor: linear, fixed exposure, no colour, encoder or glare."""
+    return all(getattr(sensor, k) == v for k, v in RAW_MONO.items())
+
+
 def expose(
-    radiance_rgb: np.ndarray, camera: Camera, sensor: SensorSpec, seed: int, frame: int, camera_name: str
+    radiance_rgb: np.ndarray,
+    camera: Camera,
+    sensor: SensorSpec,
+    seed: int,
+    frame: int,
+    camera_name: str,
+    sun_cam: np.ndarray | None = None,
+    sky: np.ndarray | None = None,
 ) -> np.ndarray:
-    """A uint16 image from linear RGB radiance (H, W, 3) or luminance (H, W)."""
+    """A uint16 image from linear RGB radiance (H, W, 3) or luminance (H, W): (H, W) monochrome, or
+    (H, W, 3) R, G, B for ``colour = "rgb"``. ``sun_cam`` is the unit direction to the sun in the
+    camera frame (None: no sun) and ``sky`` the sky mask (H, W bool), both for the sun's glare."""
+    if not is_raw_mono(sensor):
+        return _camera(radiance_rgb, camera, sensor, seed, frame, camera_name, sun_cam, sky)
     lum = radiance_rgb @ LUMA if radiance_rgb.ndim == 3 else radiance_rgb
     signal = np.clip(lum * 2.0**sensor.exposure_ev, 0.0, None) * vignetting(camera, sensor.vignetting)
     electrons = np.minimum(signal, 1.0) * sensor.full_well_e
@@ -41,3 +76,50 @@ def expose(
     levels = 2**sensor.bit_depth - 1
     dn = np.clip(np.rint(noisy / sensor.full_well_e * levels), 0, levels).astype(np.uint32)
     return (dn << (16 - sensor.bit_depth)).astype(np.uint16)
+
+
+def _camera(
+    radiance: np.ndarray,
+    camera: Camera,
+    sensor: SensorSpec,
+    seed: int,
+    frame: int,
+    camera_name: str,
+    sun_cam: np.ndarray | None,
+    sky: np.ndarray | None,
+) -> np.ndarray:
+    colour = sensor.colour == "rgb" or sensor.bayer != "none"
+    if radiance.ndim == 2:
+        radiance = np.repeat(radiance[..., None], 3, -1) if colour else radiance
+    elif not colour:
+        radiance = radiance @ LUMA
+    radiance = np.asarray(radiance, dtype=np.float64)
+    lum = radiance @ LUMA if radiance.ndim == 3 else radiance
+    spread = glare.sun_glare(lum, sky, camera, sensor, sun_cam)
+    if spread is not None:  # the sun is white: the same spread light in every channel
+        radiance = radiance + (spread[..., None] if radiance.ndim == 3 else spread)
+        lum = lum + spread
+    vig = vignetting(camera, sensor.vignetting)
+    ev = exposure.auto_ev(lum * vig, sensor) if sensor.exposure == "auto" else sensor.exposure_ev
+    signal = np.clip(radiance * 2.0**ev, 0.0, None) * (vig[..., None] if radiance.ndim == 3 else vig)
+    if sensor.bayer != "none":
+        signal = bayer.mosaic(signal, sensor.bayer)
+    electrons = np.minimum(signal, 1.0) * sensor.full_well_e
+    gen = rng(seed, "sensor", frame, camera_name)
+    noisy = gen.poisson(electrons).astype(np.float64) + sensor.read_noise_e * gen.standard_normal(electrons.shape)
+    levels = 2**sensor.bit_depth - 1
+    shift = 16 - sensor.bit_depth
+    raw = np.clip(np.rint(noisy / sensor.full_well_e * levels), 0, levels).astype(np.uint32)  # the ADC
+    if sensor.bayer != "none":
+        value = bayer.demosaic((raw << shift).astype(np.uint16), sensor.bayer, sensor.demosaic) / float(levels << shift)
+    else:
+        value = raw / float(levels)
+    if sensor.colour == "mono" and value.ndim == 3:
+        value = value @ LUMA
+    coded = camera_response.tone_curve(value, sensor.response, sensor.gamma)
+    image = (np.clip(np.rint(coded * levels), 0, levels).astype(np.uint32) << shift).astype(np.uint16)
+    if sensor.compression == "none":
+        return image
+    quality = sensor.jpeg_quality if sensor.compression == "jpeg" else sensor.h264_crf
+    image8 = np.rint(image / 257.0).astype(np.uint8)
+    return compression.compress(image8, sensor.compression, quality).astype(np.uint16) * 257

@@ -24,6 +24,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from horizon_bench.core.images import LUMA
 
 BAND_DEG = (-6.0, 6.0)
 ROW_DEG = 0.1
@@ -72,7 +73,7 @@ def correct(band_rgb: np.ndarray, sun_dir_z_up: np.ndarray, full_rows: int | Non
         -1,
     )
     near_sun = dirs @ np.asarray(sun_dir_z_up, float) > math.cos(math.radians(SUN_KEEP_DEG))
-    lum = band @ np.array([0.2126, 0.7152, 0.0722])
+    lum = band @ LUMA
     top = int(np.searchsorted(band_elevations_deg(), FLOOR_TOP_DEG))
     # Running maximum from the top of the floor down, on luminance, never taking the sun's disc.
     source = np.where(near_sun, -np.inf, lum)[:top][::-1]

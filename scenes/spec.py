@@ -53,6 +53,9 @@ class TerrainSpec(_Model):
     sea_state: Annotated[int, Field(ge=0, le=9)] = 3
     building_density: Annotated[float, Field(ge=0.0, le=1.0)] = 0.0
     building_height_m: Annotated[float, Field(ge=0.0, le=500.0)] = 12.0
+    # "plain": fields of one flat tone each (the committed look); "rich": parcels, crop rows, hedges,
+    # tracks, roads and woods at every scale an aerial camera resolves (render.land_texture).
+    ground_detail: Literal["plain", "rich"] = "plain"
 
 
 class SkySpec(_Model):
@@ -69,6 +72,40 @@ class SensorSpec(_Model):
     full_well_e: Annotated[float, Field(gt=100.0, le=1e6)] = 10_000.0
     read_noise_e: Annotated[float, Field(ge=0.0, le=1000.0)] = 5.0
     vignetting: Annotated[float, Field(ge=0.0, le=1.0)] = 0.2
+    # The camera beyond a raw linear sensor (render/sensor.py); every default reproduces that sensor.
+    # Tone curve of the ISP (render/camera_response.py); ``gamma`` is the "gamma" curve's exponent.
+    response: Literal["linear", "srgb", "gamma", "film"] = "linear"
+    gamma: Annotated[float, Field(ge=1.0, le=5.0)] = 2.2
+    # "auto": the frame's own meter (render/exposure.py) sets the EV within [auto_min_ev, auto_max_ev].
+    exposure: Literal["fixed", "auto"] = "fixed"
+    metering: Literal["centre-weighted", "percentile"] = "centre-weighted"
+    meter_percentile: Annotated[float, Field(ge=1.0, le=100.0)] = 99.0
+    meter_target: Annotated[float, Field(gt=0.0, le=1.0)] = 0.18  # linear share of full scale
+    auto_min_ev: Annotated[float, Field(ge=-20.0, le=20.0)] = -20.0
+    auto_max_ev: Annotated[float, Field(ge=-20.0, le=20.0)] = 20.0
+    # An RGB sensor, optionally behind a Bayer mosaic demosaiced by OpenCV (render/bayer.py); "mono"
+    # with a mosaic stores the luminance of the demosaiced colour image.
+    colour: Literal["mono", "rgb"] = "mono"
+    bayer: Literal["none", "RGGB", "BGGR", "GRBG", "GBRG"] = "none"
+    demosaic: Literal["bilinear", "edge-aware"] = "bilinear"
+    # The camera's encoder on the 8-bit image, decoded back (render/compression.py).
+    compression: Literal["none", "jpeg", "h264"] = "none"
+    jpeg_quality: Annotated[int, Field(ge=1, le=100)] = 90
+    h264_crf: Annotated[int, Field(ge=0, le=51)] = 23
+    # The sun's light the lens spreads around its image (render/glare.py): shares of its energy in a
+    # Gaussian core (bloom, sigma bloom_px) and a power-law halo (glare, (1 + r / glare_px)^-glare_power).
+    bloom: Annotated[float, Field(ge=0.0, le=0.5)] = 0.0
+    bloom_px: Annotated[float, Field(gt=0.0, le=100.0)] = 2.0
+    glare: Annotated[float, Field(ge=0.0, le=0.5)] = 0.0
+    glare_px: Annotated[float, Field(gt=0.0, le=500.0)] = 4.0
+    glare_power: Annotated[float, Field(gt=2.0, le=8.0)] = 3.0
+    sun_to_sky: Annotated[float, Field(ge=1.0, le=1e8)] = 1.5e5  # sun disc radiance / the frame's median sky
+
+    @model_validator(mode="after")
+    def _auto_limits(self) -> SensorSpec:
+        if self.auto_min_ev > self.auto_max_ev:
+            raise ValueError(f"auto_min_ev ({self.auto_min_ev}) must be at most auto_max_ev ({self.auto_max_ev})")
+        return self
 
 
 class MountSpec(_Model):

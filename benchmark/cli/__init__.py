@@ -9,7 +9,19 @@ import threading
 from collections.abc import Iterator
 
 import typer
-from horizon_bench.benchmark.cli import bench, camera, check, detect, generate, horizon, import_, run, scene, score
+from horizon_bench.benchmark.cli import (
+    appearance,
+    bench,
+    camera,
+    check,
+    detect,
+    generate,
+    horizon,
+    import_,
+    run,
+    scene,
+    score,
+)  # fmt: skip
 from horizon_bench.core.errors import HorizonBenchError
 
 app = typer.Typer(
@@ -23,6 +35,7 @@ app.add_typer(camera.app, name="camera")
 app.command("horizon")(horizon.horizon)
 app.command("generate")(generate.generate)
 app.command("check")(check.check)
+app.command("appearance")(appearance.appearance)
 app.add_typer(scene.app, name="scene")
 app.command("detect")(detect.detect)
 app.command("show")(detect.show)

@@ -77,6 +77,7 @@ def _print(seq: Path, r: dict) -> None:
     )  # fmt: skip
     con.print(t)
     con.print(f"every image ({r['images']}) matches the SHA-256 frames.parquet records")
+    _print_appearance(con, r["appearance"])
     if r["failures"]:
         con.print(
             f"[bold red]FAILED[/]: {len(r['failures'])} clear-air frame(s) do not show their horizon at the label"
@@ -91,3 +92,18 @@ def _print(seq: Path, r: dict) -> None:
         con.print(f"no clear-air frame to hold to its label ({r['measured']} measured; no haze model, or all hazy)")
     else:
         con.print(f"every clear-air frame ({r['clear_air']}) shows its horizon at the label")
+
+
+def _print_appearance(con: Console, looks: dict | None) -> None:
+    """One line: the issue #21 medians, each marked inside or outside real footage's range (never a failure)."""
+    if not looks or not looks["medians"]:
+        return
+    parts = [
+        f"{stat} {_f(looks['medians'][stat])} {'in' if ok else 'out' if ok is False else '-'} ({looks['band'][stat]})"
+        for stat, ok in looks["in_band"].items()
+    ]
+    con.print(
+        f"appearance, medians over {looks['frames']} frame(s) against real footage's 10-90 % range"
+        f" (horizon-bench appearance): {', '.join(parts)}",
+        soft_wrap=True, markup=False, highlight=False,
+    )  # fmt: skip

@@ -92,3 +92,16 @@ def smd(
     from horizon_bench.benchmark.importers.smd import import_smd
 
     _report(import_smd(video, gt, out, hfov_deg))
+
+
+@app.command("horizon-uav")
+def horizon_uav(
+    root: Path = typer.Argument(..., help="The folder: images/, label.csv (filename, slope, offset), masks/sky/."),
+    out: Path = typer.Option(..., "--out", help="The sequence directory to create (must not exist)."),
+    hfov_deg: float = typer.Option(60.0, "--hfov-deg", help="Nominal horizontal field of view (no camera given)."),
+    limit: int | None = typer.Option(None, "--limit", min=1, help="Import only the first N labelled images."),
+) -> None:
+    """Horizon-UAV: real UAV frames with hand-drawn sky masks and a horizon line (slope, offset)."""
+    from horizon_bench.benchmark.importers.horizon_uav import import_horizon_uav
+
+    _report(import_horizon_uav(root, out, hfov_deg, limit))

@@ -32,10 +32,9 @@ import numpy as np
 import pandas as pd
 from horizon_bench.core.errors import HorizonBenchError
 from horizon_bench.core.files import current_umask, sha256_file
-from horizon_bench.core.images import write_png
+from horizon_bench.core.images import LUMA, write_png
 from horizon_bench.core.tables import frames_path, write_frames
 from horizon_bench.core.version import project_version
-from horizon_bench.render.sensor import LUMA
 from horizon_bench.scenes.calibration import Calibration
 from horizon_bench.scenes.horizon import EARTH_RADIUS_M, attitude_from_line
 from horizon_bench.scenes.lines import HorizonLine
@@ -259,13 +258,22 @@ class SequenceWriter:
         path = write_png(self.tmp / rel, to_mono(image))
         return rel, sha256_file(path)
 
+    def mask(self, camera: str, frame: int, sky: np.ndarray) -> tuple[str, str]:
+        """Write one frame's truth mask (uint8, 255 sky, 0 ground) as PNG; returns its path relative
+        to the sequence and SHA-256, as the renderers record theirs."""
+        if sky.dtype != np.uint8 or sky.ndim != 2:
+            raise ValueError(f"a sky mask must be a 2-D uint8 array, got {sky.dtype} {sky.shape}")  # a bug
+        rel = f"masks/{camera}/{frame:06d}.png"
+        path = write_png(self.tmp / rel, sky)
+        return rel, sha256_file(path)
+
     def finish(self, frames: pd.DataFrame, meta: dict[str, Any]) -> Path:
         """Write frames.parquet and sequence.json, then move the whole folder to ``out``."""
         missing = [c for c in FRAME_COLUMNS if c not in frames.columns]
         if missing:
             raise RuntimeError(f"frame table lacks {missing}")  # a bug, not bad input
         table = frames.sort_values(["frame", "camera"], kind="stable").reset_index(drop=True)
-        for col in ("image", "mask", "image_sha256"):
+        for col in ("image", "mask", "image_sha256", "mask_sha256"):
             if col in table:
                 table[col] = table[col].astype("string")
         write_frames(frames_path(self.tmp), table)

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 from horizon_bench.core.seeding import rng
-from horizon_bench.render.blender.nodes import link, map_range
+from horizon_bench.render.blender.nodes import float_image, link, map_range
 from horizon_bench.render.buildings import BUILDING_COLOR, BUILDING_ROUGHNESS
+from horizon_bench.render.land_texture import WOODS_RGB, land_tiles
 from horizon_bench.render.water import (
     WATER_COLOR,
     WATER_IOR,
@@ -21,7 +22,12 @@ def ground_material(bpy, spec: SequenceSpec, name: str, kind: str, path_image):
     ``1 - exp(-distance / visibility)`` (the sky texture adds none to geometry)."""
     mat, out = _hazy_material(bpy, name)
     nt = mat.node_tree
-    surface = water(nt, spec) if kind == "sea" else land(nt, spec, kind)
+    if kind == "sea":
+        surface = water(nt, spec)
+    elif spec.terrain.ground_detail == "rich":
+        surface = rich_land(bpy, nt, spec)
+    else:
+        surface = land(nt, spec, kind)
     link(nt, haze(nt, spec, surface, path_image), out.inputs["Surface"])
     return mat
 
@@ -131,6 +137,66 @@ def land(nt, spec: SequenceSpec, kind: str):
     bsdf = nt.nodes.new("ShaderNodeBsdfDiffuse")
     link(nt, tint.outputs[0], bsdf.inputs["Color"])
     return bsdf.outputs["BSDF"]
+
+
+def _land_images(bpy, spec: SequenceSpec) -> list[tuple[object, float]]:
+    """The rich land's three tiles as Blender images with their periods in metres, made once per
+    scene (the earth and the hills share them)."""
+    names = ("land-fields", "land-detail", "land-woods")
+    if all(n in bpy.data.images for n in names):
+        return [(bpy.data.images[n], float(bpy.data.images[n]["period_m"])) for n in names]
+    tiles = land_tiles(spec.terrain, spec.seed)
+    out = []
+    for name, values, period in zip(names, (tiles.fields, tiles.detail, tiles.woods),
+                                    (tiles.fields_m, tiles.detail_m, tiles.woods_m), strict=True):  # fmt: skip
+        img = float_image(bpy, name, values)  # row 0 at v = 0, as render.land_texture lays it out
+        img["period_m"] = period
+        out.append((img, period))
+    return out
+
+
+def rich_land(bpy, nt, spec: SequenceSpec):
+    """The rich land: ``render.land_texture``'s tiles by world position, combined by its formula
+    ``lerp(fields * detail_0, WOODS_RGB * detail_1, woods)``, the same world as Mitsuba's."""
+    geo = nt.nodes.new("ShaderNodeNewGeometry")
+    colours = []
+    for img, period in _land_images(bpy, spec):
+        uv = nt.nodes.new("ShaderNodeVectorMath")
+        uv.operation = "SCALE"
+        uv.inputs["Scale"].default_value = 1.0 / period
+        link(nt, geo.outputs["Position"], uv.inputs[0])
+        tex = nt.nodes.new("ShaderNodeTexImage")
+        tex.image, tex.interpolation, tex.extension = img, "Linear", "REPEAT"
+        link(nt, uv.outputs[0], tex.inputs["Vector"])
+        colours.append(tex.outputs["Color"])
+    fields, detail, woods = colours
+    split = nt.nodes.new("ShaderNodeSeparateColor")
+    link(nt, detail, split.inputs["Color"])
+    ground = _vector_op(nt, "MULTIPLY", fields, split.outputs["Red"])
+    trees = _vector_op(nt, "MULTIPLY", tuple(map(float, WOODS_RGB)), split.outputs["Green"])
+    cover = nt.nodes.new("ShaderNodeSeparateColor")
+    link(nt, woods, cover.inputs["Color"])
+    step = _vector_op(nt, "SUBTRACT", trees, ground)
+    mix = nt.nodes.new("ShaderNodeVectorMath")
+    mix.operation = "MULTIPLY_ADD"  # ground + woods * (trees - ground)
+    link(nt, step, mix.inputs[0])
+    link(nt, cover.outputs["Red"], mix.inputs[1])
+    link(nt, ground, mix.inputs[2])
+    bsdf = nt.nodes.new("ShaderNodeBsdfDiffuse")
+    link(nt, mix.outputs[0], bsdf.inputs["Color"])
+    return bsdf.outputs["BSDF"]
+
+
+def _vector_op(nt, operation: str, a, b):
+    """A vector-math node of two inputs, each a socket or a constant vector; its output."""
+    node = nt.nodes.new("ShaderNodeVectorMath")
+    node.operation = operation
+    for socket, value in ((node.inputs[0], a), (node.inputs[1], b)):
+        if isinstance(value, tuple):
+            socket.default_value = value
+        else:
+            link(nt, value, socket)
+    return node.outputs[0]
 
 
 def water(nt, spec: SequenceSpec):

@@ -7,7 +7,8 @@ once into an environment map (``render.blender.envmap``: the physical sky with
 (``render.ground_mesh``; built once and moved as an instance, so that the BVH rebuilt per frame
 holds only what changes shape), with hills from ``scenes.terrain`` scaled per frame to stay under the
 horizon's sightline and dropped with the earth's curvature, the urban edge's buildings
-(``render.buildings``), the land's albedo a seeded texture tile (``render.field_texture``) and the
+(``render.buildings``), the land's albedo a seeded texture tile (``render.field_texture``; with
+``ground_detail = "rich"`` the three tiles of ``render.land_texture``, ``render.mitsuba.land``) and the
 sea's waves a seeded normal-map tile (``render.wave_texture``). A distorted camera renders its own
 pixels (``render.mitsuba.camera``) in the vectorized variants, and the pinhole overscan of
 ``render.warp`` in ``scalar_rgb``; the sky mask and depth come from a separate pass of one
@@ -25,7 +26,9 @@ from horizon_bench.render.blender.camera import BLENDER_FROM_NED
 from horizon_bench.render.buildings import BUILDING_COLOR, BUILDING_ROUGHNESS, buildings_drop_m
 from horizon_bench.render.field_texture import field_albedo, tile_size_m
 from horizon_bench.render.ground_mesh import RELIEF_GAP_M, buildings_mesh, earth_mesh, quads_to_triangles, relief_mesh
+from horizon_bench.render.land_texture import land_tiles, periods_m
 from horizon_bench.render.mitsuba import choose_variant, require_mitsuba
+from horizon_bench.render.mitsuba.land import land_texture
 from horizon_bench.render.warp import Overscan
 from horizon_bench.render.water import WATER_COLOR, WATER_IOR, water_roughness
 from horizon_bench.render.wave_texture import wave_normals, wave_tile_m
@@ -75,7 +78,10 @@ class MitsubaScene:
             dr.set_thread_count(threads)
         self.spec, self.quality = spec, quality
         self._albedo = None
-        self.tile_m = tile_size_m(spec.terrain)
+        # The rich land's uv unit is its fields' period; its woods repeat at an incommensurate
+        # period, so its uv is counted from the world's origin (float32 keeps millimetres at 100 km).
+        self.rich = spec.terrain.ground_detail == "rich" and spec.terrain.kind != "sea"
+        self.tile_m = periods_m(spec.terrain)[0] if self.rich else tile_size_m(spec.terrain)
         self._earth_base, faces = earth_mesh(spec)
         relief = relief_mesh(spec)
         # The earth only moves with the camera: it is built once inside a shape group and moved as
@@ -118,6 +124,10 @@ class MitsubaScene:
             return mi.load_dict({"type": "normalmap", "bsdf": water, "normalmap": {
                 "type": "bitmap", "bitmap": mi.Bitmap(waves), "raw": True, "filter_type": "bilinear",
                 "wrap_mode": "repeat", "to_uv": mi.ScalarTransform3f().scale([repeats, repeats])}})  # fmt: skip
+        if t.ground_detail == "rich":
+            if self._albedo is None:
+                self._albedo = land_texture(mi, land_tiles(t, self.spec.seed))
+            return mi.load_dict({"type": "diffuse", "reflectance": self._albedo})
         if self._albedo is None:
             self._albedo = mi.Bitmap(field_albedo(t, self.spec.seed))
         return mi.load_dict({"type": "diffuse", "reflectance": {
@@ -195,7 +205,7 @@ class MitsubaScene:
         m[:3, :3] = BLENDER_FROM_NED @ world_from_body @ mount.body_from_camera() @ MITSUBA_CAM_FROM_CV
         m[:3, 3] = pos
         self._to_world = m
-        origin = self.tile_m * np.floor(pos[:2] / self.tile_m)
+        origin = np.zeros(2) if self.rich else self.tile_m * np.floor(pos[:2] / self.tile_m)
         earth = self.spec.world.model()
         gap = 0.0
         if self._relief_base is not None:

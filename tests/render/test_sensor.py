@@ -1,8 +1,10 @@
+import zlib
+
 import numpy as np
 import pytest
 from horizon_bench.render.sensor import expose, vignetting
 from horizon_bench.scenes.camera import Camera
-from horizon_bench.scenes.spec import SensorSpec
+from horizon_bench.scenes.spec import SensorSpec, SpecError, parse_spec
 
 CAM = Camera.from_fov(64, 48, 60.0)
 
@@ -35,3 +37,73 @@ def test_read_noise_and_vignetting():
     assert electrons.std() == pytest.approx(np.sqrt(300.0 + 20.0**2), rel=0.1)
     v = vignetting(Camera.from_fov(101, 101, 90.0), 1.0)
     assert v[50, 50] == pytest.approx(1.0) and v[0, 0] < v[50, 0] < 1.0
+
+
+def _today(radiance_rgb, camera, sensor, seed, frame, camera_name):
+    """Today's expose(), written out independently: the default camera must reproduce it bit for bit."""
+    lum = radiance_rgb @ np.array([0.2126, 0.7152, 0.0722]) if radiance_rgb.ndim == 3 else radiance_rgb
+    cos = camera.pixel_rays()[..., 2]
+    vig = (1.0 - sensor.vignetting) + sensor.vignetting * cos**4
+    electrons = np.minimum(np.clip(lum * 2.0**sensor.exposure_ev, 0.0, None) * vig, 1.0) * sensor.full_well_e
+    gen = np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed, spawn_key=(
+        zlib.crc32(b"sensor"), frame, zlib.crc32(camera_name.encode())))))  # fmt: skip
+    noisy = gen.poisson(electrons).astype(np.float64) + sensor.read_noise_e * gen.standard_normal(electrons.shape)
+    levels = 2**sensor.bit_depth - 1
+    dn = np.clip(np.rint(noisy / sensor.full_well_e * levels), 0, levels).astype(np.uint32)
+    return (dn << (16 - sensor.bit_depth)).astype(np.uint16)
+
+
+@pytest.mark.parametrize("sensor", [SensorSpec(), SensorSpec(bit_depth=16, exposure_ev=-2.0, vignetting=0.5)])
+def test_the_default_camera_is_todays_sensor_bit_for_bit(sensor):
+    rad = np.random.default_rng(4).uniform(0.0, 60.0, (48, 64, 3))
+    for r in (rad, rad[..., 1]):
+        assert np.array_equal(expose(r, CAM, sensor, 7, 2, "cam1"), _today(r, CAM, sensor, 7, 2, "cam1"))
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "needle"),
+    [
+        ("response", "log", "rig.sensor.response"),
+        ("gamma", 0.5, "rig.sensor.gamma"),
+        ("exposure", "manual", "rig.sensor.exposure"),
+        ("meter_target", 0.0, "rig.sensor.meter_target"),
+        ("colour", "cmyk", "rig.sensor.colour"),
+        ("bayer", "RGBG", "rig.sensor.bayer"),
+        ("demosaic", "vng", "rig.sensor.demosaic"),
+        ("compression", "png", "rig.sensor.compression"),
+        ("jpeg_quality", 101, "rig.sensor.jpeg_quality"),
+        ("h264_crf", 52, "rig.sensor.h264_crf"),
+        ("glare", 0.6, "rig.sensor.glare"),
+        ("glare_power", 2.0, "rig.sensor.glare_power"),
+    ],
+)
+def test_bad_camera_settings_name_the_field(field, value, needle):
+    with pytest.raises(SpecError) as err:
+        parse_spec({"rig": {"cameras": [{"name": "c", "hfov_deg": 60.0}], "sensor": {field: value}}}, "my.toml")
+    assert str(err.value).startswith("my.toml: ") and needle in str(err.value) and "\n" not in str(err.value)
+
+
+def test_auto_exposure_limits_must_be_ordered():
+    with pytest.raises(SpecError, match=r"my\.toml: .*auto_min_ev \(3\.0\) must be at most auto_max_ev \(1\.0\)"):
+        parse_spec({"rig": {"cameras": [{"name": "c", "hfov_deg": 60.0}],
+                            "sensor": {"auto_min_ev": 3.0, "auto_max_ev": 1.0}}}, "my.toml")  # fmt: skip
+
+
+def test_an_rgb_sensor_has_independent_shot_noise_per_channel():
+    s = SensorSpec(colour="rgb", bit_depth=16, exposure_ev=0.0, full_well_e=10_000.0, read_noise_e=0.0, vignetting=0.0)
+    rad = np.broadcast_to(np.array([0.2, 0.5, 0.8]), (100, 100, 3))
+    img = expose(rad, Camera.from_fov(100, 100, 60.0), s, seed=3, frame=0, camera_name="c")
+    electrons = img.reshape(-1, 3).astype(float) / 65535.0 * 10_000.0
+    assert electrons.mean(0) == pytest.approx([2000.0, 5000.0, 8000.0], rel=0.01)
+    assert electrons.var(0) == pytest.approx([2000.0, 5000.0, 8000.0], rel=0.1)  # Poisson, channel by channel
+    assert abs(np.corrcoef(electrons.T)[0, 1]) < 0.05
+
+
+def test_a_monochrome_bayer_camera_stores_the_luminance_of_its_colour_image():
+    rad = np.random.default_rng(0).uniform(0.0, 0.9, (48, 64, 3))
+    common = {"bayer": "RGGB", "exposure_ev": 0.0, "vignetting": 0.0, "bit_depth": 12}
+    mono = expose(rad, CAM, SensorSpec(colour="mono", **common), 1, 0, "c")
+    rgb = expose(rad, CAM, SensorSpec(colour="rgb", **common), 1, 0, "c")
+    lum = rgb.astype(float) @ np.array([0.2126, 0.7152, 0.0722])
+    assert mono.shape == (48, 64) and rgb.shape == (48, 64, 3)
+    assert np.abs(mono - lum).max() <= 16.0 + 1e-9  # one 12-bit step: each channel was rounded apart

@@ -1,0 +1,35 @@
+"""The camera's tone curve: the ISP's map from the linear signal (share of full scale) to the
+stored code value (share of full scale), named per rig (``SensorSpec.response``).
+
+- ``linear``: a raw machine-vision sensor, ``y = x``;
+- ``srgb``: IEC 61966-2-1, ``y = 12.92 x`` for ``x <= 0.0031308``, else ``1.055 x^(1/2.4) - 0.055``;
+- ``gamma``: ``y = x^(1/gamma)``;
+- ``film``: an S-curve in log exposure, the shape of a film's characteristic curve (a
+  Naka-Rushton / log-logistic sigmoid), normalised so that full scale stays full scale:
+  ``y = (1 + k^c) x^c / (x^c + k^c)`` with contrast ``c = FILM_CONTRAST`` (the toe's slope in
+  log-log) and ``k = FILM_MID``: mid grey (0.18) maps to ``(1 + k^c) / 2``, about 0.54, and the
+  shoulder rolls the highlights off instead of clipping them hard.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+SRGB_LINEAR_LIMIT = 0.0031308
+FILM_CONTRAST = 1.5
+FILM_MID = 0.18
+
+
+def tone_curve(x: np.ndarray, response: str, gamma: float = 2.2) -> np.ndarray:
+    """The code value (share of full scale, float64) of the linear signal ``x`` (clipped to [0, 1])."""
+    x = np.clip(np.asarray(x, dtype=np.float64), 0.0, 1.0)
+    if response == "linear":
+        return x
+    if response == "srgb":
+        return np.where(x <= SRGB_LINEAR_LIMIT, 12.92 * x, 1.055 * x ** (1.0 / 2.4) - 0.055)
+    if response == "gamma":
+        return x ** (1.0 / gamma)
+    if response == "film":
+        xc, kc = x**FILM_CONTRAST, FILM_MID**FILM_CONTRAST
+        return (1.0 + kc) * xc / (xc + kc)
+    raise ValueError(f"response = {response!r} is not allowed: one of linear, srgb, gamma, film")

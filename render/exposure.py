@@ -1,0 +1,54 @@
+"""Auto-exposure: the camera meters each frame's own linear image and picks the EV that puts
+the metered value at its target (``SensorSpec.exposure = "auto"``).
+
+The meter reads the light on the sensor at 0 EV (luminance times vignetting, glare included), as
+a camera's meter reads its sensor. Two modes, as cameras offer them:
+
+- ``centre-weighted``: the mean weighted by ``exp(-rho^2 / (2 CENTRE_SIGMA^2))``, ``rho`` the
+  distance from the image centre over the half-diagonal; aimed at ``meter_target`` (0.18: mid
+  grey, the linear value whose tone-curve image a camera calls 18 % grey). A frame half bright sky
+  and half darker ground puts the sky well above it and the ground below, with the sky's clipped
+  share small unless the meter sees mostly ground.
+- ``percentile``: the ``meter_percentile``-th percentile of the pixels aimed at ``meter_target``
+  (e.g. the 99th at 0.9: highlight-protecting metering, which keeps the clipped share under 1 %).
+
+The EV is ``log2(target / metered)``, clipped to ``[auto_min_ev, auto_max_ev]`` (a black frame
+gets ``auto_max_ev``). Per frame, from that frame alone: no lag (see render/sensor.py).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+from horizon_bench.scenes.spec import SensorSpec
+
+CENTRE_SIGMA = 0.4
+
+
+@functools.lru_cache(maxsize=4)
+def centre_weights(height: int, width: int) -> np.ndarray:
+    """Centre-weighted metering weights (H, W), summing to 1 (read-only, kept per image size)."""
+    v, u = np.mgrid[0:height, 0:width].astype(np.float64)
+    half_diag = 0.5 * math.hypot(width, height)
+    rho2 = ((u - 0.5 * (width - 1)) ** 2 + (v - 0.5 * (height - 1)) ** 2) / half_diag**2
+    w = np.exp(-rho2 / (2.0 * CENTRE_SIGMA**2))
+    w /= w.sum()
+    w.flags.writeable = False
+    return w
+
+
+def metered(signal_0ev: np.ndarray, sensor: SensorSpec) -> float:
+    """The meter's reading of a frame's light on the sensor at 0 EV (H, W), in full-scale units."""
+    if sensor.metering == "percentile":
+        return float(np.percentile(signal_0ev, sensor.meter_percentile))
+    return float(np.sum(centre_weights(*signal_0ev.shape) * signal_0ev))
+
+
+def auto_ev(signal_0ev: np.ndarray, sensor: SensorSpec) -> float:
+    """The EV the camera picks for this frame: the metered value at ``meter_target``, within the limits."""
+    m = metered(signal_0ev, sensor)
+    if not m > 0.0:
+        return float(sensor.auto_max_ev)
+    return float(np.clip(math.log2(sensor.meter_target / m), sensor.auto_min_ev, sensor.auto_max_ev))

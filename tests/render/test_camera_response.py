@@ -1,0 +1,37 @@
+import numpy as np
+import pytest
+from horizon_bench.render.camera_response import tone_curve
+from horizon_bench.render.sensor import expose
+from horizon_bench.scenes.camera import Camera
+from horizon_bench.scenes.spec import SensorSpec
+
+X = np.array([0.0, 0.001, 0.0031308, 0.004, 0.01, 0.18, 0.5, 0.9, 1.0])
+
+
+def _srgb(x):
+    # IEC 61966-2-1, from the standard's constants.
+    return np.array([12.92 * v if v <= 0.0031308 else 1.055 * v ** (1 / 2.4) - 0.055 for v in x])
+
+
+def test_curves_follow_their_formulas():
+    assert np.array_equal(tone_curve(X, "linear"), X)
+    assert np.allclose(tone_curve(X, "srgb"), _srgb(X), rtol=0, atol=1e-15)
+    assert tone_curve(np.array([0.18]), "srgb")[0] == pytest.approx(0.4614, abs=1e-4)  # mid grey at 46 %
+    assert np.allclose(tone_curve(X, "gamma", 2.2), X ** (1 / 2.2))
+    film = tone_curve(X, "film")
+    k = 0.18**1.5
+    assert np.allclose(film, (1 + k) * X**1.5 / (X**1.5 + k))
+    assert film[0] == 0.0 and film[-1] == pytest.approx(1.0) and np.all(np.diff(film) > 0)
+    assert film[5] == pytest.approx((1 + k) / 2)
+
+
+@pytest.mark.parametrize("response", ["srgb", "gamma", "film"])
+def test_the_stored_image_is_the_curve_of_the_exposed_signal(response):
+    levels = np.array([0.002, 0.02, 0.1, 0.18, 0.4, 0.8])
+    rad = np.repeat(levels, 40)[None, :].repeat(30, 0)  # 30 x 240, six patches
+    s = SensorSpec(response=response, gamma=1.8, bit_depth=16, exposure_ev=0.0, full_well_e=1e6,
+                   read_noise_e=0.0, vignetting=0.0)  # fmt: skip
+    img = expose(rad, Camera.from_fov(240, 30, 60.0), s, 0, 0, "c").astype(float) / 65535.0
+    got = img.reshape(30, 6, 40).mean(axis=(0, 2))
+    want = {"srgb": _srgb(levels), "gamma": levels ** (1 / 1.8), "film": tone_curve(levels, "film")}[response]
+    assert got == pytest.approx(want, abs=2e-4)
