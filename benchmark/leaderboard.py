@@ -47,6 +47,11 @@ COLUMNS = [
 ]  # fmt: skip
 # A fixed-point configuration's hardware cost (detections/NAME.json "hardware", detector.fpga.rtl.cost):
 # cycles per frame, ms per frame at its clock, Yosys xcup LUT and DSP; shown when a detector has it.
+# Against the visible skyline (benchmark.metrics): shown when a sequence records one.
+SKYLINE_COLUMNS = [
+    ("skyline_above_frames", "ridge frames"), ("skyline_roll_mae_deg", "skyline roll MAE"),
+    ("skyline_pitch_mae_deg", "skyline pitch MAE"),
+]  # fmt: skip
 HW_COLUMNS = [("hw_cycles", "hw cycles"), ("hw_ms", "hw ms/frame"), ("hw_LUT", "hw LUT"), ("hw_DSP", "hw DSP")]
 
 
@@ -61,7 +66,7 @@ def _fmt(key: str, v) -> str:
         return f"{v:.3f}"
     if key == "ms_per_frame":
         return f"{v:.2f}"
-    if key == "unseen_frames":
+    if key in ("unseen_frames", "skyline_above_frames"):
         return str(int(v))
     if key.startswith("hw_"):
         return f"{v:.3f}" if key == "hw_ms" else f"{int(v):,}"
@@ -101,8 +106,11 @@ def hardware_columns(meta_path: Path) -> dict[str, float]:
 
 
 def table_columns(df: pd.DataFrame) -> list[tuple[str, str]]:
-    """The detector table's columns: :data:`COLUMNS`, and :data:`HW_COLUMNS` when a detector has them."""
-    return COLUMNS + HW_COLUMNS if "hw_cycles" in df and df["hw_cycles"].notna().any() else COLUMNS
+    """The detector table's columns: :data:`COLUMNS`, :data:`SKYLINE_COLUMNS` when a sequence has a
+    skyline, and :data:`HW_COLUMNS` when a detector has them."""
+    skyline = "skyline_roll_mae_deg" in df and df["skyline_roll_mae_deg"].notna().any()
+    hw = "hw_cycles" in df and df["hw_cycles"].notna().any()
+    return COLUMNS + (SKYLINE_COLUMNS if skyline else []) + (HW_COLUMNS if hw else [])
 
 
 def _md_table(df: pd.DataFrame) -> str:
@@ -168,6 +176,11 @@ def picture_check(seq) -> str | None:
     )
     if unseen:
         text += f" {unseen} frame(s) whose horizon cannot be seen are scored apart (column `unseen`)."
+    if r.get("skyline_above"):
+        text += (f" In {r['skyline_above']} frame(s) distant ridges stand above the geometric horizon: judged at"
+                 " their skyline, and scored against it apart (columns `skyline ...`).")  # fmt: skip
+    if r.get("hidden"):
+        text += f" {r['hidden']} frame(s) show sky below the horizon (hidden) and are not judged."
     if r["failures"]:
         text += f" **{len(r['failures'])} clear-air frame(s) fail the check.**"
     return text
@@ -291,7 +304,7 @@ def write_leaderboard(suite: Suite, suite_path: Path, suite_sha: str, data: Path
     csv_cols = [
         "sequence", "preset", "ahrs", "seed", "detector", "frames", "valid_frames", *[k for k, _ in COLUMNS[1:]],
         "roll_median_deg", "pitch_median_deg", "roll_p95_deg", "pitch_p95_deg", "success_0.5deg", "success_2deg",
-        "no_detection_rate", "center_mae_px",
+        "no_detection_rate", "center_mae_px", *[k for k, _ in SKYLINE_COLUMNS],
     ]  # fmt: skip
     files["leaderboard.csv"] = table[csv_cols].to_csv(index=False, float_format="%.6g").encode("utf-8")
     md = [f"# Leaderboard: {suite.name}", "", suite.description, ""]

@@ -8,6 +8,12 @@ attitude-domain errors (the detected horizon turned back into aircraft roll and 
 the calibrated mount, assuming a flat earth as a user would). Lines are compared in the ideal
 (undistorted) image, where they are straight.
 
+Beside the geometric truth, the visible skyline (the line fitted to the sky mask's skyline,
+``scenes.skyline``, stored in frames.parquet by ``render.visibility``): ``skyline_roll_err_deg``
+and ``skyline_pitch_err_deg`` against it, NaN where a sequence has none, and ``skyline_above``
+where it stands above the geometric horizon (a distant ridge). A frame whose skyline dips below
+the horizon (hidden) counts as not seen, scored apart as dense haze is.
+
 The mask error is evaluated on every ``MASK_STEP``-th pixel in each direction (pixel centres),
 against the renderer's mask when the sequence has one and the analytic truth otherwise.
 """
@@ -26,10 +32,11 @@ from horizon_bench.benchmark.published_metrics import auc_published
 from horizon_bench.core.errors import SequenceError
 from horizon_bench.core.files import sha256_bytes
 from horizon_bench.core.images import decode_mask
+from horizon_bench.render.visibility import skyline_flags
 from horizon_bench.scenes.attitude import world_down_in_camera, world_from_body
 from horizon_bench.scenes.camera import Camera
 from horizon_bench.scenes.horizon import attitude_from_line, ground_masks_of_rays
-from horizon_bench.scenes.lines import ideal_row, wrap_deg
+from horizon_bench.scenes.lines import HorizonLine, ideal_row, wrap_deg
 from horizon_bench.scenes.sequence import Sequence
 
 MASK_STEP = 4
@@ -92,8 +99,15 @@ def score_detections(seq: Sequence, detections: pd.DataFrame, masks: Mapping[str
     # Whether the picture shows the horizon (render.visibility); sequences without the check
     # (labels only, imported footage) count every visible horizon as seen.
     out["seen"] = f["horizon_seen"].fillna(True).astype(bool) if "horizon_seen" in f else True
+    above, hidden = skyline_flags(f)
+    out["seen"] = out["seen"].to_numpy(bool) & ~hidden
+    out["skyline_above"] = above
     out["roll_err_deg"] = np.where(f.valid, wrap_deg(f.roll_deg_det - f.gt_roll_deg), np.nan)
     out["pitch_err_deg"] = np.where(f.valid, f.pitch_deg_det - f.gt_pitch_deg, np.nan)
+    sky_roll, sky_pitch = skyline_angles_deg(f)
+    with np.errstate(invalid="ignore"):  # NaN where a frame has no skyline
+        out["skyline_roll_err_deg"] = np.where(f.valid, wrap_deg(f.roll_deg_det.to_numpy(float) - sky_roll), np.nan)
+        out["skyline_pitch_err_deg"] = np.where(f.valid, f.pitch_deg_det.to_numpy(float) - sky_pitch, np.nan)
     for col in ("hlw_error", "center_err_px", "mask_error_pct", "att_roll_err_deg", "att_pitch_err_deg"):
         out[col] = np.nan
     for name in seq.camera_names:
@@ -132,6 +146,21 @@ def score_detections(seq: Sequence, detections: pd.DataFrame, masks: Mapping[str
         out.loc[sel, "att_pitch_err_deg"] = np.where(valid, pitch - rows.pitch_deg.to_numpy(float), np.nan)
         out.loc[sel, "att_roll_err_deg"] = np.where(valid, wrap_deg(roll - rows.roll_deg.to_numpy(float)), np.nan)
     return out
+
+
+def skyline_angles_deg(frames: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
+    """Per row, roll and pitch (degrees, ``scenes.lines``) of the skyline's line ``skyline_nx``,
+    ``skyline_ny``, ``skyline_d``; NaN where the row (or the table) has none."""
+    cols = ("skyline_nx", "skyline_ny", "skyline_d")
+    if not all(c in frames for c in cols):
+        return np.full(len(frames), np.nan), np.full(len(frames), np.nan)
+    lines = frames[list(cols)].to_numpy(float, na_value=np.nan)
+    roll, pitch = np.full(len(frames), np.nan), np.full(len(frames), np.nan)
+    for i, (nx, ny, d) in enumerate(lines):
+        if np.isfinite([nx, ny, d]).all():
+            line = HorizonLine(nx, ny, d)
+            roll[i], pitch[i] = line.roll_deg, line.pitch_deg
+    return roll, pitch
 
 
 def auc_hlw(errors: np.ndarray, max_error: float = HLW_MAX) -> float:
@@ -173,6 +202,12 @@ def summarize(scores: pd.DataFrame, seen: bool = True) -> dict:
             out[f"{key}_p95_deg"] = float(np.percentile(a, 95)) if a.size else math.nan
             out[f"{key}_max_deg"] = float(a.max()) if a.size else math.nan
             out[f"{key}_jitter_deg"] = _jitter(s, col)
+    # Against the visible skyline, apart (frames whose sequence records one).
+    out["skyline_above_frames"] = int(s["skyline_above"].astype(bool).sum()) if "skyline_above" in s else 0
+    for col, key in (("skyline_roll_err_deg", "skyline_roll"), ("skyline_pitch_err_deg", "skyline_pitch")):
+        a = np.abs(ok[col].to_numpy(float)) if col in ok else np.empty(0)
+        a = a[np.isfinite(a)]
+        out[f"{key}_mae_deg"] = float(a.mean()) if a.size else math.nan
     m = ok.mask_error_pct.to_numpy(float)
     out["mask_error_pct"] = float(m.mean()) if m.size else math.nan
     out["mask_error_median_pct"] = float(np.median(m)) if m.size else math.nan

@@ -88,6 +88,8 @@ def with_result_columns(frames: pd.DataFrame) -> pd.DataFrame:
                 [pd.NA if col == "horizon_seen" else float("nan")] * len(frames),
                 dtype="boolean" if col == "horizon_seen" else "float64",
             )
+    if "exposure_ev" not in frames:
+        frames["exposure_ev"] = float("nan")
     if "sky_fraction_analytic" not in frames:
         frames["sky_fraction_analytic"] = frames["sky_fraction"]
     return frames
@@ -112,6 +114,8 @@ class FrameTable:
                 self.frames.loc[i, col] = r[col]
         # Per-pixel truth from the renderer: the share of rays that hit nothing.
         self.frames.loc[i, "sky_fraction"] = r["sky_fraction"]
+        if r.get("exposure_ev") is not None:
+            self.frames.loc[i, "exposure_ev"] = float(r["exposure_ev"])
         for col in VISIBILITY_COLUMNS:
             if col in r:
                 self.frames.loc[i, col] = r[col]

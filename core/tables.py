@@ -136,7 +136,8 @@ FRAMES = TableSchema(
         Column("visible", "boolean"),
         *_numbers("gt_nx", "gt_ny", "gt_d", "gt_roll_deg", "gt_pitch_deg", "sky_fraction"),
     ),
-    (Column("image_sha256", "text", nullable=True), Column("labelled", "boolean"), *_numbers("dip_deg")),
+    # exposure_ev: the EV each rendered item was exposed at (fixed, metered or lagged; NaN until rendered).
+    (Column("image_sha256", "text", nullable=True), Column("labelled", "boolean"), *_numbers("dip_deg", "exposure_ev")),
 )
 DETECTIONS = TableSchema(
     "detections",
@@ -166,7 +167,13 @@ SCORES = TableSchema(
 
 # The picture check's columns of frames.parquet (``render.visibility.Visibility.to_row``): one
 # list, here, because the journal's replay (``core.journal``) fills them in below the renderers.
-VISIBILITY_COLUMNS = ("horizon_contrast", "edge_offset_px", "horizon_noise", "horizon_step", "horizon_seen")
+VISIBILITY_COLUMNS = (
+    "horizon_contrast", "edge_offset_px", "horizon_noise", "horizon_step", "horizon_seen",
+    # The visible skyline of the sky mask (``scenes.skyline``): its line (normalized coordinates),
+    # how far it stands above the geometric horizon (px, + above) and the step found along it.
+    "skyline_nx", "skyline_ny", "skyline_d", "skyline_above_px", "skyline_median_px", "skyline_below_px",
+    "skyline_offset_px", "skyline_step",
+)  # fmt: skip
 
 
 def frames_path(root: str | Path) -> Path:

@@ -21,6 +21,8 @@ from horizon_bench.render.protocol import Job, RecordReader, scratch_folder, wor
 
 WORKER = "horizon_bench.render.worker"
 WORK_DIR = ".work"  # per-run scratch files inside the sequence directory
+# Items staged for a lagged exposure (render.exposure_lag): they outlive a killed run, unlike the rest.
+STAGED_DIR = f"{WORK_DIR}/linear"
 LOG_DIR = "logs"  # the renderers' console output, one file per chunk
 LOG_TAIL_LINES = 12
 POLL_S = 0.05

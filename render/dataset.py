@@ -13,7 +13,9 @@ and frames.parquet is rebuilt from it, so an interrupted run resumes: items whos
 match their checksums are skipped. A worker dies with this process (``render.protocol``), so
 nothing is written once the lock is gone; its job files and its private ``TMPDIR`` live in
 ``SEQ/.work/``, removed when the run ends, by the worker if this process is killed, and by the
-next run under the lock if both are.
+next run under the lock if both are. A sequence whose auto-exposure lags across frames
+(``SensorSpec.exposure_lag_s``) has its items staged by the workers and exposed here, in frame
+order (``render.exposure_lag``); staged items outlive a killed run in ``SEQ/.work/linear/``.
 """
 
 from __future__ import annotations
@@ -26,15 +28,18 @@ from pathlib import Path
 
 import pandas as pd
 from horizon_bench.core.errors import HorizonBenchError
-from horizon_bench.core.files import sha256_file
+from horizon_bench.core.files import remove_interrupted_writes, sha256_file
 from horizon_bench.core.journal import Journal, replay, with_result_columns
 from horizon_bench.core.locking import Wait
 from horizon_bench.core.tasks import open_client
 from horizon_bench.render.base import REGISTRY
-from horizon_bench.render.chunk import LOG_DIR, WORK_DIR, run_chunk_streaming
+from horizon_bench.render.chunk import LOG_DIR, STAGED_DIR, WORK_DIR, run_chunk_streaming
+from horizon_bench.render.exposure_lag import LaggedDevelopment
+from horizon_bench.render.frame_output import is_lagged
 from horizon_bench.render.remote import render_chunk_task, store_item, store_log
 from horizon_bench.render.share import share_from_siblings
 from horizon_bench.scenes.sequence import Sequence, open_sequence
+from horizon_bench.scenes.spec import parse_spec
 
 RENDERERS = tuple(REGISTRY)
 
@@ -97,8 +102,19 @@ def chunks(items: list[tuple[int, str]], frames_per_chunk: int) -> list[list[tup
 
 def clear_work(root: Path) -> None:
     """Remove ``SEQ/.work/``: the job files and worker temporary folders of runs killed before
-    they could (only while holding the sequence's lock, so that none of it is in use)."""
-    shutil.rmtree(Path(root) / WORK_DIR, ignore_errors=True)
+    they could (only while holding the sequence's lock, so that none of it is in use). Staged
+    items of a lagged exposure (``render.exposure_lag``) stay, for the next run to develop."""
+    work, staged = Path(root) / WORK_DIR, Path(root) / STAGED_DIR
+    if staged.is_dir():
+        remove_interrupted_writes(staged)
+        if any(staged.rglob("*.npz")):
+            for path in work.iterdir():
+                if path.is_dir() and path != staged:
+                    shutil.rmtree(path, ignore_errors=True)
+                elif not path.is_dir():
+                    path.unlink(missing_ok=True)
+            return
+    shutil.rmtree(work, ignore_errors=True)
 
 
 def _chunk_rows(frames: pd.DataFrame, items: list[tuple[int, str]]) -> pd.DataFrame:
@@ -164,17 +180,32 @@ def _render(
     root = seq.root
     journal = Journal(root)
     done = 0
+    made = parse_spec(seq.meta["spec"]) if isinstance(seq.meta.get("spec"), dict) else None
+    lag = LaggedDevelopment(seq, made, todo) if made is not None and is_lagged(made.rig.sensor) else None
 
     def record(rows: list[dict]) -> None:
         nonlocal done
+        if lag is not None:
+            rows = lag.take(rows)  # staged items wait for their previous frame's exposure
+        if not rows:
+            return
         journal.append(rows)
+        if lag is not None:
+            lag.journalled(rows)
         done += len(rows)
         if progress:
             progress(len(rows))
 
     try:
-        if job.share:
+        if lag is not None:
+            staged = set(lag.resume())  # staged by a killed run: developed, not rendered again
+            todo = [t for t in todo if t not in staged]
+            record([])
+        if job.share and todo:
             rows = share_from_siblings(root, with_result_columns(seq.frames), todo)
+            if lag is not None:
+                # A lagged item's successor needs its EV: one shared without it is rendered here.
+                rows = [r for r in rows if r.get("exposure_ev") is not None]
             if rows:
                 record(rows)
                 got = {(int(r["frame"]), str(r["camera"])) for r in rows}
@@ -197,6 +228,8 @@ def _render(
                 else:
                     with open_client(job.workers, job.scheduler) as own:
                         _render_on_cluster(own, seq, parts, spec, record)
+        if lag is not None:
+            lag.check_done()
     finally:
         journal.close()
         replay(root)

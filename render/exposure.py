@@ -13,7 +13,11 @@ a camera's meter reads its sensor. Two modes, as cameras offer them:
   (e.g. the 99th at 0.9: highlight-protecting metering, which keeps the clipped share under 1 %).
 
 The EV is ``log2(target / metered)``, clipped to ``[auto_min_ev, auto_max_ev]`` (a black frame
-gets ``auto_max_ev``). Per frame, from that frame alone: no lag (see render/sensor.py).
+gets ``auto_max_ev``): the frame's own metered EV. With ``exposure_lag_s`` = tau > 0 the camera
+follows it with a first-order lag, as a camera's auto-exposure loop does (:func:`lagged_ev`):
+``EV_t = EV_{t-1} + (1 - exp(-dt / tau)) (EVmeter_t - EV_{t-1})``, ``dt`` the time since the
+previous frame, ``EV_0 = EVmeter_0``; so a step in the scene's brightness is followed as
+``1 - exp(-t / tau)``. Which frames are developed in which order is ``render.exposure_lag``'s.
 """
 
 from __future__ import annotations
@@ -52,3 +56,16 @@ def auto_ev(signal_0ev: np.ndarray, sensor: SensorSpec) -> float:
     if not m > 0.0:
         return float(sensor.auto_max_ev)
     return float(np.clip(math.log2(sensor.meter_target / m), sensor.auto_min_ev, sensor.auto_max_ev))
+
+
+def lagged_ev(previous_ev: float | None, metered_ev: float, dt_s: float, sensor: SensorSpec) -> float:
+    """The EV of a frame whose own metered EV is ``metered_ev`` when the previous frame, ``dt_s``
+    seconds earlier, was exposed at ``previous_ev`` (None: the first frame, exposed at its meter),
+    following the meter with the time constant ``sensor.exposure_lag_s`` (s), within the limits."""
+    if previous_ev is None or sensor.exposure_lag_s <= 0.0:
+        return float(np.clip(metered_ev, sensor.auto_min_ev, sensor.auto_max_ev))
+    x = max(dt_s, 0.0) / sensor.exposure_lag_s
+    # As weights, 1 - exp(-x) through expm1 (exact for small steps): a step much longer than tau
+    # gives the meter's own EV exactly (weight 0 on the previous one), as an unlagged camera.
+    ev = math.exp(-x) * previous_ev - math.expm1(-x) * metered_ev
+    return float(np.clip(ev, sensor.auto_min_ev, sensor.auto_max_ev))

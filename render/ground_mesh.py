@@ -75,8 +75,9 @@ def earth_mesh(spec: SequenceSpec) -> tuple[np.ndarray, np.ndarray]:
 
 
 def relief_mesh(spec: SequenceSpec) -> tuple[np.ndarray, np.ndarray] | None:
-    """Hills in world coordinates before the per-frame scaling: vertices (N, 3) with their full
-    height (faded at the rim) and triangles; None for terrain without relief."""
+    """Hills in world coordinates, the same for every frame: vertices (N, 3) with their full
+    height (faded at the rim; a renderer lowers them by the curvature, ``scenes.terrain.relief_z_m``)
+    and triangles; None for terrain without relief."""
     t = spec.terrain
     if t.relief_height_m == 0.0 or t.kind == "sea":
         return None
@@ -86,6 +87,40 @@ def relief_mesh(spec: SequenceSpec) -> tuple[np.ndarray, np.ndarray] | None:
     fade = np.clip((reach - np.hypot(verts[:, 0], verts[:, 1])) / (RELIEF_FADE * reach), 0.0, 1.0)
     verts[:, 2] = height_m(t, spec.seed, verts[:, 0], verts[:, 1]) * fade
     return verts, polar_triangles(RELIEF_RINGS, RELIEF_SEGMENTS)
+
+
+def relief_surface_m(spec: SequenceSpec, east_m: np.ndarray, north_m: np.ndarray) -> np.ndarray:
+    """Height (m above the datum, before the earth's curvature) of :func:`relief_mesh`'s surface at
+    world positions: the mesh's triangles interpolated linearly, so what stands on it touches the
+    drawn hills (``scenes.terrain.height_m`` is exact only at the vertices); 0 without relief."""
+    x, y = np.broadcast_arrays(np.asarray(east_m, float), np.asarray(north_m, float))
+    t = spec.terrain
+    if t.relief_height_m == 0.0 or t.kind == "sea":
+        return np.zeros(x.shape)
+    r, n = np.hypot(x, y), RELIEF_SEGMENTS
+    ratio = math.log(RELIEF_REACH_M / RELIEF_INNER_M) / (RELIEF_RINGS - 1)
+    k = np.clip(np.floor(np.log(np.maximum(r, RELIEF_INNER_M) / RELIEF_INNER_M) / ratio), 0, RELIEF_RINGS - 2)
+    j = np.floor(np.mod(np.arctan2(y, x), 2 * math.pi) / (2 * math.pi / n)) % n
+
+    def corner(ring, seg):
+        rad, phi = RELIEF_INNER_M * np.exp(ring * ratio), 2 * math.pi * seg / n
+        cx, cy = rad * np.cos(phi), rad * np.sin(phi)
+        fade = np.clip((RELIEF_REACH_M - rad) / (RELIEF_FADE * RELIEF_REACH_M), 0.0, 1.0)
+        return cx, cy, height_m(t, spec.seed, cx, cy) * fade
+
+    a, b, c, d = corner(k, j), corner(k, j + 1), corner(k + 1, j + 1), corner(k + 1, j)
+    best, z = np.full(x.shape, -np.inf), np.zeros(x.shape)
+    for p, q, s in ((a, c, b), (a, d, c)):  # the quad's two triangles, as polar_triangles splits it
+        det = (q[1] - s[1]) * (p[0] - s[0]) + (s[0] - q[0]) * (p[1] - s[1])
+        w0 = ((q[1] - s[1]) * (x - s[0]) + (s[0] - q[0]) * (y - s[1])) / det
+        w1 = ((s[1] - p[1]) * (x - s[0]) + (p[0] - s[0]) * (y - s[1])) / det
+        w2 = 1.0 - w0 - w1
+        inside = np.minimum(np.minimum(w0, w1), w2)
+        take = inside > best  # the triangle the point lies in (or, along a chord, the nearest)
+        z = np.where(take, w0 * p[2] + w1 * q[2] + w2 * s[2], z)
+        best = np.maximum(best, inside)
+    # Inside the innermost ring (a fan around the start) the height field itself.
+    return np.where(r < RELIEF_INNER_M, height_m(t, spec.seed, x, y), z)
 
 
 def buildings_centre(spec: SequenceSpec) -> tuple[float, float]:

@@ -17,17 +17,29 @@ bilinear between texel centres at ``(i + 0.5) / n`` of a period, repeating:
   together): the woods' cover, 0..1.
 
 Luminance (``render.sensor.LUMA``) of the fields' albedo lies in ``FIELD_LUMINANCE``, of woods in
-``WOODS_LUMINANCE`` (visible albedos of vegetation and soil).
+``WOODS_LUMINANCE`` (visible albedos of vegetation and soil). A fourth array, ``hedges`` (the
+hedgerows' cover on the fields' texels), is the layout that ``render.vegetation`` plants tree
+lines on; it is already part of ``fields``' colour.
+
+Building the tiles takes seconds, so a renderer reads them through :func:`cached_land_tiles`:
+one ``.npz`` per terrain and seed in ``SEQ/cache/`` (as the baked sky, ``render.mitsuba.sky``).
 """
 
 from __future__ import annotations
 
+import hashlib
+import io
+import json
+import math
 from dataclasses import dataclass
+from dataclasses import fields as dataclass_fields
+from pathlib import Path
 
 import numpy as np
+from horizon_bench.core.files import atomic_write_bytes
+from horizon_bench.core.images import LUMA
 from horizon_bench.core.seeding import rng
-from horizon_bench.render.sensor import LUMA
-from horizon_bench.scenes.spec import TerrainSpec
+from horizon_bench.scenes.spec import SequenceSpec, TerrainSpec
 from scipy.spatial import cKDTree
 
 FIELDS_PER_TILE = 64
@@ -36,10 +48,18 @@ DETAIL_PERIOD_M = 96.0
 DETAIL_TEXELS = 1024
 WOODS_RATIO = (np.sqrt(5.0) - 1.0) / 2.0  # irrational: fields and woods never repeat together
 WOODS_TEXELS = 1024
-FIELD_LUMINANCE = (0.04, 0.25)
+# Measured against real footage (results/real-footage/): with fields of 0.04-0.25 the sky stood only
+# about 1.8 times brighter than the land, and no tone curve put both the contrast and the sky's
+# gradient inside real footage's range; aerial farmland reads darker than a flat albedo (canopy
+# self-shadowing, oblique views, woodland), so the fields are 0.7 of that and woods cover a quarter.
+FIELD_LUMINANCE = (0.028, 0.175)
 WOODS_LUMINANCE = (0.03, 0.08)
-WOODS_COVER = {"plains": 0.07, "hills": 0.2, "mixed": 0.25, "urban-edge": 0.06, "sea": 0.0}
+WOODS_COVER = {"plains": 0.25, "hills": 0.25, "mixed": 0.25, "urban-edge": 0.25, "sea": 0.0}
 FIELD_GRAIN, CROWN_GRAIN = 0.12, 0.4  # amplitude of the detail multipliers (tanh-bounded)
+# Bumped whenever the tiles' formula changes, so a cached tile of an older formula is never read.
+TILES_REVISION = 2
+FULL_WIDTH_PX = 640  # from this image width up the tiles have their full texels
+MAX_SHRINK = 8
 
 
 def _chroma(r: float, g: float, b: float) -> np.ndarray:
@@ -50,15 +70,15 @@ def _chroma(r: float, g: float, b: float) -> np.ndarray:
 
 # Land cover classes: (share of fields, middle luminance, colour).
 CLASSES = (
-    (0.35, 0.085, _chroma(0.55, 1.1, 0.35)),  # growing crop
-    (0.30, 0.10, _chroma(0.7, 1.08, 0.45)),  # pasture
-    (0.15, 0.09, _chroma(1.25, 0.95, 0.75)),  # ploughed soil
-    (0.20, 0.18, _chroma(1.2, 0.97, 0.6)),  # stubble, ripe cereal
+    (0.35, 0.06, _chroma(0.55, 1.1, 0.35)),  # growing crop
+    (0.30, 0.07, _chroma(0.7, 1.08, 0.45)),  # pasture
+    (0.15, 0.063, _chroma(1.25, 0.95, 0.75)),  # ploughed soil
+    (0.20, 0.126, _chroma(1.2, 0.97, 0.6)),  # stubble, ripe cereal
 )
 WOODS_RGB = 0.05 * _chroma(0.6, 1.1, 0.4)
-HEDGE_RGB, HEDGE_HALF_M = 0.045 * _chroma(0.6, 1.1, 0.4), 2.5
-TRACK_RGB, TRACK_HALF_M = 0.2 * _chroma(1.15, 1.0, 0.8), 2.0
-ROAD_RGB, ROAD_HALF_M = 0.09 * _chroma(1.0, 1.0, 1.0), 3.5
+HEDGE_RGB, HEDGE_HALF_M = 0.0315 * _chroma(0.6, 1.1, 0.4), 2.5
+TRACK_RGB, TRACK_HALF_M = 0.14 * _chroma(1.15, 1.0, 0.8), 2.0
+ROAD_RGB, ROAD_HALF_M = 0.063 * _chroma(1.0, 1.0, 1.0), 3.5
 
 
 @dataclass(frozen=True)
@@ -71,11 +91,12 @@ class LandTiles:
     detail_m: float
     woods: np.ndarray  # (K, K) cover in 0..1
     woods_m: float
+    hedges: np.ndarray  # (N, N) hedgerows' cover in 0..1 on the fields' texels (period fields_m)
 
     @property
     def megabytes(self) -> float:
-        """Memory of the three tiles in MB (10^6 bytes)."""
-        return (self.fields.nbytes + self.detail.nbytes + self.woods.nbytes) / 1e6
+        """Memory of the tiles in MB (10^6 bytes)."""
+        return sum(getattr(self, f.name).nbytes for f in dataclass_fields(self) if f.type == "np.ndarray") / 1e6
 
 
 def periods_m(terrain: TerrainSpec) -> tuple[float, float, float]:
@@ -88,14 +109,52 @@ def land_tiles(terrain: TerrainSpec, seed: int, field_texels: int = FIELD_TEXELS
                detail_texels: int = DETAIL_TEXELS, woods_texels: int = WOODS_TEXELS) -> LandTiles:  # fmt: skip
     """The rich land of ``terrain`` for ``seed``; deterministic, periodic in every tile."""
     p, d, v = periods_m(terrain)
+    rgb, hedges = _fields(terrain, seed, field_texels, p)
     return LandTiles(
-        fields=_fields(terrain, seed, field_texels, p),
+        fields=rgb,
         fields_m=p,
         detail=_detail(seed, detail_texels, d),
         detail_m=d,
         woods=_woods(terrain, seed, woods_texels, v),
         woods_m=v,
+        hedges=hedges,
     )
+
+
+def texels_for(spec: SequenceSpec) -> tuple[int, int, int]:
+    """(fields, detail, woods) texels per tile side for ``spec``'s rig: the full counts from
+    :data:`FULL_WIDTH_PX` wide images up; narrower images, whose pixels cover more ground, get
+    tiles reduced by the same power of two (at most :data:`MAX_SHRINK`), so a small render does
+    not pay seconds for texels far finer than its pixels."""
+    width = max(c.width for c in spec.rig.cameras)
+    shrink = 1 if width >= FULL_WIDTH_PX else min(MAX_SHRINK, 2 ** math.floor(math.log2(FULL_WIDTH_PX / width)))
+    return FIELD_TEXELS // shrink, DETAIL_TEXELS // shrink, WOODS_TEXELS // shrink
+
+
+def tiles_path(root: Path, spec: SequenceSpec) -> Path:
+    """Where the tiles of ``spec``'s terrain and seed are cached in the sequence at ``root``."""
+    # What the tiles depend on: the terrain (all of it: cheap to hash, and safe when the formula
+    # reads another field), the seed, the texel counts and the formula's revision.
+    key = json.dumps({"terrain": spec.terrain.model_dump(mode="json"), "seed": spec.seed, "revision": TILES_REVISION,
+                      "texels": list(texels_for(spec))}, sort_keys=True)  # fmt: skip
+    return Path(root) / "cache" / f"land-{hashlib.sha256(key.encode()).hexdigest()[:16]}.npz"
+
+
+def cached_land_tiles(root: Path | None, spec: SequenceSpec) -> LandTiles:
+    """:func:`land_tiles` of ``spec`` at :func:`texels_for` its rig, read from ``SEQ/cache/`` when
+    made before and written there (atomically) when not; without a ``root``, built afresh."""
+    if root is None:
+        return land_tiles(spec.terrain, spec.seed, *texels_for(spec))
+    path = tiles_path(root, spec)
+    if path.is_file():
+        with np.load(path) as data:
+            return LandTiles(**{f.name: data[f.name] if f.type == "np.ndarray" else float(data[f.name])
+                                for f in dataclass_fields(LandTiles)})  # fmt: skip
+    tiles = land_tiles(spec.terrain, spec.seed, *texels_for(spec))
+    buf = io.BytesIO()
+    np.savez(buf, **{f.name: getattr(tiles, f.name) for f in dataclass_fields(LandTiles)})
+    atomic_write_bytes(path, buf.getvalue())
+    return tiles
 
 
 def compose(tiles: LandTiles, x_m: np.ndarray, y_m: np.ndarray) -> np.ndarray:
@@ -104,6 +163,16 @@ def compose(tiles: LandTiles, x_m: np.ndarray, y_m: np.ndarray) -> np.ndarray:
     g = _bilinear(tiles.detail, tiles.detail_m, x_m, y_m)
     w = _bilinear(tiles.woods, tiles.woods_m, x_m, y_m)[..., None]
     return f * g[..., :1] * (1 - w) + WOODS_RGB * g[..., 1:2] * w
+
+
+def woods_cover(tiles: LandTiles, x_m: np.ndarray, y_m: np.ndarray) -> np.ndarray:
+    """The woods' cover (0..1) at world positions, as :func:`compose` reads it."""
+    return _bilinear(tiles.woods, tiles.woods_m, x_m, y_m)
+
+
+def hedge_cover(tiles: LandTiles, x_m: np.ndarray, y_m: np.ndarray) -> np.ndarray:
+    """The hedgerows' cover (0..1) at world positions, on the fields' texels."""
+    return _bilinear(tiles.hedges, tiles.fields_m, x_m, y_m)
 
 
 def _bilinear(tile: np.ndarray, period: float, x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -176,19 +245,22 @@ def _fields(terrain: TerrainSpec, seed: int, n: int, period: float) -> np.ndarra
     moisture = 1.0 + 0.06 * np.tanh(_band_noise(gen, n, 20.0 / texel, 80.0 / texel))
     tree = cKDTree(seeds, boxsize=period)
     out = np.empty((n, n, 3), np.float32)
+    hedges = np.empty((n, n), np.float32)
     centres = (np.arange(n) + 0.5) * texel
     for r0 in range(0, n, 256):  # rows in chunks: bounded memory at 2048 texels
         y, x = np.meshgrid(centres[r0 : r0 + 256], centres, indexing="ij")
         pts = np.stack([x.ravel(), y.ravel()], -1)
         i1, i2 = tree.query(pts, k=2, workers=-1)[1].T
-        rgb = _field_rows(pts, seeds, i1, i2, angle, width, offset, keys, size, texel, period,
-                          terrain.field_contrast, moisture[r0 : r0 + 256].ravel())  # fmt: skip
+        rgb, hedge = _field_rows(pts, seeds, i1, i2, angle, width, offset, keys, size, texel, period,
+                                 terrain.field_contrast, moisture[r0 : r0 + 256].ravel())  # fmt: skip
         out[r0 : r0 + 256] = rgb.reshape(-1, n, 3)
-    return out
+        hedges[r0 : r0 + 256] = hedge.reshape(-1, n)
+    return out, hedges
 
 
 def _field_rows(pts, seeds, i1, i2, angle, width, offset, keys, size, texel, period, contrast, moisture):
-    """The fields' RGB at points (x, y) whose nearest and second-nearest block seeds are i1, i2."""
+    """The fields' RGB at points (x, y) whose nearest and second-nearest block seeds are i1, i2, and
+    the hedgerows' cover there."""
 
     def wrap(a):
         return (a + period / 2) % period - period / 2
@@ -243,7 +315,8 @@ def _field_rows(pts, seeds, i1, i2, angle, width, offset, keys, size, texel, per
     hedge = np.maximum(hedge, _cover(edge_b, HEDGE_HALF_M, texel) * ((kind_b >= 0.55) & (kind_b < 0.85)))
     for cover, colour in ((hedge, HEDGE_RGB), (track, TRACK_RGB), (road, ROAD_RGB)):
         rgb = rgb * (1 - cover[:, None]) + colour * cover[:, None]
-    return rgb
+    # What shows as hedge: not where a track or road is drawn over it.
+    return rgb, hedge * (1 - track) * (1 - road)
 
 
 def _detail(seed: int, n: int, period: float) -> np.ndarray:

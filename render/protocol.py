@@ -40,7 +40,7 @@ from typing import Any, NoReturn
 
 from horizon_bench.core.errors import HorizonBenchError
 
-VERSION = 1
+VERSION = 2  # 2: a record carries the EV it was exposed at, or the staged file of an item not yet exposed
 PARENT_ENV = "HORIZON_BENCH_PARENT_PID"  # the pid of the process a worker must not outlive
 PR_SET_PDEATHSIG = 1  # linux/prctl.h
 ORPHANED_EXIT = 75  # a worker that found its parent gone (nobody reads it: the parent is gone)
@@ -257,26 +257,32 @@ class Job:
 
 @dataclass(frozen=True)
 class ItemRecord:
-    """One finished item: its files (relative to the sequence), their checksums and the truth
-    measured on the picture (sky fraction of the renderer's mask, ``render.visibility``'s row)."""
+    """One finished item: its files (relative to the sequence), their checksums, the EV it was
+    exposed at and the truth measured on the picture (sky fraction of the renderer's mask,
+    ``render.visibility``'s row). A staged item (an exposure with a lag, ``render.exposure_lag``)
+    has no image yet: ``image``, ``image_sha256`` and ``exposure_ev`` are None, ``visibility`` is
+    empty and ``linear`` names its staged light, which the dataset writer exposes in frame order."""
 
     frame: int
     camera: str
-    image: str
+    image: str | None
     mask: str
-    image_sha256: str
+    image_sha256: str | None
     mask_sha256: str
     sky_fraction: float
     visibility: dict[str, Any]
     exr: str | None = None
+    exposure_ev: float | None = None
+    linear: str | None = None
     version: int = VERSION
 
     def to_result(self) -> dict[str, Any]:
-        """The flat row the frame table records."""
-        out = {k: getattr(self, k) for k in ("frame", "camera", "image", "mask", "image_sha256", "mask_sha256",
-                                             "sky_fraction")}  # fmt: skip
-        if self.exr is not None:
-            out["exr"] = self.exr
+        """The flat row the frame table records (a staged item's: with ``linear``, without an image)."""
+        keys = ("frame", "camera", "image", "mask", "image_sha256", "mask_sha256", "sky_fraction")
+        out = {k: getattr(self, k) for k in keys if getattr(self, k) is not None}
+        for k in ("exr", "exposure_ev", "linear"):
+            if getattr(self, k) is not None:
+                out[k] = getattr(self, k)
         return {**out, **self.visibility}
 
     @classmethod

@@ -4,8 +4,9 @@
 installed). It lays out a private sequence directory in the worker's temporary folder (the
 sequence.json it is given and the frame rows of its items), renders the chunk there with the
 ordinary worker process (``render.chunk.run_chunk_streaming``) and returns what it made: per
-item the frame table's result row and every file (image, mask, EXR) as bytes with its SHA-256,
-plus the renderer's log. The client (:func:`store_item`) checks every checksum, writes the files
+item the frame table's result row and every file (image, mask, EXR; an item staged for a lagged
+exposure, ``render.exposure_lag``, its staged light) as bytes with its SHA-256, plus the
+renderer's log. The client (:func:`store_item`) checks every checksum, writes the files
 atomically into the sequence directory and only then records the item. Renderer caches that
 depend only on the spec (Mitsuba's baked sky) live in a per-machine folder of the worker, so a
 machine bakes a sky once.
@@ -28,7 +29,7 @@ from horizon_bench.render.protocol import process_temp_folder
 from horizon_bench.scenes.sequence import write_json
 
 CACHE_DIR = "horizon-bench-cache"  # in the worker's temporary folder: renderer caches by spec hash
-FILE_KEYS = ("image", "mask", "exr")
+FILE_KEYS = ("image", "mask", "exr", "linear")  # linear: an item staged for a lagged exposure
 
 
 def _threads(job: dict[str, Any]) -> int:

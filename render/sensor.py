@@ -15,14 +15,16 @@ monochrome camera stores the luminance of that colour image; the ISP's tone curv
 8-bit image (``render.compression``), decoded back and stored at 16 bits (``x 257``).
 Every draw comes from a generator seeded by the sequence seed, the frame and the camera.
 
-The exposure has no lag across frames: a lag needs the meters of earlier frames, which a chunk
-rendered in its own process, on any worker, or resumed partway, does not have; each frame is
-metered alone, so a sequence is the same whatever its chunking.
+The exposure of one frame is fixed or metered from that frame alone; the auto-exposure's lag
+across frames (``exposure_lag_s``) needs the EV of the previous frame, which a chunk rendered in
+its own process does not have: ``render.exposure_lag`` develops those frames in order, in the
+dataset writer, and passes each frame's ``follow`` (its metered EV to the lagged one) here.
 """
 
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable
 
 import numpy as np
 from horizon_bench.core.images import LUMA
@@ -31,7 +33,7 @@ from horizon_bench.render import bayer, camera_response, compression, exposure, 
 from horizon_bench.scenes.camera import Camera
 from horizon_bench.scenes.spec import SensorSpec
 
-__all__ = ["LUMA", "expose", "is_raw_mono", "vignetting"]
+__all__ = ["LUMA", "expose", "expose_with_ev", "is_raw_mono", "vignetting"]
 
 # The fields whose defaults make today's raw monochrome sensor (and its exact code path).
 RAW_MONO = {"response": "linear", "exposure": "fixed", "colour": "mono", "bayer": "none",
@@ -66,8 +68,24 @@ def expose(
     """A uint16 image from linear RGB radiance (H, W, 3) or luminance (H, W): (H, W) monochrome, or
     (H, W, 3) R, G, B for ``colour = "rgb"``. ``sun_cam`` is the unit direction to the sun in the
     camera frame (None: no sun) and ``sky`` the sky mask (H, W bool), both for the sun's glare."""
+    return expose_with_ev(radiance_rgb, camera, sensor, seed, frame, camera_name, sun_cam, sky)[0]
+
+
+def expose_with_ev(
+    radiance_rgb: np.ndarray,
+    camera: Camera,
+    sensor: SensorSpec,
+    seed: int,
+    frame: int,
+    camera_name: str,
+    sun_cam: np.ndarray | None = None,
+    sky: np.ndarray | None = None,
+    follow: Callable[[float], float] | None = None,
+) -> tuple[np.ndarray, float]:
+    """:func:`expose`, and the EV it exposed at. ``follow`` maps the frame's own metered EV to the
+    EV used (the auto-exposure's lag, ``render.exposure_lag``); None: the metered EV itself."""
     if not is_raw_mono(sensor):
-        return _camera(radiance_rgb, camera, sensor, seed, frame, camera_name, sun_cam, sky)
+        return _camera(radiance_rgb, camera, sensor, seed, frame, camera_name, sun_cam, sky, follow)
     lum = radiance_rgb @ LUMA if radiance_rgb.ndim == 3 else radiance_rgb
     signal = np.clip(lum * 2.0**sensor.exposure_ev, 0.0, None) * vignetting(camera, sensor.vignetting)
     electrons = np.minimum(signal, 1.0) * sensor.full_well_e
@@ -75,7 +93,7 @@ def expose(
     noisy = gen.poisson(electrons).astype(np.float64) + sensor.read_noise_e * gen.standard_normal(electrons.shape)
     levels = 2**sensor.bit_depth - 1
     dn = np.clip(np.rint(noisy / sensor.full_well_e * levels), 0, levels).astype(np.uint32)
-    return (dn << (16 - sensor.bit_depth)).astype(np.uint16)
+    return (dn << (16 - sensor.bit_depth)).astype(np.uint16), float(sensor.exposure_ev)
 
 
 def _camera(
@@ -87,7 +105,8 @@ def _camera(
     camera_name: str,
     sun_cam: np.ndarray | None,
     sky: np.ndarray | None,
-) -> np.ndarray:
+    follow: Callable[[float], float] | None,
+) -> tuple[np.ndarray, float]:
     colour = sensor.colour == "rgb" or sensor.bayer != "none"
     if radiance.ndim == 2:
         radiance = np.repeat(radiance[..., None], 3, -1) if colour else radiance
@@ -100,7 +119,9 @@ def _camera(
         radiance = radiance + (spread[..., None] if radiance.ndim == 3 else spread)
         lum = lum + spread
     vig = vignetting(camera, sensor.vignetting)
-    ev = exposure.auto_ev(lum * vig, sensor) if sensor.exposure == "auto" else sensor.exposure_ev
+    ev = exposure.auto_ev(lum * vig, sensor) if sensor.exposure == "auto" else float(sensor.exposure_ev)
+    if follow is not None:
+        ev = follow(ev)
     signal = np.clip(radiance * 2.0**ev, 0.0, None) * (vig[..., None] if radiance.ndim == 3 else vig)
     if sensor.bayer != "none":
         signal = bayer.mosaic(signal, sensor.bayer)
@@ -119,7 +140,7 @@ def _camera(
     coded = camera_response.tone_curve(value, sensor.response, sensor.gamma)
     image = (np.clip(np.rint(coded * levels), 0, levels).astype(np.uint32) << shift).astype(np.uint16)
     if sensor.compression == "none":
-        return image
+        return image, ev
     quality = sensor.jpeg_quality if sensor.compression == "jpeg" else sensor.h264_crf
     image8 = np.rint(image / 257.0).astype(np.uint8)
-    return compression.compress(image8, sensor.compression, quality).astype(np.uint16) * 257
+    return compression.compress(image8, sensor.compression, quality).astype(np.uint16) * 257, ev

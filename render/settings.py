@@ -3,9 +3,11 @@ never mixes images made with other settings (4-spp frames beside 1-spp frames)."
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from horizon_bench.core.errors import HorizonBenchError
+from horizon_bench.render.chunk import STAGED_DIR
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -27,13 +29,14 @@ def check_resume(root, meta: dict[str, Any], frames: pd.DataFrame, settings: dic
     """Whether ``meta`` must be updated to ``settings``; raise when rendered images were made otherwise.
 
     A sequence with no image yet (labels only, or a render killed before its first image) takes the
-    new settings; one with images must be resumed with the settings it was started with (the
+    new settings; one with images, or with items staged for a lagged exposure (rendered, not yet
+    exposed: ``render.exposure_lag``), must be resumed with the settings it was started with (the
     error ends with ``hint``, how to start afresh).
     """
     old = meta.get(SETTINGS_KEY)
     if old == settings:
         return False
-    if not frames["image"].notna().any():
+    if not frames["image"].notna().any() and not any((Path(root) / STAGED_DIR).glob("*/*.npz")):
         return True
     if old is None:
         old = {"renderer": meta.get("renderer"), "samples": "unrecorded"}

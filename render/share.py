@@ -15,6 +15,7 @@ the very same spec is no donor: two directories of one sequence are copies someo
 from __future__ import annotations
 
 import json
+import math
 import os
 import shutil
 from pathlib import Path
@@ -138,6 +139,8 @@ def share_from_siblings(root: Path, frames: pd.DataFrame, todo: list[tuple[int, 
             for c in VISIBILITY_COLUMNS:
                 if c in d:
                     out[c] = d[c]
+            if isinstance(d.get("exposure_ev"), float) and math.isfinite(d["exposure_ev"]):
+                out["exposure_ev"] = d["exposure_ev"]
             results.append(out)
             want.discard(item)
         if not want:

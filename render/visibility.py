@@ -18,6 +18,13 @@ those profiles. From the mean profile it reads
   there: it is not seen. This is distinct from ``visible``, which says only that the true
   horizon lies inside the frame.
 
+Beside it, the visible skyline of the frame's sky mask (``scenes.skyline``), where the mask is
+given: its fitted line (``skyline_nx``, ``skyline_ny``, ``skyline_d``), how far it stands above
+the geometric horizon (``skyline_above_px``, ``skyline_median_px``; ``skyline_below_px`` where
+it dips below), and the same edge finder run across the skyline instead of the label
+(``skyline_offset_px``, ``skyline_step``). Distant ridges can stand above the geometric horizon;
+there the picture's edge is the skyline, and the check judges the frame against it.
+
 It runs on every rendered frame (the values go into frames.parquet) and on any sequence through
 ``horizon-bench check``.
 """
@@ -25,17 +32,18 @@ It runs on every rendered frame (the values go into frames.parquet) and on any s
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import cv2
 import numpy as np
 import pandas as pd
-from horizon_bench.core.images import read_image
+from horizon_bench.core.images import read_image, read_mask
 from horizon_bench.core.tables import VISIBILITY_COLUMNS
 from horizon_bench.scenes.attitude import world_down_in_camera, world_from_body
 from horizon_bench.scenes.camera import Camera
 from horizon_bench.scenes.horizon import Earth, ground_mask_of_rays, true_horizon
 from horizon_bench.scenes.sequence import Sequence
+from horizon_bench.scenes.skyline import measure_skyline, skyline_points
 
 SPACING_PX = 2.0
 REACH_PX = 16.0  # how far across the curve the strongest step is looked for
@@ -48,6 +56,10 @@ MIN_POINTS = 8
 # (``exp(-distance / visibility)`` at the horizon) is "clear air": its horizon must be seen.
 CLEAR_AIR_TRANSMITTANCE = 0.05
 CLEAR_AIR_MAX_OFFSET_PX = 1.0
+# A skyline farther than this above the geometric horizon (a ridge) is the picture's edge there;
+# farther below it (sky shown below the horizon: cloud or haze hiding the ground), the horizon is hidden.
+SKYLINE_MARGIN_PX = 1.0
+SKYLINE_NORMAL_SIGMA_PX = 1.5  # the mask is smoothed this much for the skyline's normals
 
 
 @dataclass(frozen=True)
@@ -60,6 +72,14 @@ class Visibility:
     horizon_step: float = math.nan
     horizon_seen: bool = False
     points: int = 0
+    skyline_nx: float = math.nan
+    skyline_ny: float = math.nan
+    skyline_d: float = math.nan
+    skyline_above_px: float = math.nan
+    skyline_median_px: float = math.nan
+    skyline_below_px: float = math.nan
+    skyline_offset_px: float = math.nan
+    skyline_step: float = math.nan
 
     def to_row(self) -> dict:
         """The frame table's picture-check columns (``core.tables.VISIBILITY_COLUMNS``, named as the fields)."""
@@ -98,19 +118,20 @@ def _curve_points(camera: Camera, g_cam: np.ndarray, dip_rad: float) -> tuple[np
     return np.concatenate(pts), np.concatenate(normals)
 
 
-def measure(image: np.ndarray, camera: Camera, g_cam: np.ndarray, dip_rad: float = 0.0) -> Visibility:
-    """The visible step of ``image`` at the true horizon of a camera seeing world down as ``g_cam``."""
-    img = full_scale(image)
-    pts, normals = _curve_points(camera, g_cam, dip_rad)
-    if len(pts) == 0:
-        return Visibility()
+Step = tuple[float, float, float]  # contrast, offset of the strongest step, step at the points
+
+
+def _step(img: np.ndarray, pts: np.ndarray, normals: np.ndarray) -> tuple[Step | None, np.ndarray]:
+    """((contrast, offset of the strongest step, step at the points) of the mean profile across
+    ``pts`` along ``normals`` (towards the ground), or None when fewer than ``MIN_POINTS``
+    profiles lie inside the image; which profiles do)."""
     s = np.arange(-REACH_PX - 1.0, REACH_PX + 1.0 + 1e-9, STEP_PX)
     u = pts[:, 0:1] + s[None, :] * normals[:, 0:1]
     v = pts[:, 1:2] + s[None, :] * normals[:, 1:2]
     h, w = img.shape[:2]
     inside = np.all((u >= 0) & (u <= w - 1) & (v >= 0) & (v <= h - 1), axis=1)
     if inside.sum() < MIN_POINTS:
-        return Visibility(points=int(inside.sum()))
+        return None, inside
     u, v = u[inside].astype(np.float32), v[inside].astype(np.float32)
     profiles = cv2.remap(img, u, v, cv2.INTER_LINEAR)
     mean = profiles.mean(axis=0)
@@ -131,9 +152,49 @@ def measure(image: np.ndarray, camera: Camera, g_cam: np.ndarray, dip_rad: float
         if denom < 0:
             offset += STEP_PX * float(np.clip(0.5 * (a - c) / denom, -0.5, 0.5))
     at_label = float(step[int(np.argmin(np.abs(centre)))])
-    noise = _pixel_noise(img, pts[inside] - 3.0 * normals[inside])
-    seen = bool(contrast > 0 and at_label >= max(SEEN_SIGMA * noise, SEEN_FLOOR))
-    return Visibility(contrast, offset, noise, at_label, seen, int(inside.sum()))
+    return (contrast, offset, at_label), inside
+
+
+def measure(
+    image: np.ndarray, camera: Camera, g_cam: np.ndarray, dip_rad: float = 0.0, sky: np.ndarray | None = None
+) -> Visibility:
+    """The visible step of ``image`` at the true horizon of a camera seeing world down as ``g_cam``,
+    and, given the frame's sky mask ``sky`` (H, W, True = sky), its skyline's columns."""
+    img = full_scale(image)
+    pts, normals = _curve_points(camera, g_cam, dip_rad)
+    found, inside = _step(img, pts, normals) if len(pts) else (None, np.zeros(0, bool))
+    if found is None:
+        seen = Visibility(points=int(inside.sum()))
+    else:
+        contrast, offset, at_label = found
+        noise = _pixel_noise(img, pts[inside] - 3.0 * normals[inside])
+        visible_step = bool(contrast > 0 and at_label >= max(SEEN_SIGMA * noise, SEEN_FLOOR))
+        seen = Visibility(contrast, offset, noise, at_label, visible_step, int(inside.sum()))
+    return seen if sky is None else _with_skyline(seen, img, camera, np.asarray(sky, bool), g_cam, dip_rad)
+
+
+def _skyline_normals(sky: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """Unit normals (N, 2) towards the ground at skyline points: the gradient of the smoothed mask."""
+    ground = cv2.GaussianBlur((~sky).astype(np.float32), (0, 0), SKYLINE_NORMAL_SIGMA_PX)
+    gx, gy = cv2.Sobel(ground, cv2.CV_32F, 1, 0), cv2.Sobel(ground, cv2.CV_32F, 0, 1)
+    mu, mv = pts[:, 0:1].astype(np.float32), pts[:, 1:2].astype(np.float32)
+    n = np.concatenate([cv2.remap(gx, mu, mv, cv2.INTER_LINEAR), cv2.remap(gy, mu, mv, cv2.INTER_LINEAR)], 1)
+    return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
+
+
+def _with_skyline(
+    seen: Visibility, img: np.ndarray, camera: Camera, sky: np.ndarray, g_cam: np.ndarray, dip_rad: float
+) -> Visibility:
+    """``seen`` with the skyline's columns of the mask ``sky``."""
+    line = measure_skyline(camera, sky, g_cam, dip_rad)
+    fields = {"skyline_above_px": line.above_px, "skyline_median_px": line.median_px, "skyline_below_px": line.below_px}
+    if line.line is not None:
+        fields.update(skyline_nx=line.line.nx, skyline_ny=line.line.ny, skyline_d=line.line.d)
+        pts = skyline_points(sky)
+        found, _ = _step(img, pts, _skyline_normals(sky, pts))
+        if found is not None:
+            fields.update(skyline_offset_px=found[1], skyline_step=found[2])
+    return replace(seen, **fields)
 
 
 def _pixel_noise(img: np.ndarray, sky_points: np.ndarray) -> float:
@@ -162,7 +223,10 @@ def measure_frame(seq: Sequence, row: pd.Series) -> Visibility:
     r_wb = world_from_body(*(math.radians(float(row[c])) for c in ("yaw_deg", "pitch_deg", "roll_deg")))
     g_cam = world_down_in_camera(r_wb, seq.true_mount(str(row["camera"])).body_from_camera())
     dip = seq.earth().dip_rad(float(row["altitude_m"]))  # 0 on a flat earth
-    return measure(image, cal.camera, g_cam, dip)
+    mask = row.get("mask")
+    size = (cal.camera.width, cal.camera.height)
+    sky = read_mask(seq.root / str(mask), size) if isinstance(mask, str) else None
+    return measure(image, cal.camera, g_cam, dip, sky)
 
 
 def clear_air(seq: Sequence, frames: pd.DataFrame) -> np.ndarray:
@@ -181,14 +245,18 @@ def summary(seq: Sequence, frames: pd.DataFrame) -> dict:
 
     ``failures`` lists the clear-air frames (see :func:`clear_air`) whose horizon is not seen or
     whose strongest step lies more than ``CLEAR_AIR_MAX_OFFSET_PX`` from the label: such a render
-    does not show what its labels say.
+    does not show what its labels say. A frame whose skyline stands above the geometric horizon
+    (:func:`skyline_flags`) is judged the same way against its skyline instead; one whose horizon
+    is hidden is not judged (``hidden``, counted apart).
     """
     f = frames[frames["visible"].astype(bool)]
     measured = f[f["horizon_contrast"].notna()] if "horizon_contrast" in f else f.iloc[0:0]
     seen = measured["horizon_seen"].astype(bool) if len(measured) else pd.Series(dtype=bool)
     clear = clear_air(seq, measured)
     off = measured["edge_offset_px"].to_numpy(float) if len(measured) else np.empty(0)
-    bad = clear & (~seen.to_numpy() | ~(np.abs(off) <= CLEAR_AIR_MAX_OFFSET_PX))
+    above, hidden = skyline_flags(measured)
+    at_label = seen.to_numpy() & (np.abs(off) <= CLEAR_AIR_MAX_OFFSET_PX)
+    bad = clear & ~hidden & ~np.where(above, _seen_at_skyline(measured), at_label)
     fails = measured[bad]
 
     def med(x):
@@ -206,6 +274,8 @@ def summary(seq: Sequence, frames: pd.DataFrame) -> dict:
         "median_edge_offset_px": med(off),
         "median_abs_edge_offset_px": med(np.abs(off)),
         "median_noise": med(measured.get("horizon_noise", [])),
+        "skyline_above": int(above.sum()),
+        "hidden": int(hidden.sum()),
         "failures": [
             {
                 "frame": int(r.frame),
@@ -213,7 +283,29 @@ def summary(seq: Sequence, frames: pd.DataFrame) -> dict:
                 "contrast": float(r.horizon_contrast),
                 "edge_offset_px": float(r.edge_offset_px),
                 "seen": bool(r.horizon_seen),
+                "skyline_above": bool(a),
             }
-            for r in fails.itertuples()
+            for r, a in zip(fails.itertuples(), above[bad], strict=True)
         ],
     }
+
+
+def _column(frames: pd.DataFrame, col: str) -> np.ndarray:
+    """A number column of the frame table as floats (NaN where absent: a table from before it)."""
+    return frames[col].to_numpy(float, na_value=np.nan) if col in frames else np.full(len(frames), np.nan)
+
+
+def skyline_flags(frames: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
+    """Per row, (``skyline_above``: the mask's skyline stands more than ``SKYLINE_MARGIN_PX`` above
+    the geometric horizon somewhere, a ridge; ``hidden``: it dips more than that below it, sky shown
+    where the horizon should be). False where the table has no skyline columns."""
+    above = _column(frames, "skyline_above_px") > SKYLINE_MARGIN_PX  # NaN (no skyline) compares False
+    return above, _column(frames, "skyline_below_px") > SKYLINE_MARGIN_PX
+
+
+def _seen_at_skyline(frames: pd.DataFrame) -> np.ndarray:
+    """Per row: is the step across the skyline clearly above the pixel noise (as ``horizon_seen``
+    at the label) and the strongest step within ``CLEAR_AIR_MAX_OFFSET_PX`` of the skyline?"""
+    step, noise = _column(frames, "skyline_step"), _column(frames, "horizon_noise")
+    strong = step >= np.maximum(SEEN_SIGMA * np.nan_to_num(noise, nan=0.0), SEEN_FLOOR)
+    return strong & (np.abs(_column(frames, "skyline_offset_px")) <= CLEAR_AIR_MAX_OFFSET_PX)

@@ -53,9 +53,17 @@ class TerrainSpec(_Model):
     sea_state: Annotated[int, Field(ge=0, le=9)] = 3
     building_density: Annotated[float, Field(ge=0.0, le=1.0)] = 0.0
     building_height_m: Annotated[float, Field(ge=0.0, le=500.0)] = 12.0
-    # "plain": fields of one flat tone each (the committed look); "rich": parcels, crop rows, hedges,
+    # "plain": fields of one flat tone each (the clean look); "rich": parcels, crop rows, hedges,
     # tracks, roads and woods at every scale an aerial camera resolves (render.land_texture).
     ground_detail: Literal["plain", "rich"] = "plain"
+    # Trees as 3D geometry on the rich land's woods and hedgerows (render.vegetation); needs "rich".
+    trees: bool = False
+
+    @model_validator(mode="after")
+    def _trees_on_rich_land(self) -> TerrainSpec:
+        if self.trees and self.ground_detail != "rich":
+            raise ValueError(f"trees = true needs ground_detail = \"rich\" (it is \"{self.ground_detail}\")")
+        return self
 
 
 class SkySpec(_Model):
@@ -64,6 +72,16 @@ class SkySpec(_Model):
     aerosol_density: Annotated[float, Field(ge=0.0, le=10.0)] = 1.0
     haze_visibility_km: Annotated[float, Field(gt=0.05, le=500.0)] = 50.0
     cloud_cover: Annotated[float, Field(ge=0.0, le=1.0)] = 0.0
+    # A cloud layer between these altitudes above the datum (render/clouds.py); cover 0 has none.
+    cloud_kind: Literal["cumulus", "stratocumulus", "overcast"] = "cumulus"
+    cloud_base_m: Annotated[float, Field(ge=50.0, le=12_000.0)] = 1500.0
+    cloud_top_m: Annotated[float, Field(ge=50.0, le=15_000.0)] = 2500.0
+
+    @model_validator(mode="after")
+    def _cloud_layer(self) -> SkySpec:
+        if self.cloud_top_m <= self.cloud_base_m:
+            raise ValueError(f"cloud_top_m ({self.cloud_top_m:g}) must be above cloud_base_m ({self.cloud_base_m:g})")
+        return self
 
 
 class SensorSpec(_Model):
@@ -72,7 +90,8 @@ class SensorSpec(_Model):
     full_well_e: Annotated[float, Field(gt=100.0, le=1e6)] = 10_000.0
     read_noise_e: Annotated[float, Field(ge=0.0, le=1000.0)] = 5.0
     vignetting: Annotated[float, Field(ge=0.0, le=1.0)] = 0.2
-    # The camera beyond a raw linear sensor (render/sensor.py); every default reproduces that sensor.
+    # The camera beyond a raw linear sensor (render/sensor.py); every default reproduces that sensor
+    # (REALISTIC_LOOK below is the colour camera calibrated against real footage).
     # Tone curve of the ISP (render/camera_response.py); ``gamma`` is the "gamma" curve's exponent.
     response: Literal["linear", "srgb", "gamma", "film"] = "linear"
     gamma: Annotated[float, Field(ge=1.0, le=5.0)] = 2.2
@@ -83,10 +102,14 @@ class SensorSpec(_Model):
     meter_target: Annotated[float, Field(gt=0.0, le=1.0)] = 0.18  # linear share of full scale
     auto_min_ev: Annotated[float, Field(ge=-20.0, le=20.0)] = -20.0
     auto_max_ev: Annotated[float, Field(ge=-20.0, le=20.0)] = 20.0
+    # With "auto": the EV follows the meter with this time constant (s) across frames, as a camera's
+    # auto-exposure does (render/exposure_lag.py); 0: each frame exposed from its own meter alone.
+    exposure_lag_s: Annotated[float, Field(ge=0.0, le=60.0)] = 0.0
     # An RGB sensor, optionally behind a Bayer mosaic demosaiced by OpenCV (render/bayer.py); "mono"
     # with a mosaic stores the luminance of the demosaiced colour image.
     colour: Literal["mono", "rgb"] = "mono"
     bayer: Literal["none", "RGGB", "BGGR", "GRBG", "GBRG"] = "none"
+    # Edge-aware demosaicing moves the horizon's step 0.1-0.2 px less towards the ground than bilinear.
     demosaic: Literal["bilinear", "edge-aware"] = "bilinear"
     # The camera's encoder on the 8-bit image, decoded back (render/compression.py).
     compression: Literal["none", "jpeg", "h264"] = "none"
@@ -105,6 +128,8 @@ class SensorSpec(_Model):
     def _auto_limits(self) -> SensorSpec:
         if self.auto_min_ev > self.auto_max_ev:
             raise ValueError(f"auto_min_ev ({self.auto_min_ev}) must be at most auto_max_ev ({self.auto_max_ev})")
+        if self.exposure_lag_s > 0.0 and self.exposure != "auto":
+            raise ValueError(f"exposure_lag_s ({self.exposure_lag_s}) needs exposure = 'auto' (a fixed one has no lag)")
         return self
 
 
@@ -390,6 +415,32 @@ def parse_resolution(text: str) -> tuple[int, int]:
     return w, h
 
 
+# The clean look (today's defaults, written out): a raw linear monochrome sensor at a fixed
+# exposure, a clear sky and fields of one flat tone each. Everything else stays the spec's.
+CLEAN_LOOK: dict[str, dict[str, Any]] = {
+    "sensor": {"vignetting": 0.2, "response": "linear", "exposure": "fixed", "exposure_lag_s": 0.0,
+               "metering": "centre-weighted", "meter_percentile": 99.0, "meter_target": 0.18,
+               "colour": "mono", "bayer": "none", "demosaic": "bilinear", "compression": "none",
+               "bloom": 0.0, "glare": 0.0},
+    "sky": {"aerosol_density": 1.0, "haze_visibility_km": 50.0},
+    "terrain": {"ground_detail": "plain", "trees": False},
+}  # fmt: skip
+# The look calibrated against real footage (results/real-footage/: Horizon-UAV's 10-90 % band of the
+# appearance statistics): a colour camera's film curve, highlight-protecting metering (the 95th
+# percentile at 0.55 of full scale puts a clear sky near 0.8, as real footage shows it), a Bayer
+# mosaic demosaiced edge-aware and JPEG; a hazy summer day's aerosol (about 17 km visibility) that
+# whitens and evens the sky; the rich land. Not yet the default: behind its tone curve the soft
+# horizon's steepest step lies 0.5-1.2 px towards the ground (docs/design.md, "Looks").
+REALISTIC_LOOK: dict[str, dict[str, Any]] = {
+    "sensor": {"vignetting": 0.05, "response": "film", "exposure": "auto", "metering": "percentile",
+               "meter_percentile": 95.0, "meter_target": 0.55, "colour": "rgb", "bayer": "RGGB",
+               "demosaic": "edge-aware", "compression": "jpeg", "jpeg_quality": 90},
+    "sky": {"aerosol_density": 10.0},
+    "terrain": {"ground_detail": "rich"},
+}  # fmt: skip
+LOOKS = {"clean": CLEAN_LOOK, "realistic": REALISTIC_LOOK}
+
+
 def with_overrides(
     spec: SequenceSpec,
     *,
@@ -397,13 +448,21 @@ def with_overrides(
     resolution: tuple[int, int] | None = None,
     ahrs_tier: str | None = None,
     seed: int | None = None,
+    look: str | None = None,
 ) -> SequenceSpec:
-    """A copy of ``spec`` shortened, resampled to another resolution, given another AHRS tier or seed.
+    """A copy of ``spec`` shortened, resampled to another resolution, given another AHRS tier or
+    seed, or given a named look's fields (``look``: a key of :data:`LOOKS`).
 
     A new resolution keeps each lens: a field-of-view camera keeps its field of view, an explicit
     camera matrix is scaled with the image.
     """
     data = spec.model_dump(mode="python")
+    if look is not None:
+        if look not in LOOKS:
+            raise InvalidParameterError("look", look, f"one of {', '.join(LOOKS)}")
+        data["rig"]["sensor"].update(LOOKS[look]["sensor"])
+        data["sky"].update(LOOKS[look]["sky"])
+        data["terrain"].update(LOOKS[look]["terrain"])
     if frames is not None:
         data["frames"] = frames
     if seed is not None:

@@ -2,7 +2,8 @@
 
 ``height_m(spec, seed, east_m, north_m)`` is a sum of seeded, randomly oriented cosine waves in
 octaves starting at wavelength ``relief_scale_m``, between 0 and ``2 relief_height_m`` above the
-datum. It is a function of world position only, so every frame and camera sees the same hills.
+datum. It is a function of world position only, so every frame and camera sees the same hills;
+``relief_z_m`` places them on the curved earth as each renderer draws it.
 """
 
 from __future__ import annotations
@@ -14,7 +15,6 @@ from horizon_bench.scenes.spec import TerrainSpec
 
 OCTAVES = 4
 WAVES_PER_OCTAVE = 6
-HORIZON_MARGIN = 0.8  # hills stay below this share of the sightline to the horizon
 
 
 def _waves(spec: TerrainSpec, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -41,21 +41,17 @@ def height_m(spec: TerrainSpec, seed: int, east_m: np.ndarray, north_m: np.ndarr
     return np.cos(arg) @ amp + spec.relief_height_m
 
 
-def horizon_safe_scale(distance_m: np.ndarray, altitude_m: float, earth: Earth, relief_height_m: float) -> np.ndarray:
-    """Factor in [0, 1] on the relief at horizontal ``distance_m`` from a camera at ``altitude_m``
-    so that no hill rises above the camera's line of sight to the geometric horizon.
+def relief_z_m(
+    height: np.ndarray, east_m: np.ndarray, north_m: np.ndarray, camera_en: np.ndarray, earth: Earth
+) -> np.ndarray:
+    """Heights (m) at which a renderer draws the relief for a camera whose foot is at world
+    ``camera_en`` (east, north; m): ``height`` (m above the datum at world ``east_m``, ``north_m``)
+    lowered by the earth's curvature drop at its horizontal distance from the camera.
 
-    That line (tangent to the earth) passes ``(d - D)^2 / 2R'`` above the datum at distance ``d``
-    (``D`` the horizon distance; on a flat earth it stays at the camera's altitude). Hills are
-    kept below ``HORIZON_MARGIN`` of it: the picture's skyline is then the labelled horizon, which
-    the benchmark's truth assumes, while hills near the aircraft keep their full height.
+    The earth is drawn as a cap tangent under the camera, so the drop follows the camera; the
+    height above the earth's surface does not, and the hills are the same in every frame. Where
+    they stand above the geometric horizon, the picture's skyline is theirs (``scenes.skyline``).
     """
-    d = np.asarray(distance_m, float)
-    if relief_height_m <= 0.0:
-        return np.ones_like(d)
-    if earth.kind == "flat":
-        clearance = np.full_like(d, altitude_m)
-    else:
-        gap = d - earth.horizon_distance_m(altitude_m)
-        clearance = gap * gap / (2.0 * earth.effective_radius_m)
-    return np.clip(HORIZON_MARGIN * clearance / (2.0 * relief_height_m), 0.0, 1.0)
+    c = np.asarray(camera_en, float)
+    dist = np.hypot(np.asarray(east_m, float) - c[0], np.asarray(north_m, float) - c[1])
+    return np.asarray(height, float) - earth.drop_m(dist)

@@ -19,10 +19,16 @@ from horizon_bench.core.tables import write_frames
 from horizon_bench.scenes.attitude import Attitude
 from horizon_bench.scenes.labels import make_labels, sequence_meta
 from horizon_bench.scenes.sequence import write_json
-from horizon_bench.scenes.spec import load_spec, with_overrides
+from horizon_bench.scenes.spec import CLEAN_LOOK, SensorSpec, load_spec, with_overrides
 from horizon_bench.scenes.synthetic import horizon_image
 
 ROOT = Path(__file__).resolve().parents[1]
+
+
+def clean_sensor(**fields) -> SensorSpec:
+    """A raw linear monochrome sensor at a fixed exposure (``scenes.spec.CLEAN_LOOK``) with
+    ``fields`` changed: the tests of one camera stage start from it, not from the realistic default."""
+    return SensorSpec(**{**CLEAN_LOOK["sensor"], **fields})
 
 
 def pytest_configure(config) -> None:

@@ -8,6 +8,7 @@ import typer
 from horizon_bench.benchmark.cli.options import (
     WAIT,
     WAIT_TIMEOUT,
+    Look,
     Renderer,
     Tier,
     lock_wait,
@@ -32,6 +33,8 @@ def generate(
     resolution: str | None = typer.Option(None, "--resolution", help="Resample every camera to WxH pixels, same lens."),
     ahrs: Tier | None = typer.Option(None, "--ahrs", help="Override the spec's AHRS tier."),
     seed: int | None = typer.Option(None, "--seed", min=0, help="Override the spec's seed."),
+    look: Look | None = typer.Option(None, "--look", help="Give the spec a named look's camera, sky and land: "
+                                     "'realistic' (calibrated against real footage) or 'clean'."),
     labels_only: bool = typer.Option(False, "--labels-only", help="Write sequence.json and frames.parquet, no images."),
     renderer: Renderer = typer.Option(Renderer("blender"), "--renderer", help="Which renderer draws the images."),
     workers: int = workers_option("Render processes"),
@@ -63,7 +66,8 @@ def generate(
             "--exr cannot be combined with --labels-only: --labels-only writes no images, so no EXR; drop one of them"
         )
     s = with_overrides(load_spec(spec), frames=frames, resolution=parse_resolution(resolution) if resolution else None,
-                       ahrs_tier=ahrs.value if ahrs else None, seed=seed)  # fmt: skip
+                       ahrs_tier=ahrs.value if ahrs else None, seed=seed,
+                       look=look.value if look else None)  # fmt: skip
     quality = {"samples": samples, "denoise": denoise}
     job = None if labels_only else RenderJob(renderer.value, workers, chunk_frames, exr, quality,
                                              scheduler=scheduler_address(scheduler))  # fmt: skip

@@ -20,11 +20,12 @@ from horizon_bench.core.tasks import SCHEDULER_ENV
 from horizon_bench.detector.base import available
 from horizon_bench.render.base import REGISTRY, renderer_class
 from horizon_bench.render.settings import MAX_SAMPLES
-from horizon_bench.scenes.spec import AHRS_TIERS
+from horizon_bench.scenes.spec import AHRS_TIERS, LOOKS
 
 # The choices of --renderer and --ahrs, from where each is defined.
 Renderer = StrEnum("Renderer", [(name, name) for name in REGISTRY])
 Tier = StrEnum("Tier", [(t.replace("-", "_"), t) for t in AHRS_TIERS])
+Look = StrEnum("Look", [(name, name) for name in LOOKS])
 DETECTORS_HELP = f"One of: {', '.join(available())}."
 
 

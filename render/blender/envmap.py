@@ -1,8 +1,9 @@
 """The Blender world as an environment map, for renderers that draw the same sky.
 
 ``python -m horizon_bench.render.blender.envmap SPEC.json OUT.npz`` renders the world of
-:class:`render.blender.scene.BlenderScene` (the physical sky times ``render.sky_band``'s gain,
-clouds) through an equirectangular camera with every object hidden, and saves
+:class:`render.blender.scene.BlenderScene` (the physical sky times ``render.sky_band``'s gain)
+through an equirectangular camera with every object hidden (the clouds too: Mitsuba draws them as
+geometry, ``render.mitsuba.clouds``), and saves
 
 - ``radiance``: (H, W, 3) linear RGB, top row the zenith, in ``sky_band``'s layout (column centre
   ``j`` at azimuth ``atan2(y, x) = 2 pi (0.5 - (j + 0.5) / W)`` in the z-up world, x east);

@@ -1,11 +1,11 @@
-"""Blender materials: land (fields, woods), water, buildings, each with the haze's aerial perspective."""
+"""Blender materials: land (fields, woods), water, buildings, trees, each with the haze's aerial perspective."""
 
 from __future__ import annotations
 
 from horizon_bench.core.seeding import rng
 from horizon_bench.render.blender.nodes import float_image, link, map_range
 from horizon_bench.render.buildings import BUILDING_COLOR, BUILDING_ROUGHNESS
-from horizon_bench.render.land_texture import WOODS_RGB, land_tiles
+from horizon_bench.render.land_texture import WOODS_RGB, LandTiles
 from horizon_bench.render.water import (
     WATER_COLOR,
     WATER_IOR,
@@ -17,15 +17,16 @@ from horizon_bench.render.water import (
 from horizon_bench.scenes.spec import SequenceSpec
 
 
-def ground_material(bpy, spec: SequenceSpec, name: str, kind: str, path_image):
+def ground_material(bpy, spec: SequenceSpec, name: str, kind: str, path_image, tiles: LandTiles | None = None):
     """Land or water with aerial perspective: a mix towards the sky at the horizon by
-    ``1 - exp(-distance / visibility)`` (the sky texture adds none to geometry)."""
+    ``1 - exp(-distance / visibility)`` (the sky texture adds none to geometry); the rich land
+    draws ``tiles``."""
     mat, out = _hazy_material(bpy, name)
     nt = mat.node_tree
     if kind == "sea":
         surface = water(nt, spec)
     elif spec.terrain.ground_detail == "rich":
-        surface = rich_land(bpy, nt, spec)
+        surface = rich_land(bpy, nt, tiles)
     else:
         surface = land(nt, spec, kind)
     link(nt, haze(nt, spec, surface, path_image), out.inputs["Surface"])
@@ -139,13 +140,12 @@ def land(nt, spec: SequenceSpec, kind: str):
     return bsdf.outputs["BSDF"]
 
 
-def _land_images(bpy, spec: SequenceSpec) -> list[tuple[object, float]]:
+def _land_images(bpy, tiles: LandTiles) -> list[tuple[object, float]]:
     """The rich land's three tiles as Blender images with their periods in metres, made once per
     scene (the earth and the hills share them)."""
     names = ("land-fields", "land-detail", "land-woods")
     if all(n in bpy.data.images for n in names):
         return [(bpy.data.images[n], float(bpy.data.images[n]["period_m"])) for n in names]
-    tiles = land_tiles(spec.terrain, spec.seed)
     out = []
     for name, values, period in zip(names, (tiles.fields, tiles.detail, tiles.woods),
                                     (tiles.fields_m, tiles.detail_m, tiles.woods_m), strict=True):  # fmt: skip
@@ -155,12 +155,12 @@ def _land_images(bpy, spec: SequenceSpec) -> list[tuple[object, float]]:
     return out
 
 
-def rich_land(bpy, nt, spec: SequenceSpec):
+def rich_land(bpy, nt, tiles: LandTiles):
     """The rich land: ``render.land_texture``'s tiles by world position, combined by its formula
     ``lerp(fields * detail_0, WOODS_RGB * detail_1, woods)``, the same world as Mitsuba's."""
     geo = nt.nodes.new("ShaderNodeNewGeometry")
     colours = []
-    for img, period in _land_images(bpy, spec):
+    for img, period in _land_images(bpy, tiles):
         uv = nt.nodes.new("ShaderNodeVectorMath")
         uv.operation = "SCALE"
         uv.inputs["Scale"].default_value = 1.0 / period
@@ -219,6 +219,19 @@ def water(nt, spec: SequenceSpec):
     bsdf.inputs["IOR"].default_value = WATER_IOR
     link(nt, bump.outputs["Normal"], bsdf.inputs["Normal"])
     return bsdf.outputs["BSDF"]
+
+
+def tree_material(bpy, spec: SequenceSpec, path_image):
+    """Tree crowns and trunks (``render.vegetation``): each tree's own dark albedo, read from its
+    instance's ``albedo`` attribute, with the same aerial perspective as the ground."""
+    mat, out = _hazy_material(bpy, "trees")
+    nt = mat.node_tree
+    attr = nt.nodes.new("ShaderNodeAttribute")
+    attr.attribute_type, attr.attribute_name = "INSTANCER", "albedo"
+    bsdf = nt.nodes.new("ShaderNodeBsdfDiffuse")
+    link(nt, attr.outputs["Vector"], bsdf.inputs["Color"])
+    link(nt, haze(nt, spec, bsdf.outputs["BSDF"], path_image), out.inputs["Surface"])
+    return mat
 
 
 def building_material(bpy, spec: SequenceSpec, path_image):

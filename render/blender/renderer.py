@@ -15,7 +15,7 @@ from horizon_bench.scenes.spec import SequenceSpec
 # change here alters the pixels, so a resumed render never mixes images of two revisions.
 # 2: the haze's emission left Cycles' light sampling (render/blender/materials.py).
 # 3: the buildings' faces point outwards and are shaded flat (render/ground_mesh.py).
-SCENE_REVISION = "3"
+SCENE_REVISION = "4"
 
 
 class BlenderRenderer(Renderer):
@@ -29,7 +29,7 @@ class BlenderRenderer(Renderer):
                   threads: int = 0) -> BlenderRenderer:  # fmt: skip
         from horizon_bench.render.blender.scene import BlenderScene
 
-        return cls(BlenderScene(spec, Quality(**quality), threads=threads))
+        return cls(BlenderScene(spec, Quality(**quality), threads=threads, root=root))
 
     @classmethod
     def info(cls) -> dict[str, str]:

@@ -5,7 +5,8 @@ or a camera-relative spherical cap under the camera, so its horizon is exact for
 The camera renders the pinhole overscan of ``render.warp``; depth marks the sky (no hit).
 
 The parts live by job: ``quality`` (render settings), ``sky`` (world node graphs), ``materials``
-(land, water, haze), ``meshes`` (from ``render.ground_mesh``'s arrays: earth, hills, buildings),
+(land, water, haze, trees), ``meshes`` (from ``render.ground_mesh``'s arrays: earth, hills, buildings),
+``trees`` (``render.vegetation``'s trees, instanced),
 ``camera`` (axes, intrinsics, pose) and ``readback`` (the EXR Cycles writes).
 """
 
@@ -18,17 +19,21 @@ import numpy as np
 from horizon_bench.core.seeding import sub_seed
 from horizon_bench.render.blender import require_bpy
 from horizon_bench.render.blender.camera import BLENDER_FROM_NED, camera_matrix, new_camera, set_intrinsics, set_matrix
+from horizon_bench.render.blender.clouds import build_clouds
 from horizon_bench.render.blender.materials import building_material, ground_material
 from horizon_bench.render.blender.meshes import mesh_object, set_vertices
 from horizon_bench.render.blender.quality import Quality, apply
 from horizon_bench.render.blender.readback import SKY_DEPTH, read_rgb_depth, render_still
 from horizon_bench.render.blender.sky import build_world
+from horizon_bench.render.blender.trees import build_trees
 from horizon_bench.render.buildings import buildings_drop_m
 from horizon_bench.render.ground_mesh import RELIEF_GAP_M, buildings_mesh, earth_mesh, relief_mesh
+from horizon_bench.render.land_texture import cached_land_tiles
+from horizon_bench.render.vegetation import cached_trees
 from horizon_bench.render.warp import Overscan
 from horizon_bench.scenes.attitude import Mount
 from horizon_bench.scenes.spec import SequenceSpec
-from horizon_bench.scenes.terrain import horizon_safe_scale
+from horizon_bench.scenes.terrain import relief_z_m
 
 __all__ = ["BLENDER_FROM_NED", "SKY_DEPTH", "BlenderScene", "Quality"]
 
@@ -36,9 +41,12 @@ __all__ = ["BLENDER_FROM_NED", "SKY_DEPTH", "BlenderScene", "Quality"]
 class BlenderScene:
     """Builds the scene for a spec once; then renders poses."""
 
-    def __init__(self, spec: SequenceSpec, quality: Quality = Quality(), threads: int = 0) -> None:
+    def __init__(self, spec: SequenceSpec, quality: Quality = Quality(), threads: int = 0,
+                 root: Path | None = None) -> None:  # fmt: skip
         self.bpy = bpy = require_bpy()
         self.spec = spec
+        # The rich land's tiles, from the sequence's cache when it has one (render.land_texture).
+        self._tiles = cached_land_tiles(root, spec) if spec.terrain.ground_detail == "rich" else None
         bpy.ops.wm.read_factory_settings(use_empty=True)
         self.scene = sc = bpy.context.scene
         apply(sc, quality, threads)
@@ -47,11 +55,15 @@ class BlenderScene:
         self.ground = self._build_ground()
         self.relief = self._build_relief()
         self.buildings = self._build_buildings()
+        self.trees = None
+        if spec.terrain.trees and spec.terrain.kind != "sea":
+            self.trees = build_trees(bpy, sc, spec, cached_trees(root, spec, self._tiles), self._path_image)
+        self.clouds = build_clouds(bpy, sc, spec, self._path_image)
         self.camera = new_camera(bpy, sc)
 
     def _build_ground(self):
         """The earth: a huge disc, or a spherical cap reaching past the horizon of the highest frame."""
-        mat = ground_material(self.bpy, self.spec, "ground", self.spec.terrain.kind, self._path_image)
+        mat = ground_material(self.bpy, self.spec, "ground", self.spec.terrain.kind, self._path_image, self._tiles)
         verts, tris = earth_mesh(self.spec)
         return mesh_object(self.bpy, self.scene, "earth", verts, [tris], mat)
 
@@ -62,7 +74,7 @@ class BlenderScene:
             return None
         verts, tris = relief
         self._relief_base = verts
-        mat = ground_material(self.bpy, self.spec, "relief", self.spec.terrain.kind, self._path_image)
+        mat = ground_material(self.bpy, self.spec, "relief", self.spec.terrain.kind, self._path_image, self._tiles)
         ob = mesh_object(self.bpy, self.scene, "relief", verts, [tris], mat)
         self.ground.location.z = -RELIEF_GAP_M  # under the relief's faded rim, so the two never fight
         return ob
@@ -82,17 +94,15 @@ class BlenderScene:
         self.ground.location.x = float(pos_b[0])
         self.ground.location.y = float(pos_b[1])
         earth = self.spec.world.model()
-        altitude = float(-position_ned[2])
         if self.relief is not None:
-            # Per frame: hills scaled to stay under the sightline to this camera's horizon, and
-            # dropped with the earth's curvature.
+            # The same hills every frame, on the earth's curvature as seen from this camera.
             hills = self._relief_base.copy()
-            dist = np.hypot(hills[:, 0] - pos_b[0], hills[:, 1] - pos_b[1])
-            scale = horizon_safe_scale(dist, altitude, earth, self.spec.terrain.relief_height_m)
-            hills[:, 2] = hills[:, 2] * scale - earth.drop_m(dist)
+            hills[:, 2] = relief_z_m(hills[:, 2], hills[:, 0], hills[:, 1], pos_b[:2], earth)
             set_vertices(self.relief, hills)
         if self.buildings is not None:
             self.buildings.location.z = -buildings_drop_m(self.spec, earth, pos_b[:2])
+        if self.trees is not None:
+            self.trees.set_pose(earth, pos_b[:2])
 
     def set_camera(self, over: Overscan) -> None:
         set_intrinsics(self.scene, self.camera, over)

@@ -1,4 +1,8 @@
-"""The Blender world: the physical sky times ``render.sky_band``'s horizon-band gain, and clouds."""
+"""The Blender world: the physical sky times ``render.sky_band``'s horizon-band gain.
+
+Clouds are geometry (``render.blender.clouds``, from ``render.clouds``), not part of the world, so
+that they stand along and below the horizon as well and Mitsuba's baked sky carries none of them.
+"""
 
 from __future__ import annotations
 
@@ -6,9 +10,8 @@ import math
 from pathlib import Path
 
 import numpy as np
-from horizon_bench.core.seeding import rng
 from horizon_bench.render import sky_band
-from horizon_bench.render.blender.nodes import float_image, link, map_range
+from horizon_bench.render.blender.nodes import float_image, link
 from horizon_bench.render.blender.readback import read_rgb, render_still
 from horizon_bench.scenes.spec import SequenceSpec
 
@@ -60,11 +63,7 @@ def build_world(bpy, scene, spec: SequenceSpec, tmp: Path):
     mult.inputs["Factor"].default_value = 1.0
     link(nt, sky.outputs["Color"], mult.inputs["A"])
     link(nt, gain.outputs["Color"], mult.inputs["B"])
-    color = mult.outputs["Result"]
-    cover = spec.sky.cloud_cover
-    if cover > 0.0:
-        color = clouds(nt, spec, color, cover)
-    link(nt, color, bg.inputs["Color"])
+    link(nt, mult.outputs["Result"], bg.inputs["Color"])
     # Haze path radiance per azimuth, on two equal rows: any elevation reads the horizontal's.
     path_image = float_image(bpy, "sky-path", np.repeat(band.path_radiance[None], 2, axis=0))
     return band, path_image
@@ -97,39 +96,3 @@ def bake_band(bpy, sc, tmp: Path) -> np.ndarray:
         bpy.data.cameras.remove(data)
     return rgb[::-1].astype(np.float64)
 
-
-def clouds(nt, spec: SequenceSpec, sky_color, cover: float):
-    """A cloud layer in the world shader: noise on the layer plane, above the horizon only."""
-    coord = nt.nodes.new("ShaderNodeTexCoord")
-    sep = nt.nodes.new("ShaderNodeSeparateXYZ")
-    link(nt, coord.outputs["Generated"], sep.inputs[0])
-    # Project the view direction on a plane a fixed height up: (x / z, y / z).
-    zc = nt.nodes.new("ShaderNodeMath")
-    zc.operation = "MAXIMUM"
-    zc.inputs[1].default_value = 0.02
-    link(nt, sep.outputs["Z"], zc.inputs[0])
-    comb = nt.nodes.new("ShaderNodeCombineXYZ")
-    for axis in ("X", "Y"):
-        div = nt.nodes.new("ShaderNodeMath")
-        div.operation = "DIVIDE"
-        link(nt, sep.outputs[axis], div.inputs[0])
-        link(nt, zc.outputs[0], div.inputs[1])
-        link(nt, div.outputs[0], comb.inputs[axis])
-    noise = nt.nodes.new("ShaderNodeTexNoise")
-    noise.inputs["Scale"].default_value = 1.5
-    noise.inputs["Detail"].default_value = 6.0
-    noise.noise_dimensions = "4D"  # first: Blender 5 adds the "W" input only to a 4D noise
-    noise.inputs["W"].default_value = float(rng(spec.seed, "clouds").uniform(0, 100))
-    link(nt, comb.outputs[0], noise.inputs["Vector"])
-    dense = map_range(nt, noise.outputs["Fac"], 0.75 - 0.35 * cover, 0.85 - 0.35 * cover)
-    above = map_range(nt, sep.outputs["Z"], 0.02, 0.08)
-    fac = nt.nodes.new("ShaderNodeMath")
-    fac.operation = "MULTIPLY"
-    link(nt, dense, fac.inputs[0])
-    link(nt, above, fac.inputs[1])
-    mix = nt.nodes.new("ShaderNodeMix")
-    mix.data_type = "RGBA"
-    link(nt, fac.outputs[0], mix.inputs["Factor"])
-    link(nt, sky_color, mix.inputs["A"])
-    mix.inputs["B"].default_value = (9.0, 9.0, 9.5, 1.0)
-    return mix.outputs["Result"]

@@ -19,7 +19,7 @@ MIN_LLVM = 16
 # variants (render/mitsuba/camera.py). 3: the buildings' faces point outwards (they rendered
 # black from inside) and are shaded flat. 4: the image pass samples pixels with the
 # low-discrepancy ldsampler (render/mitsuba/scene.py pixel_sampler).
-SCENE_REVISION = "4"
+SCENE_REVISION = "5"
 FAST_VARIANT, FALLBACK_VARIANT = "llvm_ad_rgb", "scalar_rgb"
 INSTALL_HINT = (
     "the Mitsuba renderer needs the mitsuba module (Mitsuba 3.9): install it with"

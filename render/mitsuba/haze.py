@@ -21,9 +21,12 @@ import drjit as dr  # noqa: E402  (after mitsuba, whose variant the caller has s
 class HazeIntegrator(mi.SamplingIntegrator):
     """Mitsuba's ``path`` integrator with haze mixed into the first hit."""
 
-    def __init__(self, path_radiance: np.ndarray, visibility_m: float, max_depth: int) -> None:
+    def __init__(self, path_radiance: np.ndarray, visibility_m: float, max_depth: int, clouds=None) -> None:
         super().__init__(mi.Properties())
-        self.inner = mi.load_dict({"type": "path", "max_depth": int(max_depth)})
+        # With cloud sheets (``render.mitsuba.clouds.CloudHits``): ``path`` would take every sheet
+        # as opaque to shadow rays, gaps included; ``volpath`` lets the sun through the gaps.
+        self.inner = mi.load_dict({"type": "volpath" if clouds is not None else "path", "max_depth": int(max_depth)})
+        self.clouds = clouds
         # Columns at the centres of sky_band's azimuth layout: a texture repeating in u.
         rgb = np.ascontiguousarray(np.asarray(path_radiance, np.float32)[:, :3])
         self.path = mi.Texture1f(mi.TensorXf(rgb), filter_mode=dr.FilterMode.Linear, wrap_mode=dr.WrapMode.Repeat)
@@ -32,15 +35,19 @@ class HazeIntegrator(mi.SamplingIntegrator):
     def sample(self, scene, sampler, ray, medium=None, active=True):
         # Only the hit distance: a preliminary intersection skips the surface interaction's
         # normals, texture coordinates and frames, which the inner integrator computes anyway.
-        hit = scene.ray_intersect_preliminary(ray, True, active)
+        if self.clouds is None:
+            hit = scene.ray_intersect_preliminary(ray, True, active)
+            t_hit, found = hit.t, hit.is_valid()
+        else:  # the haze reaches a cloud with its opacity's probability, else what lies behind it
+            t_hit, found, _ = self.clouds.first_hit(scene, ray, sampler.next_1d(active), active)
         L, valid, aovs = self.inner.sample(scene, sampler, ray, medium, active)
         # sky_band: azimuth atan2(y, x) = 2 pi (0.5 - u) in the z-up world.
         u = 0.5 - dr.atan2(ray.d.y, ray.d.x) * dr.inv_two_pi
         p = self.path.eval(mi.Point1f(u))
         path = mi.Color3f(p[0], p[1], p[2])
-        t = dr.exp(-hit.t * self.inv_visibility)
+        t = dr.exp(-t_hit * self.inv_visibility)
         hazed = L * t + path * (1.0 - t)
-        return dr.select(hit.is_valid(), hazed, L), valid, aovs
+        return dr.select(found, hazed, L), valid, aovs
 
     def aov_names(self):
         return []

@@ -22,7 +22,7 @@ class MitsubaRenderer(Renderer):
         from horizon_bench.render.mitsuba.scene import MitsubaScene, Quality
         from horizon_bench.render.mitsuba.sky import load_sky
 
-        return cls(MitsubaScene(spec, load_sky(root, spec), Quality(**quality), threads))
+        return cls(MitsubaScene(spec, load_sky(root, spec), Quality(**quality), threads, root=root))
 
     @classmethod
     def info(cls) -> dict[str, str]:

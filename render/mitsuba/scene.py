@@ -2,11 +2,11 @@
 
 World axes x east, y north, z up (as in the Blender scene). The sky is the Blender world baked
 once into an environment map (``render.blender.envmap``: the physical sky with
-``render.sky_band``'s correction and the clouds); haze is mixed per sample on camera rays
-(``render.mitsuba.haze``); the earth is a camera-centred spherical cap or a huge flat disc
-(``render.ground_mesh``; built once and moved as an instance, so that the BVH rebuilt per frame
-holds only what changes shape), with hills from ``scenes.terrain`` scaled per frame to stay under the
-horizon's sightline and dropped with the earth's curvature, the urban edge's buildings
+``render.sky_band``'s correction); clouds are geometry (``render.mitsuba.clouds``); haze is mixed
+per sample on camera rays (``render.mitsuba.haze``); the earth is a camera-centred spherical cap or a
+huge flat disc (``render.ground_mesh``; built once and moved as an instance, so that the BVH rebuilt
+per frame holds only what changes shape), with the flight's one relief from ``scenes.terrain``
+dropped with the earth's curvature as seen from the camera, the urban edge's buildings
 (``render.buildings``), the land's albedo a seeded texture tile (``render.field_texture``; with
 ``ground_detail = "rich"`` the three tiles of ``render.land_texture``, ``render.mitsuba.land``) and the
 sea's waves a seeded normal-map tile (``render.wave_texture``). A distorted camera renders its own
@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from horizon_bench.core.seeding import sub_seed
@@ -26,15 +27,17 @@ from horizon_bench.render.blender.camera import BLENDER_FROM_NED
 from horizon_bench.render.buildings import BUILDING_COLOR, BUILDING_ROUGHNESS, buildings_drop_m
 from horizon_bench.render.field_texture import field_albedo, tile_size_m
 from horizon_bench.render.ground_mesh import RELIEF_GAP_M, buildings_mesh, earth_mesh, quads_to_triangles, relief_mesh
-from horizon_bench.render.land_texture import land_tiles, periods_m
+from horizon_bench.render.land_texture import cached_land_tiles, periods_m
 from horizon_bench.render.mitsuba import choose_variant, require_mitsuba
+from horizon_bench.render.mitsuba.clouds import CloudHits, cloud_labels, cloud_shapes
 from horizon_bench.render.mitsuba.land import land_texture
+from horizon_bench.render.vegetation import cached_trees, curvature_matrix, merged_mesh
 from horizon_bench.render.warp import Overscan
 from horizon_bench.render.water import WATER_COLOR, WATER_IOR, water_roughness
 from horizon_bench.render.wave_texture import wave_normals, wave_tile_m
 from horizon_bench.scenes.attitude import Mount
 from horizon_bench.scenes.spec import SequenceSpec
-from horizon_bench.scenes.terrain import horizon_safe_scale
+from horizon_bench.scenes.terrain import relief_z_m
 
 # Mitsuba's camera looks along +z with +y up and +x to the left; OpenCV's x is right, y down.
 MITSUBA_CAM_FROM_CV = np.diag([-1.0, -1.0, 1.0])
@@ -68,7 +71,7 @@ class MitsubaScene:
     """Builds the scene for a spec once; then renders poses."""
 
     def __init__(self, spec: SequenceSpec, sky: dict[str, np.ndarray], quality: Quality = Quality(),
-                 threads: int = 0) -> None:  # fmt: skip
+                 threads: int = 0, root: Path | None = None) -> None:  # fmt: skip
         self.mi = mi = require_mitsuba()
         self.variant = choose_variant()
         import drjit as dr
@@ -76,8 +79,9 @@ class MitsubaScene:
 
         if threads:
             dr.set_thread_count(threads)
-        self.spec, self.quality = spec, quality
+        self.spec, self.quality, self.root = spec, quality, root
         self._albedo = None
+        self._tiles = None
         # The rich land's uv unit is its fields' period; its woods repeat at an incommensurate
         # period, so its uv is counted from the world's origin (float32 keeps millimetres at 100 km).
         self.rich = spec.terrain.ground_detail == "rich" and spec.terrain.kind != "sea"
@@ -102,12 +106,17 @@ class MitsubaScene:
                                      "roughness": BUILDING_ROUGHNESS})  # fmt: skip
             shapes["buildings"] = self._mesh("buildings", buildings[0], quads_to_triangles(buildings[1]), concrete,
                                              texcoords=False, smooth=False)  # fmt: skip
+        self.trees = self.rich and spec.terrain.trees
+        if self.trees:
+            shapes.update(self._trees())
         env = {"type": "envmap", "bitmap": mi.Bitmap(np.ascontiguousarray(sky["radiance"][..., :3], np.float32)),
                "to_world": mi.ScalarTransform4f(ENVMAP_TO_WORLD)}  # fmt: skip
-        self.scene = mi.load_dict({"type": "scene", "sky": env, **shapes})
+        clouds, deck = cloud_shapes(mi, spec)
+        self.scene = mi.load_dict({"type": "scene", "sky": env, **shapes, **clouds})
         self.params = mi.traverse(self.scene)
-        self.haze = HazeIntegrator(sky["path_radiance"], 1000.0 * spec.sky.haze_visibility_km, quality.max_bounces + 1)
-        self.labels = mi.load_dict({"type": "aov", "aovs": "dd.y:depth"})
+        self.haze = HazeIntegrator(sky["path_radiance"], 1000.0 * spec.sky.haze_visibility_km, quality.max_bounces + 1,
+                                   CloudHits(mi, deck) if deck is not None else None)
+        self.labels = cloud_labels(mi, deck, mi.load_dict({"type": "aov", "aovs": "dd.y:depth"}))
         self._sensors: dict[Overscan, tuple] = {}
         self._to_world = np.eye(4)
 
@@ -126,13 +135,32 @@ class MitsubaScene:
                 "wrap_mode": "repeat", "to_uv": mi.ScalarTransform3f().scale([repeats, repeats])}})  # fmt: skip
         if t.ground_detail == "rich":
             if self._albedo is None:
-                self._albedo = land_texture(mi, land_tiles(t, self.spec.seed))
+                self._albedo = land_texture(mi, self._land_tiles())
             return mi.load_dict({"type": "diffuse", "reflectance": self._albedo})
         if self._albedo is None:
             self._albedo = mi.Bitmap(field_albedo(t, self.spec.seed))
         return mi.load_dict({"type": "diffuse", "reflectance": {
             "type": "bitmap", "bitmap": self._albedo, "raw": True, "filter_type": "bilinear",
             "wrap_mode": "repeat"}})  # fmt: skip
+
+    def _land_tiles(self):
+        """The rich land's tiles, built once per scene (from the sequence's cache when it has one)."""
+        if self._tiles is None:
+            self._tiles = cached_land_tiles(self.root, self.spec)
+        return self._tiles
+
+    def _trees(self) -> dict:
+        """The trees (``render.vegetation``) as one mesh in a shape group, so the BVH is built once
+        and each frame moves them onto the earth under the camera by one affine matrix."""
+        verts, faces, albedo = merged_mesh(cached_trees(self.root, self.spec, self._land_tiles()))
+        if not len(faces):
+            self.trees = False
+            return {}
+        bsdf = self.mi.load_dict({"type": "diffuse", "reflectance": {"type": "mesh_attribute", "name": "vertex_color"}})
+        mesh = self._mesh("trees", verts, faces, bsdf, texcoords=False, smooth=False)
+        mesh.add_attribute("vertex_color", 3, self.mi.Float(np.ascontiguousarray(albedo).ravel()))
+        return {"trees_group": {"type": "shapegroup", "trees_mesh": mesh},
+                "trees": {"type": "instance", "shapegroup": {"type": "ref", "id": "trees_group"}}}  # fmt: skip
 
     def _mesh(self, name: str, verts: np.ndarray, faces: np.ndarray, bsdf, texcoords: bool = True,
               smooth: bool = True):  # fmt: skip
@@ -199,7 +227,7 @@ class MitsubaScene:
 
     # -- per frame -------------------------------------------------------------------------------
     def set_pose(self, position_ned: np.ndarray, world_from_body: np.ndarray, mount: Mount) -> None:
-        """Place the camera, the earth under it, and the hills scaled for this position."""
+        """Place the camera, the earth under it, and the hills on its curvature."""
         pos = BLENDER_FROM_NED @ np.asarray(position_ned, float)
         m = np.eye(4)
         m[:3, :3] = BLENDER_FROM_NED @ world_from_body @ mount.body_from_camera() @ MITSUBA_CAM_FROM_CV
@@ -210,15 +238,15 @@ class MitsubaScene:
         gap = 0.0
         if self._relief_base is not None:
             gap = RELIEF_GAP_M
-            hills = self._relief_base.copy()
-            dist = np.hypot(hills[:, 0] - pos[0], hills[:, 1] - pos[1])
-            scale = horizon_safe_scale(dist, float(pos[2]), earth, self.spec.terrain.relief_height_m)
-            hills[:, 2] = hills[:, 2] * scale - earth.drop_m(dist)
+            hills = self._relief_base.copy()  # the same hills every frame, on the curvature seen from here
+            hills[:, 2] = relief_z_m(hills[:, 2], hills[:, 0], hills[:, 1], pos[:2], earth)
             self._set_vertices("relief", hills, origin)
         if self._buildings_base is not None:
             blocks = self._buildings_base - np.array([0.0, 0.0, buildings_drop_m(self.spec, earth, pos[:2])])
             self.params["buildings.vertex_positions"] = self.mi.Float(np.ascontiguousarray(blocks, np.float32).ravel())
         self.params["earth.to_world"] = self.mi.ScalarTransform4f().translate([float(pos[0]), float(pos[1]), -gap])
+        if self.trees:
+            self.params["trees.to_world"] = self.mi.ScalarTransform4f(curvature_matrix(earth, pos[:2]).tolist())
         self._set_texcoords("earth_group.earth_mesh.vertex_texcoords", self._earth_base[:, :2] + pos[:2], origin)
         self.params.update()
 

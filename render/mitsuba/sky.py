@@ -24,9 +24,11 @@ from horizon_bench.scenes.spec import SequenceSpec
 
 def sky_path(root: Path, spec: SequenceSpec) -> Path:
     """Where the baked sky of ``spec`` lives in the sequence at ``root``."""
-    # What Blender's world depends on (the sky, the altitude it is seen from, the seed of the
-    # clouds), so sequences of one sky share a bake; extend this when the world reads more.
-    world = {"sky": spec.sky.model_dump(mode="json"), "altitude_m": spec.flight.altitude_m, "seed": spec.seed}
+    # What Blender's world depends on (the sky, the altitude it is seen from), so sequences of one
+    # sky share a bake; extend this when the world reads more. Clouds are geometry, not the world
+    # (render.clouds): their fields and the seed stay out of the key.
+    sky = spec.sky.model_dump(mode="json", exclude={"cloud_cover", "cloud_kind", "cloud_base_m", "cloud_top_m"})
+    world = {"sky": sky, "altitude_m": spec.flight.altitude_m}
     key = json.dumps({**world, "width": envmap.width_for(spec), "samples": envmap.SAMPLES}, sort_keys=True)
     return Path(root) / "cache" / f"sky-{hashlib.sha256(key.encode()).hexdigest()[:16]}.npz"
 

@@ -159,3 +159,15 @@ def test_wait_timeout_waits_that_long_then_refuses_naming_the_holder(tmp_path):
         "error: --wait-timeout = -1.0 is not allowed: a finite number of seconds >= 0"
     ]
     assert _run("detect", str(seq), "--detector", "ahrs-only", "--wait-timeout", "5").returncode == 0
+
+
+def test_generate_look_realistic_records_the_calibrated_camera_sky_and_land(tmp_path):
+    out = tmp_path / "seq"
+    res = runner.invoke(app, ["generate", "paper-plains", "--frames", "2", "--resolution", "64x48", "--labels-only",
+                              "--look", "realistic", "--out", str(out)])  # fmt: skip
+    assert res.exit_code == 0, res.output
+    spec = json.loads((out / "sequence.json").read_text())["spec"]
+    assert spec["rig"]["sensor"]["response"] == "film" and spec["rig"]["sensor"]["bayer"] == "RGGB"
+    assert spec["terrain"]["ground_detail"] == "rich" and spec["sky"]["aerosol_density"] == 10.0
+    bad = runner.invoke(app, ["generate", "paper-plains", "--labels-only", "--look", "dusk", "--out", str(out)])
+    assert bad.exit_code == 2 and "--look" in bad.output

@@ -479,12 +479,12 @@ def test_images_of_an_older_scene_revision_are_not_resumed_into(tmp_path):
     """A change to how the project builds a renderer's scene bumps its ``scene_revision``; a
     sequence begun before cannot be finished with the new pixels, in a suite either."""
     from horizon_bench.benchmark.suite import SequenceEntry, generate_sequence
-    from horizon_bench.render.blender.renderer import BlenderRenderer
+    from horizon_bench.render.blender.renderer import SCENE_REVISION, BlenderRenderer
     from horizon_bench.render.settings import check_resume, render_settings
     from horizon_bench.scenes.sequence import read_json_object, write_json
 
     info = BlenderRenderer.info()
-    assert info["scene_revision"] == "3" and info["name"] == "blender"
+    assert info["scene_revision"] == SCENE_REVISION != "1" and info["name"] == "blender"
     old = render_settings({**info, "scene_revision": "1"}, 4, False, False)
     frames = pd.DataFrame({"image": pd.Series(["images/cam0/000000.png"], dtype="string")})
     with pytest.raises(HorizonBenchError, match=r"scene_revision.*'1'.*--restart"):

@@ -67,7 +67,8 @@ def test_the_leaderboard_reports_the_appearance_medians(board):
 
 def test_appearance_csv_beside_an_unchanged_leaderboard_csv(board):
     out, looks, key = board
-    assert (out / "leaderboard.csv").read_text().splitlines()[0] == CSV_COLUMNS
+    # Columns only ever come after the existing ones (the skyline scores are the newest).
+    assert (out / "leaderboard.csv").read_text().splitlines()[0].startswith(CSV_COLUMNS + ",")
     table = pd.read_csv(out / "appearance.csv")
     assert list(table.sequence) == [key] and list(table.preset) == ["paper-plains"] and table.frames[0] == 3
     for s in STATISTICS:

@@ -4,7 +4,8 @@ import pytest
 from horizon_bench.render.bayer import mosaic
 from horizon_bench.render.sensor import expose
 from horizon_bench.scenes.camera import Camera
-from horizon_bench.scenes.spec import SensorSpec
+
+from tests.conftest import clean_sensor
 
 H, W = 48, 64
 CAM = Camera.from_fov(W, H, 60.0)
@@ -33,7 +34,7 @@ def test_the_mosaic_keeps_each_photosites_colour(pattern):
 @pytest.mark.parametrize(("pattern", "method", "suffix"), [("RGGB", "bilinear", ""), ("GBRG", "edge-aware", "_EA")])
 def test_the_stored_colour_image_is_opencvs_demosaicing_of_the_mosaic(pattern, method, suffix):
     rgb = _scene()
-    s = SensorSpec(colour="rgb", bayer=pattern, demosaic=method, bit_depth=16, exposure_ev=0.0, full_well_e=1e6,
+    s = clean_sensor(colour="rgb", bayer=pattern, demosaic=method, bit_depth=16, exposure_ev=0.0, full_well_e=1e6,
                    read_noise_e=0.0, vignetting=0.0)  # fmt: skip
     got = expose(rgb, CAM, s, 0, 0, "c").astype(float)
 

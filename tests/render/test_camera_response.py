@@ -3,7 +3,8 @@ import pytest
 from horizon_bench.render.camera_response import tone_curve
 from horizon_bench.render.sensor import expose
 from horizon_bench.scenes.camera import Camera
-from horizon_bench.scenes.spec import SensorSpec
+
+from tests.conftest import clean_sensor
 
 X = np.array([0.0, 0.001, 0.0031308, 0.004, 0.01, 0.18, 0.5, 0.9, 1.0])
 
@@ -29,7 +30,7 @@ def test_curves_follow_their_formulas():
 def test_the_stored_image_is_the_curve_of_the_exposed_signal(response):
     levels = np.array([0.002, 0.02, 0.1, 0.18, 0.4, 0.8])
     rad = np.repeat(levels, 40)[None, :].repeat(30, 0)  # 30 x 240, six patches
-    s = SensorSpec(response=response, gamma=1.8, bit_depth=16, exposure_ev=0.0, full_well_e=1e6,
+    s = clean_sensor(response=response, gamma=1.8, bit_depth=16, exposure_ev=0.0, full_well_e=1e6,
                    read_noise_e=0.0, vignetting=0.0)  # fmt: skip
     img = expose(rad, Camera.from_fov(240, 30, 60.0), s, 0, 0, "c").astype(float) / 65535.0
     got = img.reshape(30, 6, 40).mean(axis=(0, 2))

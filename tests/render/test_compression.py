@@ -6,8 +6,9 @@ import pytest
 from horizon_bench.render.compression import encode
 from horizon_bench.render.sensor import expose
 from horizon_bench.scenes.camera import Camera
-from horizon_bench.scenes.spec import SensorSpec
 from PIL import Image
+
+from tests.conftest import clean_sensor
 
 CAM = Camera.from_fov(63, 47, 60.0)  # odd sizes: H.264's 4:2:0 pads and crops
 BASE = {"exposure_ev": 0.0, "vignetting": 0.0, "response": "srgb"}
@@ -37,12 +38,12 @@ def _pyav_decode(data, colour):
 @pytest.mark.parametrize("colour", [False, True])
 def test_stored_images_are_the_decoders_images_of_the_encoded_bytes(colour):
     extra = {"colour": "rgb"} if colour else {}
-    plain = expose(_scene(colour), CAM, SensorSpec(**BASE, **extra), 1, 0, "c")
+    plain = expose(_scene(colour), CAM, clean_sensor(**BASE, **extra), 1, 0, "c")
     image8 = np.rint(plain / 257.0).astype(np.uint8)  # compression comes after every noise draw
-    jpeg = expose(_scene(colour), CAM, SensorSpec(**BASE, **extra, compression="jpeg", jpeg_quality=85), 1, 0, "c")
+    jpeg = expose(_scene(colour), CAM, clean_sensor(**BASE, **extra, compression="jpeg", jpeg_quality=85), 1, 0, "c")
     ref = np.asarray(Image.open(io.BytesIO(encode(image8, "jpeg", 85))))  # PIL's libjpeg, not OpenCV's
     assert ref.shape == jpeg.shape and np.abs(jpeg.astype(int) - ref.astype(int) * 257).max() <= 257
-    h264 = expose(_scene(colour), CAM, SensorSpec(**BASE, **extra, compression="h264", h264_crf=20), 1, 0, "c")
+    h264 = expose(_scene(colour), CAM, clean_sensor(**BASE, **extra, compression="h264", h264_crf=20), 1, 0, "c")
     assert np.array_equal(h264, _pyav_decode(encode(image8, "h264", 20), colour).astype(np.uint16) * 257)
     assert _psnr(jpeg / 257, image8) > 35 and _psnr(h264 / 257, image8) > 30
 

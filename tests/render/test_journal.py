@@ -91,7 +91,8 @@ def test_a_torn_line_is_ignored_and_the_next_record_starts_a_line_of_its_own(who
     rows = pd.read_parquet(whole / "frames.parquet")
     seq = shutil.copytree(whole, tmp_path / "seq")
     record = {k: rows.loc[0, k] for k in ("frame", "camera", "image", "mask", "image_sha256", "mask_sha256")}
-    record = {**{k: (int(v) if k == "frame" else str(v)) for k, v in record.items()}, "sky_fraction": 0.25}
+    record = {**{k: (int(v) if k == "frame" else str(v)) for k, v in record.items()}, "sky_fraction": 0.25,
+              "exposure_ev": -5.25}  # fmt: skip
     journal_path(seq).write_text(json.dumps(record)[:-7])  # killed in the middle of the line
     assert read_journal(seq) == []
     j = Journal(seq)
@@ -99,7 +100,9 @@ def test_a_torn_line_is_ignored_and_the_next_record_starts_a_line_of_its_own(who
     j.close()
     assert read_journal(seq) == [record]
     assert replay(seq) == 1 and not journal_path(seq).exists()
-    assert pd.read_parquet(seq / "frames.parquet").loc[0, "sky_fraction"] == 0.25
+    replayed = pd.read_parquet(seq / "frames.parquet")
+    assert replayed.loc[0, "sky_fraction"] == 0.25 and replayed.loc[0, "exposure_ev"] == -5.25
+    assert rows.exposure_ev.notna().all()  # every rendered item records the EV it was exposed at
     assert replay(seq) == 0
 
 

@@ -67,18 +67,18 @@ def test_the_albedo_is_that_of_vegetation_and_soil(tiles):
     gen = np.random.default_rng(0)
     x, y = gen.uniform(-5e3, 5e3, (2, 20000))
     lum = compose(tiles, x, y) @ LUMA
-    assert lum.min() >= WOODS_LUMINANCE[0] - 1e-6 and lum.max() <= FIELD_LUMINANCE[1] + 1e-6
+    lowest = min(WOODS_LUMINANCE[0], FIELD_LUMINANCE[0])
+    assert lum.min() >= lowest - 1e-6 and lum.max() <= FIELD_LUMINANCE[1] + 1e-6
     field_lum = tiles.fields @ LUMA
     assert field_lum.min() >= FIELD_LUMINANCE[0] and field_lum.max() <= FIELD_LUMINANCE[1]
-    assert np.percentile(field_lum, 95) > 0.15 and np.percentile(field_lum, 5) < 0.08  # stubble and crops
-    assert 0.1 < tiles.woods.mean() < 0.3  # hills: a fifth of the land under woods
+    assert np.percentile(field_lum, 95) > 0.105 and np.percentile(field_lum, 5) < 0.056  # stubble and crops
+    assert 0.15 < tiles.woods.mean() < 0.35  # hills: a quarter of the land under woods
     trees = WOODS_RGB @ LUMA * tiles.detail[..., 1]
     assert trees.min() >= WOODS_LUMINANCE[0] and trees.max() <= WOODS_LUMINANCE[1]
 
 
 def test_plain_keeps_todays_tile_byte_for_byte():
-    terrain = TerrainSpec(field_size_m=120.0)
-    assert terrain.ground_detail == "plain"
+    terrain = TerrainSpec(field_size_m=120.0, ground_detail="plain")
     # The SHA-256 of the committed field_albedo's tile (before ground_detail existed).
     digest = hashlib.sha256(field_albedo(terrain, 2020, texels=64).tobytes()).hexdigest()
     assert digest == PLAIN_TILE_SHA256

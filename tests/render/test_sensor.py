@@ -4,14 +4,16 @@ import numpy as np
 import pytest
 from horizon_bench.render.sensor import expose, vignetting
 from horizon_bench.scenes.camera import Camera
-from horizon_bench.scenes.spec import SensorSpec, SpecError, parse_spec
+from horizon_bench.scenes.spec import SpecError, parse_spec
+
+from tests.conftest import clean_sensor
 
 CAM = Camera.from_fov(64, 48, 60.0)
 
 
 def test_noise_is_seeded_per_frame_and_camera():
     rad = np.full((48, 64, 3), 4.0)
-    s = SensorSpec()
+    s = clean_sensor()
     a = expose(rad, CAM, s, seed=1, frame=3, camera_name="cam0")
     assert np.array_equal(a, expose(rad, CAM, s, seed=1, frame=3, camera_name="cam0"))
     assert not np.array_equal(a, expose(rad, CAM, s, seed=1, frame=4, camera_name="cam0"))
@@ -19,7 +21,7 @@ def test_noise_is_seeded_per_frame_and_camera():
 
 
 def test_exposure_bit_depth_and_shot_noise():
-    s = SensorSpec(bit_depth=12, exposure_ev=-4.0, full_well_e=10_000.0, read_noise_e=0.0, vignetting=0.0)
+    s = clean_sensor(bit_depth=12, exposure_ev=-4.0, full_well_e=10_000.0, read_noise_e=0.0, vignetting=0.0)
     lum = np.full((200, 200), 0.5 * 16.0)  # half of full well after -4 EV
     img = expose(lum, Camera.from_fov(200, 200, 60.0), s, seed=0, frame=0, camera_name="c")
     assert np.all(img % 16 == 0)  # 12 bits, MSB-aligned in 16
@@ -31,7 +33,7 @@ def test_exposure_bit_depth_and_shot_noise():
 
 
 def test_read_noise_and_vignetting():
-    s = SensorSpec(bit_depth=16, exposure_ev=0.0, full_well_e=1000.0, read_noise_e=20.0, vignetting=0.0)
+    s = clean_sensor(bit_depth=16, exposure_ev=0.0, full_well_e=1000.0, read_noise_e=20.0, vignetting=0.0)
     img = expose(np.full((100, 100), 0.3), Camera.from_fov(100, 100, 60.0), s, seed=2, frame=0, camera_name="c")
     electrons = img.astype(float) / 65535.0 * 1000.0
     assert electrons.std() == pytest.approx(np.sqrt(300.0 + 20.0**2), rel=0.1)
@@ -53,7 +55,7 @@ def _today(radiance_rgb, camera, sensor, seed, frame, camera_name):
     return (dn << (16 - sensor.bit_depth)).astype(np.uint16)
 
 
-@pytest.mark.parametrize("sensor", [SensorSpec(), SensorSpec(bit_depth=16, exposure_ev=-2.0, vignetting=0.5)])
+@pytest.mark.parametrize("sensor", [clean_sensor(), clean_sensor(bit_depth=16, exposure_ev=-2.0, vignetting=0.5)])
 def test_the_default_camera_is_todays_sensor_bit_for_bit(sensor):
     rad = np.random.default_rng(4).uniform(0.0, 60.0, (48, 64, 3))
     for r in (rad, rad[..., 1]):
@@ -90,7 +92,8 @@ def test_auto_exposure_limits_must_be_ordered():
 
 
 def test_an_rgb_sensor_has_independent_shot_noise_per_channel():
-    s = SensorSpec(colour="rgb", bit_depth=16, exposure_ev=0.0, full_well_e=10_000.0, read_noise_e=0.0, vignetting=0.0)
+    s = clean_sensor(colour="rgb", bit_depth=16, exposure_ev=0.0, full_well_e=10_000.0, read_noise_e=0.0,
+                     vignetting=0.0)
     rad = np.broadcast_to(np.array([0.2, 0.5, 0.8]), (100, 100, 3))
     img = expose(rad, Camera.from_fov(100, 100, 60.0), s, seed=3, frame=0, camera_name="c")
     electrons = img.reshape(-1, 3).astype(float) / 65535.0 * 10_000.0
@@ -102,8 +105,8 @@ def test_an_rgb_sensor_has_independent_shot_noise_per_channel():
 def test_a_monochrome_bayer_camera_stores_the_luminance_of_its_colour_image():
     rad = np.random.default_rng(0).uniform(0.0, 0.9, (48, 64, 3))
     common = {"bayer": "RGGB", "exposure_ev": 0.0, "vignetting": 0.0, "bit_depth": 12}
-    mono = expose(rad, CAM, SensorSpec(colour="mono", **common), 1, 0, "c")
-    rgb = expose(rad, CAM, SensorSpec(colour="rgb", **common), 1, 0, "c")
+    mono = expose(rad, CAM, clean_sensor(colour="mono", **common), 1, 0, "c")
+    rgb = expose(rad, CAM, clean_sensor(colour="rgb", **common), 1, 0, "c")
     lum = rgb.astype(float) @ np.array([0.2126, 0.7152, 0.0722])
     assert mono.shape == (48, 64) and rgb.shape == (48, 64, 3)
     assert np.abs(mono - lum).max() <= 16.0 + 1e-9  # one 12-bit step: each channel was rounded apart

@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 import pytest
-from horizon_bench.core.images import read_image
+from horizon_bench.core.images import read_image, read_mask
 from horizon_bench.core.tables import write_frames
 from horizon_bench.render import visibility
 from horizon_bench.render.dataset import RenderJob, render_pending
@@ -62,7 +62,18 @@ def _column_edges(image: np.ndarray, curve: np.ndarray, reach: int = 8):
     return np.array(offsets), np.array(contrasts)
 
 
-# Clouds lie above the horizon only: a cloudy sky must leave the step at the label.
+def _mask_skyline(mask: np.ndarray) -> np.ndarray:
+    """Per column whose top pixel is sky, (column, row halfway between its last sky pixel from the top
+    and the ground below it): the skyline as the mask draws it."""
+    ground = ~mask
+    first = np.argmax(ground, axis=0)
+    cols = np.flatnonzero(ground.any(axis=0) & mask[0])
+    return np.stack([cols, first[cols] - 0.5], -1).astype(float)
+
+
+# A cumulus deck above the aircraft (defaults 1500-2500 m): a cloudy sky must leave the step at the label. The hills are
+# one world for the whole flight, and distant ridges stand above the geometric horizon: there the
+# step lies at the skyline the mask records, and the picture check judges the frame there.
 @pytest.mark.parametrize(("preset", "cloud_cover"), [("paper-plains", 0.0), ("sea", 0.0), ("hills", 0.5)])
 def test_clear_air_step_lies_at_the_label_with_the_sky_brighter(tmp_path, preset, cloud_cover):
     seq = _render(tmp_path, preset, cloud_cover)
@@ -70,17 +81,28 @@ def test_clear_air_step_lies_at_the_label_with_the_sky_brighter(tmp_path, preset
         cam = seq.calibration(row.camera).camera
         g = camera_down(Attitude(row.yaw_deg, row.pitch_deg, row.roll_deg), seq.true_mount(row.camera))
         dip = math.radians(row.dip_deg)
-        curve = np.concatenate(true_horizon(cam, g, dip, spacing_px=0.25).polyline_px)
+        ridge = row.skyline_above_px > visibility.SKYLINE_MARGIN_PX
+        assert ridge == (preset == "hills"), (row.camera, row.skyline_above_px)
+        assert row.skyline_below_px <= visibility.SKYLINE_MARGIN_PX
+        if ridge:
+            curve = _mask_skyline(read_mask(seq.root / row.mask))
+        else:
+            curve = np.concatenate(true_horizon(cam, g, dip, spacing_px=0.25).polyline_px)
         offsets, contrasts = _column_edges(read_image(seq.root / row.image), curve)
         assert len(offsets) > 0.8 * SIZE[0]
         assert abs(np.median(offsets)) <= 0.5, (row.camera, np.median(offsets))
         assert np.median(contrasts) >= 0.02, (row.camera, np.median(contrasts))
         # The pipeline's own measurement, stored at render time, says the same.
+        tilt = math.cos(math.radians(row.gt_roll_deg))
+        if ridge:
+            assert abs(row.skyline_offset_px) <= 0.5 and row.skyline_step >= 0.02, row.skyline_offset_px
+            continue
         assert row.horizon_seen
         assert row.horizon_contrast >= 0.02
         # Along the normal vs down the column: the same step, within a quarter pixel at this size.
-        tilt = math.cos(math.radians(row.gt_roll_deg))
         assert row.edge_offset_px == pytest.approx(np.median(offsets) * tilt, abs=0.25)
+    judged = visibility.summary(seq, seq.frames)
+    assert judged["failures"] == [] and judged["skyline_above"] == (len(seq.frames) if preset == "hills" else 0)
 
 
 def test_dense_haze_is_flagged_and_its_edge_never_sits_above_the_label(tmp_path):

@@ -2,12 +2,13 @@ import hashlib
 import re
 
 import pytest
-from horizon_bench.core.errors import HorizonBenchError
+from horizon_bench.core.errors import HorizonBenchError, InvalidParameterError
 from horizon_bench.scenes import ahrs_model
 from horizon_bench.scenes.presets import preset_names, preset_path
 from horizon_bench.scenes.spec import (
     AHRS_TIERS,
     AhrsSpec,
+    SensorSpec,
     SequenceSpec,
     SpecError,
     load_spec,
@@ -115,3 +116,22 @@ def test_load_toml_model_reports_one_line_per_failure(tmp_path):
     spec, raw = load_toml_model(path, SequenceSpec, "thing")
     assert (spec.frames, spec.seed) == (3, 5)
     assert hashlib.sha256(raw).hexdigest() == hashlib.sha256(text).hexdigest()
+
+
+def test_a_named_look_sets_its_fields_and_nothing_else():
+    base = load_spec("paper-plains")
+    real = with_overrides(base, look="realistic")
+    assert (real.rig.sensor.response, real.rig.sensor.exposure, real.rig.sensor.colour) == ("film", "auto", "rgb")
+    assert real.terrain.ground_detail == "rich" and real.sky.aerosol_density == 10.0
+    # What no look names stays the spec's: the flight, the lens, the sun, the sensor's bit depth.
+    assert (real.flight, real.rig.cameras, real.sky.sun_elevation_deg) == (base.flight, base.rig.cameras,
+                                                                           base.sky.sun_elevation_deg)
+    assert real.rig.sensor.bit_depth == base.rig.sensor.bit_depth and real.terrain.kind == base.terrain.kind
+    clean = with_overrides(real, look="clean")
+    assert (clean.rig.sensor.response, clean.rig.sensor.exposure, clean.terrain.ground_detail) == ("linear", "fixed",
+                                                                                                   "plain")
+    assert clean.rig.sensor == SensorSpec(bit_depth=base.rig.sensor.bit_depth, exposure_ev=base.rig.sensor.exposure_ev,
+                                          full_well_e=base.rig.sensor.full_well_e,
+                                          read_noise_e=base.rig.sensor.read_noise_e)
+    with pytest.raises(InvalidParameterError, match="look"):
+        with_overrides(base, look="dusk")

@@ -1,4 +1,4 @@
-"""Hills never rise above the camera's line of sight to the geometric horizon."""
+"""The hills are one world for the whole flight: the same height above the earth from every frame."""
 
 import math
 
@@ -6,51 +6,34 @@ import numpy as np
 import pytest
 from horizon_bench.scenes.horizon import Earth
 from horizon_bench.scenes.spec import load_spec
-from horizon_bench.scenes.terrain import height_m, horizon_safe_scale
+from horizon_bench.scenes.terrain import height_m, relief_z_m
 
 
-def _sightline_height(altitude: float, radius: float, d: np.ndarray) -> np.ndarray:
-    """Height above the sphere, at arc distance ``d``, of the tangent ray from a camera at
-    ``altitude``: plain vector geometry in the plane of the ray, independent of the module."""
-    r = radius
-    cam = np.array([0.0, r + altitude])
-    t_len = math.sqrt((r + altitude) ** 2 - r * r)
-    tangent = np.array([r * t_len / (r + altitude), r * r / (r + altitude)])  # the tangent point
-    direction = (tangent - cam) / np.linalg.norm(tangent - cam)
-    out = []
-    for di in d:
-        theta = di / r  # the ground point's angle from the camera's nadir
-        ground_dir = np.array([math.sin(theta), math.cos(theta)])
-        # Where the ray crosses the radial line through the ground point.
-        a = np.array([direction, -ground_dir]).T
-        s, rho = np.linalg.solve(a, -cam)
-        out.append(rho - r if s > 0 else np.inf)
-    return np.array(out)
+def _height_above_sphere(point: np.ndarray, camera_en: np.ndarray, radius: float) -> np.ndarray:
+    """Radial height above the earth of points (N, 3; east, north, up) drawn in the frame of a
+    camera's tangent plane, whose sphere's centre lies ``radius`` below the camera's foot."""
+    centre = np.array([camera_en[0], camera_en[1], -radius])
+    return np.linalg.norm(point - centre, axis=1) - radius
 
 
-@pytest.mark.parametrize("preset", ["hills", "paper-plains"])
-def test_scaled_relief_stays_below_the_sightline_to_the_horizon(preset):
-    spec = load_spec(preset)
-    earth = spec.world.model()
-    altitude = spec.flight.altitude_m
-    d = np.linspace(10.0, 1.6 * earth.horizon_distance_m(altitude), 4000)
-    rng = np.random.default_rng(3)
-    bearing = rng.uniform(0, 2 * math.pi, d.size)
-    hills = height_m(spec.terrain, spec.seed, d * np.sin(bearing), d * np.cos(bearing))
-    scaled = hills * horizon_safe_scale(d, altitude, earth, spec.terrain.relief_height_m)
-    sight = _sightline_height(altitude, earth.effective_radius_m, d)
-    assert np.all(scaled <= 0.8 * sight + 1e-6)
-    # Near the aircraft the hills keep their full height where the sightline allows it.
-    if preset == "paper-plains":
-        near = d < 2000.0
-        np.testing.assert_allclose(scaled[near], hills[near])
-
-
-def test_flat_earth_keeps_hills_below_the_camera():
-    earth = Earth("flat")
-    d = np.linspace(0.0, 1e5, 50)
-    scale = horizon_safe_scale(d, 100.0, earth, 150.0)  # hills up to 300 m, camera at 100 m
-    np.testing.assert_allclose(scale, 0.8 * 100.0 / 300.0)
+@pytest.mark.parametrize("earth", [Earth("spherical", refraction=0.13), Earth("flat")])
+def test_the_relief_at_a_world_point_is_the_same_in_every_frame(earth):
+    spec = load_spec("hills")
+    gen = np.random.default_rng(5)
+    east, north = gen.uniform(-60e3, 60e3, (2, 2000))
+    hills = height_m(spec.terrain, spec.seed, east, north)
+    seen = []
+    for camera_en in (np.array([0.0, 0.0]), np.array([2500.0, -4000.0])):  # two frames of a flight
+        z = relief_z_m(hills, east, north, camera_en, earth)
+        pts = np.stack([east, north, z], -1)
+        if earth.kind == "flat":
+            seen.append(z)
+        else:
+            seen.append(_height_above_sphere(pts, camera_en, earth.effective_radius_m))
+    # Vertical drop against radial height differ by h (1 - cos theta): centimetres at 80 km.
+    np.testing.assert_allclose(seen[0], hills, atol=0.05)
+    np.testing.assert_allclose(seen[1], hills, atol=0.05)
+    assert hills.max() > 250.0  # hills of the preset's full height (up to 360 m), not scaled down
 
 
 def test_horizon_distance_is_the_tangent_length():
