@@ -16,7 +16,7 @@ bilinear between texel centres at ``(i + 0.5) / n`` of a period, repeating:
 - ``woods`` (period V = ``WOODS_RATIO`` P, incommensurate with P, so the two never repeat
   together): the woods' cover, 0..1.
 
-Luminance (``render.sensor.LUMA``) of the fields' albedo lies in ``FIELD_LUMINANCE``, of woods in
+Luminance (``core.images.LUMA``) of the fields' albedo lies in ``FIELD_LUMINANCE``, of woods in
 ``WOODS_LUMINANCE`` (visible albedos of vegetation and soil). A fourth array, ``hedges`` (the
 hedgerows' cover on the fields' texels), is the layout that ``render.vegetation`` plants tree
 lines on; it is already part of ``fields``' colour.

@@ -33,10 +33,10 @@ from pathlib import Path
 
 import numpy as np
 from horizon_bench.core.files import atomic_write_bytes
+from horizon_bench.core.images import LUMA
 from horizon_bench.core.seeding import rng
 from horizon_bench.render.ground_mesh import relief_surface_m
 from horizon_bench.render.land_texture import TILES_REVISION, WOODS_RGB, LandTiles, hedge_cover, woods_cover
-from horizon_bench.render.sensor import LUMA
 from horizon_bench.scenes.flight import fly
 from horizon_bench.scenes.horizon import Earth
 from horizon_bench.scenes.labels import LEAD_S, frame_times

@@ -225,7 +225,10 @@ def measure_frame(seq: Sequence, row: pd.Series) -> Visibility:
     dip = seq.earth().dip_rad(float(row["altitude_m"]))  # 0 on a flat earth
     mask = row.get("mask")
     size = (cal.camera.width, cal.camera.height)
-    sky = read_mask(seq.root / str(mask), size) if isinstance(mask, str) else None
+    # A rendered mask is the visible skyline; an imported one is a hand label that its horizon line
+    # was fitted to, so measuring one against the other would only measure the labelling.
+    rendered = "imported" not in (seq.meta.get("spec") or {})
+    sky = read_mask(seq.root / str(mask), size) if isinstance(mask, str) and rendered else None
     return measure(image, cal.camera, g_cam, dip, sky)
 
 

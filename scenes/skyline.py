@@ -10,7 +10,8 @@ their centres (within half a pixel of a straight boundary). From those points:
 - per point, its signed distance in pixels of the stored image to the geometric horizon curve
   (``scenes.horizon.true_horizon``), positive where the point lies on the sky side, i.e. where
   the skyline stands above the horizon (a ridge); negative where sky shows below it;
-- ``above_px`` (the largest), ``median_px`` and ``below_px`` (the deepest dip, positive).
+- ``above_px`` (the height 5 % of the skyline's points exceed), ``median_px`` and ``below_px``
+  (the depth 5 % of them dip below the horizon, positive).
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from scipy.spatial import cKDTree
 CURVE_SPACING_PX = 0.5  # vertices of the true curve; distances are to its segments
 NEAREST_SEGMENTS = 4  # segments (by midpoint) among which a point's nearest is found
 MIN_POINTS = 8
+SKYLINE_QUANTILE = 95.0  # above_px / below_px: the heights that 5 % of the skyline's points exceed
 
 
 @dataclass(frozen=True)
@@ -115,4 +117,8 @@ def measure_skyline(camera: Camera, mask: np.ndarray, g_cam: np.ndarray, dip_rad
     line = fit_skyline(camera, mask)
     if not np.isfinite(h).any():
         return Skyline(line, points=len(pts))
-    return Skyline(line, float(h.max()), float(np.median(h)), float(max(0.0, -h.min())), len(pts))
+    # Quantiles, not the extremes: a mask's boundary lies up to a pixel either side of a smooth
+    # curve by quantization alone (measured: 0.98 px on a relief-free sea), while a ridge or a cloud
+    # bank spans many columns.
+    lo, hi = np.nanpercentile(h, [100.0 - SKYLINE_QUANTILE, SKYLINE_QUANTILE])
+    return Skyline(line, float(hi), float(np.nanmedian(h)), float(max(0.0, -lo)), len(pts))

@@ -416,13 +416,14 @@ def parse_resolution(text: str) -> tuple[int, int]:
 
 
 # The clean look (today's defaults, written out): a raw linear monochrome sensor at a fixed
-# exposure, a clear sky and fields of one flat tone each. Everything else stays the spec's.
+# exposure and fields of one flat tone each. The sky, haze and vignetting stay the spec's (a hazy
+# preset stays hazy).
 CLEAN_LOOK: dict[str, dict[str, Any]] = {
-    "sensor": {"vignetting": 0.2, "response": "linear", "exposure": "fixed", "exposure_lag_s": 0.0,
+    "sensor": {"response": "linear", "exposure": "fixed", "exposure_lag_s": 0.0,
                "metering": "centre-weighted", "meter_percentile": 99.0, "meter_target": 0.18,
                "colour": "mono", "bayer": "none", "demosaic": "bilinear", "compression": "none",
                "bloom": 0.0, "glare": 0.0},
-    "sky": {"aerosol_density": 1.0, "haze_visibility_km": 50.0},
+    "sky": {},
     "terrain": {"ground_detail": "plain", "trees": False},
 }  # fmt: skip
 # The look calibrated against real footage (results/real-footage/: Horizon-UAV's 10-90 % band of the
@@ -430,7 +431,7 @@ CLEAN_LOOK: dict[str, dict[str, Any]] = {
 # percentile at 0.55 of full scale puts a clear sky near 0.8, as real footage shows it), a Bayer
 # mosaic demosaiced edge-aware and JPEG; a hazy summer day's aerosol (about 17 km visibility) that
 # whitens and evens the sky; the rich land. Not yet the default: behind its tone curve the soft
-# horizon's steepest step lies 0.5-1.2 px towards the ground (docs/design.md, "Looks").
+# horizon's steepest step lies 0.5-1.0 px towards the ground at 640x480 (docs/design.md, "Looks").
 REALISTIC_LOOK: dict[str, dict[str, Any]] = {
     "sensor": {"vignetting": 0.05, "response": "film", "exposure": "auto", "metering": "percentile",
                "meter_percentile": 95.0, "meter_target": 0.55, "colour": "rgb", "bayer": "RGGB",

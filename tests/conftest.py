@@ -25,7 +25,7 @@ from horizon_bench.scenes.synthetic import horizon_image
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def clean_sensor(**fields) -> SensorSpec:
+def clean_sensor(**fields) -> SensorSpec:  # vignetting: SensorSpec's default, 0.2
     """A raw linear monochrome sensor at a fixed exposure (``scenes.spec.CLEAN_LOOK``) with
     ``fields`` changed: the tests of one camera stage start from it, not from the realistic default."""
     return SensorSpec(**{**CLEAN_LOOK["sensor"], **fields})

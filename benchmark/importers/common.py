@@ -32,7 +32,7 @@ import numpy as np
 import pandas as pd
 from horizon_bench.core.errors import HorizonBenchError
 from horizon_bench.core.files import current_umask, sha256_file
-from horizon_bench.core.images import LUMA, write_png
+from horizon_bench.core.images import grey, write_png
 from horizon_bench.core.tables import frames_path, write_frames
 from horizon_bench.core.version import project_version
 from horizon_bench.scenes.calibration import Calibration
@@ -191,8 +191,7 @@ def to_mono(image: np.ndarray) -> np.ndarray:
     if img.ndim == 3:
         if img.dtype not in (np.uint8, np.uint16):
             raise ImportInputError(f"colour images must be 8- or 16-bit, got {img.dtype}")
-        lum = img[..., ::-1].astype(np.float64) @ LUMA
-        return np.clip(np.rint(lum), 0, np.iinfo(img.dtype).max).astype(img.dtype)
+        return grey(img[..., ::-1])
     if img.ndim != 2 or img.dtype not in (np.uint8, np.uint16):
         raise ImportInputError(f"images must be 8- or 16-bit, monochrome or colour; got {img.dtype} {img.shape}")
     return img

@@ -20,23 +20,7 @@ CAMERA = {"response": "srgb", "exposure": "auto", "colour": "rgb", "bayer": "RGG
 
 
 def test_a_colour_camera_frame_is_stored_as_16_bit_rgb_and_checked_on_its_luminance(tmp_path):
-    data = with_overrides(load_spec("paper-plains"), frames=1, resolution=(96, 72)).model_dump(mode="python")
-    data["rig"]["cameras"] = data["rig"]["cameras"][:1]
-    data["rig"]["sensor"].update(CAMERA)
-    spec = parse_spec(data)
-    labels = make_labels(spec)
-    write_frames(tmp_path / "frames.parquet", labels.frames)
-    write_json(tmp_path / "sequence.json", sequence_meta(labels, {"name": "analytic", "version": "0"}))
-    seq = read_sequence(tmp_path)
-    row = seq.frames.iloc[0]
-    name = str(row["camera"])
-    r_wb = world_from_body(*(math.radians(row[c]) for c in ("yaw_deg", "pitch_deg", "roll_deg")))
-    mount = seq.true_mount(name)
-    renderer = AnalyticRenderer(spec)
-    camera = seq.calibration(name).camera
-    position = np.array([row["north_m"], row["east_m"], -row["altitude_m"]])
-    out = renderer.render(Pose(0, name, position, r_wb, mount), renderer.view(camera))
-    g_cam = world_down_in_camera(r_wb, mount.body_from_camera())
+    seq, spec, name, camera, out, g_cam = _one_item(tmp_path, CAMERA, (96, 72))
     record = write_frame(seq, spec, 0, name, None, out.rgb, out.sky, out.depth, g_cam, 0.0)
     stored = cv2.imread(str(tmp_path / record.image), cv2.IMREAD_UNCHANGED)
     assert stored.dtype == np.uint16 and stored.shape == (72, 96, 3)
@@ -47,9 +31,10 @@ def test_a_colour_camera_frame_is_stored_as_16_bit_rgb_and_checked_on_its_lumina
     assert again == record.visibility and record.visibility["horizon_seen"]
 
 
-def _one_item(tmp_path, sensor: dict):
-    """A one-camera sequence with ``sensor``'s fields, and its frame 0 rendered by the analytic renderer."""
-    data = with_overrides(load_spec("paper-plains"), frames=1, resolution=(64, 48)).model_dump(mode="python")
+def _one_item(tmp_path, sensor: dict, size: tuple[int, int] = (64, 48)):
+    """A one-camera sequence of ``size`` (W, H) with ``sensor``'s fields, and its frame 0 rendered
+    by the analytic renderer."""
+    data = with_overrides(load_spec("paper-plains"), frames=1, resolution=size).model_dump(mode="python")
     data["rig"]["cameras"] = data["rig"]["cameras"][:1]
     data["rig"]["sensor"].update(sensor)
     spec = parse_spec(data)

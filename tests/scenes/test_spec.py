@@ -132,6 +132,8 @@ def test_a_named_look_sets_its_fields_and_nothing_else():
                                                                                                    "plain")
     assert clean.rig.sensor == SensorSpec(bit_depth=base.rig.sensor.bit_depth, exposure_ev=base.rig.sensor.exposure_ev,
                                           full_well_e=base.rig.sensor.full_well_e,
-                                          read_noise_e=base.rig.sensor.read_noise_e)
+                                          read_noise_e=base.rig.sensor.read_noise_e,
+                                          vignetting=real.rig.sensor.vignetting)
+    assert clean.sky == real.sky  # a look's camera and land only: a hazy preset stays hazy
     with pytest.raises(InvalidParameterError, match="look"):
         with_overrides(base, look="dusk")
