@@ -32,7 +32,7 @@ from horizon_bench.benchmark.published_metrics import auc_published
 from horizon_bench.core.errors import SequenceError
 from horizon_bench.core.files import sha256_bytes
 from horizon_bench.core.images import decode_mask
-from horizon_bench.render.visibility import skyline_flags
+from horizon_bench.render.visibility import seen_at_skyline, skyline_flags
 from horizon_bench.scenes.attitude import world_down_in_camera, world_from_body
 from horizon_bench.scenes.camera import Camera
 from horizon_bench.scenes.horizon import attitude_from_line, ground_masks_of_rays
@@ -100,7 +100,9 @@ def score_detections(seq: Sequence, detections: pd.DataFrame, masks: Mapping[str
     # (labels only, imported footage) count every visible horizon as seen.
     out["seen"] = f["horizon_seen"].fillna(True).astype(bool) if "horizon_seen" in f else True
     above, hidden = skyline_flags(f)
-    out["seen"] = out["seen"].to_numpy(bool) & ~hidden
+    # A ridge above the geometric horizon hides the step at the label, but the picture shows its
+    # skyline: such a frame is scored (against both truths, apart) when its skyline is seen.
+    out["seen"] = (out["seen"].to_numpy(bool) | (above & seen_at_skyline(f))) & ~hidden
     out["skyline_above"] = above
     out["roll_err_deg"] = np.where(f.valid, wrap_deg(f.roll_deg_det - f.gt_roll_deg), np.nan)
     out["pitch_err_deg"] = np.where(f.valid, f.pitch_deg_det - f.gt_pitch_deg, np.nan)

@@ -259,7 +259,7 @@ def summary(seq: Sequence, frames: pd.DataFrame) -> dict:
     off = measured["edge_offset_px"].to_numpy(float) if len(measured) else np.empty(0)
     above, hidden = skyline_flags(measured)
     at_label = seen.to_numpy() & (np.abs(off) <= CLEAR_AIR_MAX_OFFSET_PX)
-    bad = clear & ~hidden & ~np.where(above, _seen_at_skyline(measured), at_label)
+    bad = clear & ~hidden & ~np.where(above, seen_at_skyline(measured), at_label)
     fails = measured[bad]
 
     def med(x):
@@ -306,7 +306,7 @@ def skyline_flags(frames: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
     return above, _column(frames, "skyline_below_px") > SKYLINE_MARGIN_PX
 
 
-def _seen_at_skyline(frames: pd.DataFrame) -> np.ndarray:
+def seen_at_skyline(frames: pd.DataFrame) -> np.ndarray:
     """Per row: is the step across the skyline clearly above the pixel noise (as ``horizon_seen``
     at the label) and the strongest step within ``CLEAR_AIR_MAX_OFFSET_PX`` of the skyline?"""
     step, noise = _column(frames, "skyline_step"), _column(frames, "horizon_noise")

@@ -61,3 +61,15 @@ def test_no_skyline_recorded_scores_nan_and_hidden_frames_count_unseen(analytic_
     hidden = _with_skyline(read_sequence(analytic_sequence), below_px=4.0)
     s = score_detections(hidden, _detections_from(hidden.frames))
     assert not s.seen.any() and summarize(s)["unseen_frames"] == int(s.visible.sum())
+
+
+def test_a_ridge_frame_with_no_step_at_the_label_is_scored_when_its_skyline_is_seen(analytic_sequence):
+    seq = _with_skyline(read_sequence(analytic_sequence), pitch_above_deg=0.4, above_px=3.0)
+    f = seq.frames.copy()
+    f["horizon_seen"], f["horizon_noise"] = False, 0.005  # the ridge hides the step at the label
+    f["skyline_step"], f["skyline_offset_px"] = 0.3, 0.1
+    s = score_detections(Sequence(seq.root, seq.meta, f), _detections_from(f))
+    assert s.seen.all() and summarize(s)["unseen_frames"] == 0
+    f["skyline_step"] = 0.001  # and not even the skyline shows: unseen
+    s = score_detections(Sequence(seq.root, seq.meta, f), _detections_from(f))
+    assert not s.seen.any()
