@@ -25,8 +25,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from horizon_bench.render.blender.camera import BLENDER_FROM_NED
 from horizon_bench.render.sky_band import sun_direction
+from horizon_bench.scenes.attitude import ENU_FROM_NED
 from horizon_bench.scenes.camera import Camera
 from horizon_bench.scenes.spec import SensorSpec, SkySpec
 
@@ -40,7 +40,7 @@ def sun_in_camera(sky: SkySpec, world_from_body: np.ndarray, body_from_camera: n
     """The unit direction to the sun in the camera frame, or None when the sun is below the horizon."""
     if sky.sun_elevation_deg < 0.0:
         return None
-    sun_ned = BLENDER_FROM_NED.T @ sun_direction(sky.sun_elevation_deg, sky.sun_azimuth_deg)
+    sun_ned = ENU_FROM_NED.T @ sun_direction(sky.sun_elevation_deg, sky.sun_azimuth_deg)
     return body_from_camera.T @ (world_from_body.T @ sun_ned)
 
 

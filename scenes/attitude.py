@@ -17,6 +17,9 @@ import numpy as np
 from horizon_bench.core.errors import require_finite, require_range
 
 WORLD_DOWN = np.array([0.0, 0.0, 1.0])
+# NED world vectors to the z-up world the renderers and the sky share (x east, y north, z up).
+ENU_FROM_NED = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+ENU_FROM_NED.flags.writeable = False
 
 # Columns are the camera axes in body coordinates: camera x = body y (right wing),
 # camera y = body z (down), camera z = body x (forward).

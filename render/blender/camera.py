@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 from horizon_bench.render.warp import Overscan
-from horizon_bench.scenes.attitude import Mount
+from horizon_bench.scenes.attitude import ENU_FROM_NED, Mount
 
-# NED vectors to Blender world vectors (x east, y north, z up).
-BLENDER_FROM_NED = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+# NED vectors to Blender world vectors: Blender's world is the z-up one of scenes.attitude.
+BLENDER_FROM_NED = ENU_FROM_NED
 # OpenCV camera axes (x right, y down, z forward) to Blender camera axes (x right, y up, -z forward).
 BLENDER_CAM_FROM_CV = np.diag([1.0, -1.0, -1.0])
 SENSOR_WIDTH_MM = 36.0

@@ -23,7 +23,6 @@ from pathlib import Path
 
 import numpy as np
 from horizon_bench.core.seeding import sub_seed
-from horizon_bench.render.blender.camera import BLENDER_FROM_NED
 from horizon_bench.render.buildings import BUILDING_COLOR, BUILDING_ROUGHNESS, buildings_drop_m
 from horizon_bench.render.field_texture import field_albedo, tile_size_m
 from horizon_bench.render.ground_mesh import RELIEF_GAP_M, buildings_mesh, earth_mesh, quads_to_triangles, relief_mesh
@@ -35,7 +34,7 @@ from horizon_bench.render.vegetation import cached_trees, curvature_matrix, merg
 from horizon_bench.render.warp import Overscan
 from horizon_bench.render.water import WATER_COLOR, WATER_IOR, water_roughness
 from horizon_bench.render.wave_texture import wave_normals, wave_tile_m
-from horizon_bench.scenes.attitude import Mount
+from horizon_bench.scenes.attitude import ENU_FROM_NED, Mount
 from horizon_bench.scenes.spec import SequenceSpec
 from horizon_bench.scenes.terrain import relief_z_m
 
@@ -228,9 +227,9 @@ class MitsubaScene:
     # -- per frame -------------------------------------------------------------------------------
     def set_pose(self, position_ned: np.ndarray, world_from_body: np.ndarray, mount: Mount) -> None:
         """Place the camera, the earth under it, and the hills on its curvature."""
-        pos = BLENDER_FROM_NED @ np.asarray(position_ned, float)
+        pos = ENU_FROM_NED @ np.asarray(position_ned, float)
         m = np.eye(4)
-        m[:3, :3] = BLENDER_FROM_NED @ world_from_body @ mount.body_from_camera() @ MITSUBA_CAM_FROM_CV
+        m[:3, :3] = ENU_FROM_NED @ world_from_body @ mount.body_from_camera() @ MITSUBA_CAM_FROM_CV
         m[:3, 3] = pos
         self._to_world = m
         origin = np.zeros(2) if self.rich else self.tile_m * np.floor(pos[:2] / self.tile_m)
