@@ -31,13 +31,9 @@ from horizon_bench.core.images import LUMA
 from horizon_bench.core.seeding import rng
 from horizon_bench.render import bayer, camera_response, compression, exposure, glare
 from horizon_bench.scenes.camera import Camera
-from horizon_bench.scenes.spec import SensorSpec
+from horizon_bench.scenes.spec import RAW_MONO, SensorSpec
 
 __all__ = ["LUMA", "expose", "expose_with_ev", "is_raw_mono", "vignetting"]
-
-# The fields whose defaults make today's raw monochrome sensor (and its exact code path).
-RAW_MONO = {"response": "linear", "exposure": "fixed", "colour": "mono", "bayer": "none",
-            "compression": "none", "bloom": 0.0, "glare": 0.0}  # fmt: skip
 
 
 @functools.lru_cache(maxsize=8)

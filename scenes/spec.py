@@ -418,11 +418,13 @@ def parse_resolution(text: str) -> tuple[int, int]:
 # The clean look (today's defaults, written out): a raw linear monochrome sensor at a fixed
 # exposure and fields of one flat tone each. The sky, haze and vignetting stay the spec's (a hazy
 # preset stays hazy).
+# The sensor fields whose values make the raw monochrome sensor (render.sensor keeps its exact
+# code path for them).
+RAW_MONO: dict[str, Any] = {"response": "linear", "exposure": "fixed", "colour": "mono", "bayer": "none",
+                            "compression": "none", "bloom": 0.0, "glare": 0.0}  # fmt: skip
 CLEAN_LOOK: dict[str, dict[str, Any]] = {
-    "sensor": {"response": "linear", "exposure": "fixed", "exposure_lag_s": 0.0,
-               "metering": "centre-weighted", "meter_percentile": 99.0, "meter_target": 0.18,
-               "colour": "mono", "bayer": "none", "demosaic": "bilinear", "compression": "none",
-               "bloom": 0.0, "glare": 0.0},
+    "sensor": {**RAW_MONO, "exposure_lag_s": 0.0, "metering": "centre-weighted", "meter_percentile": 99.0,
+               "meter_target": 0.18, "demosaic": "bilinear"},
     "sky": {},
     "terrain": {"ground_detail": "plain", "trees": False},
 }  # fmt: skip

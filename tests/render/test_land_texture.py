@@ -8,6 +8,7 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
+from horizon_bench.core.images import LUMA
 from horizon_bench.render.field_texture import field_albedo
 from horizon_bench.render.land_texture import (
     FIELD_LUMINANCE,
@@ -17,7 +18,6 @@ from horizon_bench.render.land_texture import (
     land_tiles,
     periods_m,
 )
-from horizon_bench.render.sensor import LUMA
 from horizon_bench.scenes.spec import SpecError, TerrainSpec, parse_spec
 
 # Small tiles of small fields: every feature at a few texels, fast to make.
