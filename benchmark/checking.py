@@ -54,7 +54,9 @@ def check_sequence(
     # Every picture is checked against its recorded checksum before anything is read from it:
     # a deleted, replaced or truncated file is a fault of its own, whatever its stored columns say.
     problems = verify_files(s, "image")[1] + verify_files(s, "mask")[1]
-    stored = "horizon_contrast" in frames and not frames["horizon_contrast"].isna().all()
+    # A table from before a picture column existed (or before the step was measured in linear light,
+    # which came with coded_offset_px) is measured anew.
+    stored = all(c in frames for c in VISIBILITY_COLUMNS) and not frames["horizon_contrast"].isna().all()
     if not problems and images and (remeasure_images or not stored):
         with open_sequence(root, "check") as s:  # the table as it is once the lock is held
             frames = remeasure(s, progress)

@@ -17,6 +17,7 @@ import numpy as np
 import pandas as pd
 from horizon_bench.benchmark.appearance import ISSUE_STATISTICS, STATISTICS, sequence_appearance
 from horizon_bench.benchmark.figures import error_distributions, frame_figure
+from horizon_bench.benchmark.importers.simulated_ahrs import prior_source
 from horizon_bench.benchmark.machine import machine
 from horizon_bench.benchmark.metrics import summarize
 from horizon_bench.benchmark.publish import publish
@@ -84,7 +85,7 @@ def collect(suite: Suite, data: Path) -> pd.DataFrame:
             det = read_detections(detections_path(root, d.label))
             s = summarize(scores)
             rows.append({
-                "sequence": entry.key, "preset": entry.preset or "imported", "ahrs": seq.meta["spec"]["ahrs"]["tier"],
+                "sequence": entry.key, "preset": entry.preset or "imported", "ahrs": prior_source(seq.meta),
                 "seed": seq.meta["seed"], "detector": d.label, "valid": f"{s['valid_frames']}/{s['frames']}",
                 **s, "ms_per_frame": 1000.0 * float(np.median(det.runtime_s)),
                 **hardware_columns(root / "detections" / f"{d.label}.json"),
@@ -146,19 +147,23 @@ HEADLINE_NOTES = """How to read it against the paper:
   pitch bias and a roll bias push apart (the two cameras look 27.5 deg left and right) can lie
   beyond it: such frames keep the prior's error.
 - The truth is the geometric horizon (the spherical earth's dip included), and the pictures show
-  it there: each sequence's picture check gives the step at the label and where the strongest
-  step lies. What remains of the pitch error is the search's grid. A shift step is 5 px (0.47 deg
-  at 640x480), and since aerial perspective darkens the ground away from the horizon, a candidate
-  just below the true line (its sky samples still in the sky, its ground samples on darker
-  ground) outscores one just above it: the search errs towards the ground by up to half a shift
-  step (a mean of +0.14 to +0.23 deg on the clear presets, results/presets/). The paper chose
-  5 px on 1280-px frames; 2.5 px is its step in angle at 640 px, and there the bias falls to
-  -0.07..+0.10 deg (`gradient-sampling-fine` in results/presets/; see also the sweep).
-- These frames are clean: a sharp, straight (once undistorted) horizon over fields of far lower
-  contrast. There the vision-only `hough`, which refits the horizon's edge pixels by least
-  squares, is the most precise detector, at tens of times the time per frame of the search. What
-  the AHRS prior buys is a fixed, tiny cost (20 sample pairs per candidate, no full-image pass),
-  and a horizon where the picture offers many edges.
+  it there: each sequence's picture check gives the step at the label (in linear light) and where
+  the strongest step lies. Much of the pitch error is the search's grid. A shift step is 5 px
+  (0.47 deg at 640x480), and since aerial perspective darkens the ground away from the horizon, a
+  candidate just below the true line (its sky samples still in the sky, its ground samples on
+  darker ground) outscores one just above it: the search errs towards the ground by up to half a
+  shift step (a mean of +0.18 to +0.53 deg on the clear presets, results/presets/; the camera's
+  film curve, which moves the steepest point of the soft horizon 0.2-0.7 px towards the ground in
+  code values, adds to it). The paper chose 5 px on 1280-px frames; 2.5 px is its step in angle at
+  640 px, and there the bias falls to +0.10..+0.23 deg on the presets whose ground holds no edge
+  that outscores the horizon (`gradient-sampling-fine` in results/presets/; see also the sweep).
+- The pictures are made to look like real footage: a colour camera's film curve, Bayer mosaic and
+  JPEG, textured farmland, a hazy summer sky (their appearance statistics against real footage's
+  band are given per sequence). On them, as on real flights, the vision-only detectors part ways:
+  `hough`, which refits the strongest straight edges, takes field boundaries, hedges and tree
+  lines for the horizon, while `ettinger`'s split of the image into two coherent regions holds.
+  What the AHRS prior buys is a fixed, tiny cost (20 sample pairs per candidate, no full-image
+  pass), and a horizon where the picture offers many edges.
 - The paper's truth was labelled by hand on real footage, ours is exact; the paper names hills and
   long white urban structures as what disturbed its fit (see the hills and urban-edge presets)."""
 
@@ -168,9 +173,11 @@ def picture_check(seq) -> str | None:
     if "horizon_contrast" not in seq.frames or seq.frames["horizon_contrast"].isna().all():
         return None
     r = visibility.summary(seq, seq.frames)
-    unseen = r["measured"] - r["seen"]
+    unseen = r["measured"] - r["shown"]
+    at_skyline = f", {r['shown'] - r['seen']} of them at a ridge's skyline" if r["shown"] > r["seen"] else ""
     text = (
-        f"Picture check: the horizon is seen in {r['seen']} of {r['measured']} frames with the horizon in view"
+        f"Picture check: the horizon is seen in {r['shown']} of {r['measured']} frames with the horizon in view"
+        f"{at_skyline}"
         f" (median contrast {r['median_contrast']:.3f} of full scale, sky brighter; strongest step a median"
         f" {r['median_edge_offset_px']:+.2f} px from the label, + towards the ground)."
     )

@@ -32,7 +32,7 @@ from horizon_bench.benchmark.published_metrics import auc_published
 from horizon_bench.core.errors import SequenceError
 from horizon_bench.core.files import sha256_bytes
 from horizon_bench.core.images import decode_mask
-from horizon_bench.render.visibility import seen_at_skyline, skyline_flags
+from horizon_bench.render.visibility import shown, skyline_flags
 from horizon_bench.scenes.attitude import world_down_in_camera, world_from_body
 from horizon_bench.scenes.camera import Camera
 from horizon_bench.scenes.horizon import attitude_from_line, ground_masks_of_rays
@@ -96,14 +96,11 @@ def score_detections(seq: Sequence, detections: pd.DataFrame, masks: Mapping[str
     f = seq.frames.merge(detections, on=["frame", "camera"], how="left", suffixes=("", "_det"))
     f["valid"] = f["valid"].fillna(False).astype(bool)
     out = pd.DataFrame({"frame": f.frame, "camera": f.camera, "visible": f.visible.astype(bool), "valid": f.valid})
-    # Whether the picture shows the horizon (render.visibility); sequences without the check
+    # Whether the picture shows the horizon (render.visibility): at the label, or at the skyline of
+    # a ridge above it (then scored against both truths, apart); sequences without the check
     # (labels only, imported footage) count every visible horizon as seen.
-    out["seen"] = f["horizon_seen"].fillna(True).astype(bool) if "horizon_seen" in f else True
-    above, hidden = skyline_flags(f)
-    # A ridge above the geometric horizon hides the step at the label, but the picture shows its
-    # skyline: such a frame is scored (against both truths, apart) when its skyline is seen.
-    out["seen"] = (out["seen"].to_numpy(bool) | (above & seen_at_skyline(f))) & ~hidden
-    out["skyline_above"] = above
+    out["seen"] = shown(f)
+    out["skyline_above"] = skyline_flags(f)[0]
     out["roll_err_deg"] = np.where(f.valid, wrap_deg(f.roll_deg_det - f.gt_roll_deg), np.nan)
     out["pitch_err_deg"] = np.where(f.valid, f.pitch_deg_det - f.gt_pitch_deg, np.nan)
     sky_roll, sky_pitch = skyline_angles_deg(f)

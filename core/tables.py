@@ -173,6 +173,8 @@ VISIBILITY_COLUMNS = (
     # how far it stands above the geometric horizon (px, + above) and the step found along it.
     "skyline_nx", "skyline_ny", "skyline_d", "skyline_above_px", "skyline_median_px", "skyline_below_px",
     "skyline_offset_px", "skyline_step",
+    # The step's offset in the stored code values, where the tone curve moves it (not judged).
+    "coded_offset_px",
 )  # fmt: skip
 
 

@@ -4,7 +4,9 @@ A sky brighter than a softly textured ground, meeting at the exact horizon of th
 (anti-aliased over one pixel), drawn straight in the camera's own geometry (distortion included:
 every pixel centre's ray from ``scenes.camera``), so the warp is skipped. No haze, clouds or
 terrain: the step's contrast is the same everywhere. Fast and exact, for tests and for timing
-detectors. The levels and the geometry are ``scenes.synthetic``'s, which also draws stand-alone images.
+detectors. Its levels come back as drawn only through the raw sensor at a fixed exposure (the
+clean look); the default camera meters, tone-maps and compresses them as any scene's. The
+levels and the geometry are ``scenes.synthetic``'s, which also draws stand-alone images.
 """
 
 from __future__ import annotations

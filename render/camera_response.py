@@ -9,12 +9,22 @@ stored code value (share of full scale), named per rig (``SensorSpec.response``)
   ``y = (1 + k^c) x^c / (x^c + k^c)`` with contrast ``c = FILM_CONTRAST`` (the toe's slope in
   log-log) and ``k = FILM_MID``: mid grey (0.18) maps to ``(1 + k^c) / 2``, about 0.54, and the
   shoulder rolls the highlights off instead of clipping them hard.
+
+Every curve is strictly increasing on [0, 1], so :func:`linear_signal` undoes it exactly: the
+picture check (``render.visibility``) finds the horizon's step in linear light, where the scene
+puts it, not in code values, where the curve's shoulder moves a soft edge's steepest point. (For a
+colour camera the check undoes the curve on the luminance of the coded channels: exact for
+monochrome, within a few hundredths of a pixel at a sky-ground edge for colour.)
 """
 
 from __future__ import annotations
 
-import numpy as np
+from typing import get_args
 
+import numpy as np
+from horizon_bench.scenes.spec import SensorSpec
+
+RESPONSES: tuple[str, ...] = get_args(SensorSpec.model_fields["response"].annotation)
 SRGB_LINEAR_LIMIT = 0.0031308
 FILM_CONTRAST = 1.5
 FILM_MID = 0.18
@@ -32,4 +42,21 @@ def tone_curve(x: np.ndarray, response: str, gamma: float = 2.2) -> np.ndarray:
     if response == "film":
         xc, kc = x**FILM_CONTRAST, FILM_MID**FILM_CONTRAST
         return (1.0 + kc) * xc / (xc + kc)
-    raise ValueError(f"response = {response!r} is not allowed: one of linear, srgb, gamma, film")
+    raise ValueError(f"response = {response!r} is not allowed: one of {', '.join(RESPONSES)}")
+
+
+def linear_signal(y: np.ndarray, response: str, gamma: float = 2.2) -> np.ndarray:
+    """The linear signal (share of full scale, float64) whose code value is ``y`` (clipped to [0, 1]):
+    the inverse of :func:`tone_curve`."""
+    y = np.clip(np.asarray(y, dtype=np.float64), 0.0, 1.0)
+    if response == "linear":
+        return y
+    if response == "srgb":
+        return np.where(y <= 12.92 * SRGB_LINEAR_LIMIT, y / 12.92, ((y + 0.055) / 1.055) ** 2.4)
+    if response == "gamma":
+        return y**gamma
+    if response == "film":
+        kc = FILM_MID**FILM_CONTRAST
+        # y = (1 + kc) xc / (xc + kc)  =>  xc = kc y / (1 + kc - y); y <= 1 keeps the denominator >= kc.
+        return (kc * y / (1.0 + kc - y)) ** (1.0 / FILM_CONTRAST)
+    raise ValueError(f"response = {response!r} is not allowed: one of {', '.join(RESPONSES)}")

@@ -13,7 +13,11 @@ a camera's meter reads its sensor. Two modes, as cameras offer them:
   (e.g. the 99th at 0.9: highlight-protecting metering, which keeps the clipped share under 1 %).
 
 The EV is ``log2(target / metered)``, clipped to ``[auto_min_ev, auto_max_ev]`` (a black frame
-gets ``auto_max_ev``): the frame's own metered EV. With ``exposure_lag_s`` = tau > 0 the camera
+gets ``auto_max_ev``), rounded to a step of ``EV_STEP``, as a camera sets its exposure time and
+gain in steps: the frame's own metered EV. (The step also makes the EV the same wherever the
+frame was rendered, short of a meter reading within its last bits of a half-step: a renderer's
+threads may add the same samples in another order, which moves the meter in its last bits. The
+lagged EV below and the limits are not on the step.) With ``exposure_lag_s`` = tau > 0 the camera
 follows it with a first-order lag, as a camera's auto-exposure loop does (:func:`lagged_ev`):
 ``EV_t = EV_{t-1} + (1 - exp(-dt / tau)) (EVmeter_t - EV_{t-1})``, ``dt`` the time since the
 previous frame, ``EV_0 = EVmeter_0``; so a step in the scene's brightness is followed as
@@ -27,6 +31,8 @@ import math
 
 import numpy as np
 from horizon_bench.scenes.spec import SensorSpec
+
+EV_STEP = 1.0 / 1024.0
 
 CENTRE_SIGMA = 0.4
 
@@ -55,7 +61,8 @@ def auto_ev(signal_0ev: np.ndarray, sensor: SensorSpec) -> float:
     m = metered(signal_0ev, sensor)
     if not m > 0.0:
         return float(sensor.auto_max_ev)
-    return float(np.clip(math.log2(sensor.meter_target / m), sensor.auto_min_ev, sensor.auto_max_ev))
+    ev = round(math.log2(sensor.meter_target / m) / EV_STEP) * EV_STEP
+    return float(np.clip(ev, sensor.auto_min_ev, sensor.auto_max_ev))
 
 
 def lagged_ev(previous_ev: float | None, metered_ev: float, dt_s: float, sensor: SensorSpec) -> float:

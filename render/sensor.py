@@ -1,6 +1,6 @@
 """The camera's response: linear radiance to stored pixel values.
 
-Today's raw machine-vision sensor, and the default: luminance (Rec. 709 weights) times
+The raw machine-vision sensor (``scenes.spec.RAW_MONO``, the clean look): luminance (Rec. 709 weights) times
 ``2^exposure_ev`` is the fraction of full well each pixel collects, dimmed towards the corners by
 vignetting (``(1 - v) + v cos^4`` of the ray's angle off axis). Photon shot noise is Poisson in
 electrons, read noise Gaussian; the result is quantized to ``bit_depth`` bits and stored
@@ -47,7 +47,7 @@ def vignetting(camera: Camera, strength: float) -> np.ndarray:
 
 
 def is_raw_mono(sensor: SensorSpec) -> bool:
-    """True for today's raw monochrome sensor: linear, fixed exposure, no colour, encoder or glare."""
+    """True for the raw monochrome sensor (the clean look's): linear, fixed exposure, no colour, encoder or glare."""
     return all(getattr(sensor, k) == v for k, v in RAW_MONO.items())
 
 

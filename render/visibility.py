@@ -13,10 +13,12 @@ those profiles. From the mean profile it reads
 - ``horizon_step``: the step across the label itself, mean profile half a pixel on the sky side
   minus half a pixel on the ground side (full scale);
 - ``horizon_seen``: whether that step stands clearly above the pixel noise
-  (``step >= SEEN_SIGMA * noise`` and ``>= SEEN_FLOOR``) with the sky the brighter side. A hazy
-  frame can still darken gradually below the label (a difference of means), yet show no edge
-  there: it is not seen. This is distinct from ``visible``, which says only that the true
-  horizon lies inside the frame.
+  (``step >= SEEN_SIGMA * noise`` and ``>= SEEN_FLOOR``) with the sky the brighter side, and the
+  strongest step lies at the label (within ``SEEN_MAX_OFFSET_PX``). A hazy frame can still darken
+  gradually below the label (a difference of means), yet show no edge there: it is not seen. The
+  offset matters where the noise does not tell: an encoder smooths a hazy sky until neighbouring
+  samples are equal, and then only the place of the steepest step shows that there is no edge.
+  This is distinct from ``visible``, which says only that the true horizon lies inside the frame.
 
 Beside it, the visible skyline of the frame's sky mask (``scenes.skyline``), where the mask is
 given: its fitted line (``skyline_nx``, ``skyline_ny``, ``skyline_d``), how far it stands above
@@ -24,6 +26,14 @@ the geometric horizon (``skyline_above_px``, ``skyline_median_px``; ``skyline_be
 it dips below), and the same edge finder run across the skyline instead of the label
 (``skyline_offset_px``, ``skyline_step``). Distant ridges can stand above the geometric horizon;
 there the picture's edge is the skyline, and the check judges the frame against it.
+
+All of it is measured in linear light: the stored luminance mapped back through the rig's tone
+curve (``render.camera_response.linear_signal``; ``SensorSpec.response``, linear for imported
+footage), because the scene puts the edge there. A camera's curve is monotone, so it moves no
+pixel from sky to ground, but its shoulder compresses the bright side of a soft edge and so moves
+the edge's steepest point in code values towards the ground (0.2-0.7 px at 640x480 under the film
+curve). That shift is recorded as ``coded_offset_px`` (the same finder on the stored values): it is
+what a detector working on code values meets, and it is not judged.
 
 It runs on every rendered frame (the values go into frames.parquet) and on any sequence through
 ``horizon-bench check``.
@@ -37,13 +47,16 @@ from dataclasses import dataclass, replace
 import cv2
 import numpy as np
 import pandas as pd
+from horizon_bench.core.errors import SequenceError
 from horizon_bench.core.images import read_image, read_mask
 from horizon_bench.core.tables import VISIBILITY_COLUMNS
+from horizon_bench.render.camera_response import RESPONSES, linear_signal
 from horizon_bench.scenes.attitude import world_down_in_camera, world_from_body
 from horizon_bench.scenes.camera import Camera
 from horizon_bench.scenes.horizon import Earth, ground_mask_of_rays, true_horizon
 from horizon_bench.scenes.sequence import Sequence
 from horizon_bench.scenes.skyline import measure_skyline, skyline_points
+from horizon_bench.scenes.spec import SensorSpec
 
 SPACING_PX = 2.0
 REACH_PX = 16.0  # how far across the curve the strongest step is looked for
@@ -51,6 +64,7 @@ STEP_PX = 0.25
 SIDE_PX = (2.0, 4.0)  # the band either side of the label that the contrast averages
 SEEN_SIGMA = 2.0
 SEEN_FLOOR = 0.005
+SEEN_MAX_OFFSET_PX = 2.0
 MIN_POINTS = 8
 # A frame whose atmosphere lets at least this share of the horizon's ground radiance through
 # (``exp(-distance / visibility)`` at the horizon) is "clear air": its horizon must be seen.
@@ -80,6 +94,7 @@ class Visibility:
     skyline_below_px: float = math.nan
     skyline_offset_px: float = math.nan
     skyline_step: float = math.nan
+    coded_offset_px: float = math.nan
 
     def to_row(self) -> dict:
         """The frame table's picture-check columns (``core.tables.VISIBILITY_COLUMNS``, named as the fields)."""
@@ -156,11 +171,19 @@ def _step(img: np.ndarray, pts: np.ndarray, normals: np.ndarray) -> tuple[Step |
 
 
 def measure(
-    image: np.ndarray, camera: Camera, g_cam: np.ndarray, dip_rad: float = 0.0, sky: np.ndarray | None = None
+    image: np.ndarray,
+    camera: Camera,
+    g_cam: np.ndarray,
+    dip_rad: float = 0.0,
+    sky: np.ndarray | None = None,
+    response: str = "linear",
+    gamma: float = 2.2,
 ) -> Visibility:
-    """The visible step of ``image`` at the true horizon of a camera seeing world down as ``g_cam``,
-    and, given the frame's sky mask ``sky`` (H, W, True = sky), its skyline's columns."""
-    img = full_scale(image)
+    """The visible step of the grey ``image`` at the true horizon of a camera seeing world down as
+    ``g_cam``, in linear light (``response``, ``gamma``: the camera's tone curve, undone first), and,
+    given the frame's sky mask ``sky`` (H, W, True = sky), its skyline's columns."""
+    coded = full_scale(image)
+    img = coded if response == "linear" else linear_signal(coded, response, gamma).astype(np.float32)
     pts, normals = _curve_points(camera, g_cam, dip_rad)
     found, inside = _step(img, pts, normals) if len(pts) else (None, np.zeros(0, bool))
     if found is None:
@@ -168,8 +191,10 @@ def measure(
     else:
         contrast, offset, at_label = found
         noise = _pixel_noise(img, pts[inside] - 3.0 * normals[inside])
-        visible_step = bool(contrast > 0 and at_label >= max(SEEN_SIGMA * noise, SEEN_FLOOR))
-        seen = Visibility(contrast, offset, noise, at_label, visible_step, int(inside.sum()))
+        at_edge = abs(offset) <= SEEN_MAX_OFFSET_PX
+        visible_step = bool(contrast > 0 and at_edge and at_label >= max(SEEN_SIGMA * noise, SEEN_FLOOR))
+        as_coded = offset if img is coded else _step(coded, pts, normals)[0][1]
+        seen = Visibility(contrast, offset, noise, at_label, visible_step, int(inside.sum()), coded_offset_px=as_coded)
     return seen if sky is None else _with_skyline(seen, img, camera, np.asarray(sky, bool), g_cam, dip_rad)
 
 
@@ -227,9 +252,17 @@ def measure_frame(seq: Sequence, row: pd.Series) -> Visibility:
     size = (cal.camera.width, cal.camera.height)
     # A rendered mask is the visible skyline; an imported one is a hand label that its horizon line
     # was fitted to, so measuring one against the other would only measure the labelling.
-    rendered = "imported" not in (seq.meta.get("spec") or {})
+    spec = seq.meta.get("spec") or {}
+    rendered = "imported" not in spec
     sky = read_mask(seq.root / str(mask), size) if isinstance(mask, str) and rendered else None
-    return measure(image, cal.camera, g_cam, dip, sky)
+    sensor = spec.get("rig", {}).get("sensor", {}) if rendered else {}
+    # A sequence written before the camera had a tone curve was linear.
+    response = sensor.get("response", "linear")
+    if response not in RESPONSES:
+        raise SequenceError(f"{seq.root / 'sequence.json'}: rig.sensor.response = {response!r} is not one of"
+                            f" {', '.join(RESPONSES)}")  # fmt: skip
+    gamma = float(sensor.get("gamma", SensorSpec.model_fields["gamma"].default))
+    return measure(image, cal.camera, g_cam, dip, sky, response, gamma)
 
 
 def clear_air(seq: Sequence, frames: pd.DataFrame) -> np.ndarray:
@@ -272,6 +305,7 @@ def summary(seq: Sequence, frames: pd.DataFrame) -> dict:
         "horizon_in_frame": len(f),
         "measured": len(measured),
         "seen": int(seen.sum()),
+        "shown": int(shown(measured).sum()) if len(measured) else 0,
         "clear_air": int(clear.sum()),
         "median_contrast": med(measured.get("horizon_contrast", [])),
         "median_edge_offset_px": med(off),
@@ -304,6 +338,17 @@ def skyline_flags(frames: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
     where the horizon should be). False where the table has no skyline columns."""
     above = _column(frames, "skyline_above_px") > SKYLINE_MARGIN_PX  # NaN (no skyline) compares False
     return above, _column(frames, "skyline_below_px") > SKYLINE_MARGIN_PX
+
+
+def shown(frames: pd.DataFrame) -> np.ndarray:
+    """Per row: does the picture show the horizon it is scored against? Its step seen at the label
+    (``horizon_seen``; a table without the check counts every row as shown), or, where a ridge
+    stands above the geometric horizon, at its skyline; never where the horizon is hidden."""
+    if "horizon_seen" not in frames:
+        return np.ones(len(frames), bool) & ~skyline_flags(frames)[1]
+    seen = frames["horizon_seen"].fillna(True).to_numpy(bool)
+    above, hidden = skyline_flags(frames)
+    return (seen | (above & seen_at_skyline(frames))) & ~hidden
 
 
 def seen_at_skyline(frames: pd.DataFrame) -> np.ndarray:

@@ -9,6 +9,7 @@ through the curve inside the image.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Literal, get_args
@@ -135,10 +136,15 @@ def attitude_from_line(nx, ny, d, body_from_camera: np.ndarray) -> tuple[np.ndar
 
 def _cone_basis(g: np.ndarray) -> np.ndarray:
     """Rows e1, e2, g: an orthonormal frame with g = world down."""
-    helper = np.array([1.0, 0.0, 0.0]) if abs(g[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    return _cone_bases(g[None])[0]
+
+
+def _cone_bases(g: np.ndarray) -> np.ndarray:
+    """:func:`_cone_basis` of unit vectors (F, 3) -> (F, 3, 3)."""
+    helper = np.where((np.abs(g[:, 0]) < 0.9)[:, None], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
     e1 = np.cross(g, helper)
-    e1 /= np.linalg.norm(e1)
-    return np.stack([e1, np.cross(g, e1), g])
+    e1 /= np.sqrt(np.sum(e1 * e1, axis=-1, keepdims=True))
+    return np.stack([e1, np.cross(g, e1), g], axis=1)
 
 
 def horizon_ray_cone(g_cam: np.ndarray, dip_rad: float, azimuth_rad: np.ndarray) -> np.ndarray:
@@ -146,20 +152,29 @@ def horizon_ray_cone(g_cam: np.ndarray, dip_rad: float, azimuth_rad: np.ndarray)
     return _cone_rays(_cone_basis(_unit(g_cam)), dip_rad, azimuth_rad)
 
 
-def _cone_rays(basis: np.ndarray, dip_rad: float, azimuth_rad: np.ndarray) -> np.ndarray:
+def _cone_rays(basis: np.ndarray, dip_rad, azimuth_rad: np.ndarray) -> np.ndarray:
+    """Rays (..., K, 3) at azimuths (..., K) of bases (..., 3, 3) and dips (...,) (or one of each)."""
+    return np.stack(_cone_xyz(basis, dip_rad, azimuth_rad), -1)
+
+
+def _cone_xyz(basis: np.ndarray, dip_rad, azimuth_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The components x, y, z (each (..., K)) of :func:`_cone_rays`."""
     a = np.asarray(azimuth_rad, float)
-    c = math.cos(dip_rad)
-    coef = np.stack([c * np.cos(a), c * np.sin(a), np.full_like(a, math.sin(dip_rad))], -1)
-    return coef @ basis
+    c = np.asarray(np.cos(dip_rad), float)[..., None]
+    s = np.asarray(np.sin(dip_rad), float)[..., None]
+    b = np.asarray(basis, float)[..., None]  # (..., 3, 3, 1): rows e1, e2, g; a column per component
+    ca, sa = c * np.cos(a), c * np.sin(a)
+    # Written out rather than as a matmul, so that one frame and a batch of frames round alike.
+    return tuple(ca * b[..., 0, i, :] + sa * b[..., 1, i, :] + s * b[..., 2, i, :] for i in range(3))
 
 
-def _cone_inside(camera: Camera, basis: np.ndarray, dip: float, az: np.ndarray, points: bool = True):
-    """(inside, xy, uv) of the cone's rays at azimuths ``az``; ``points`` False skips stacking
-    xy and uv (None), which the border's bisection, calling this 32 times a frame, never reads."""
-    rays = _cone_rays(basis, dip, az)
-    front = rays[:, 2] > 1e-9
-    z = np.where(front, rays[:, 2], 1.0)
-    x, y = rays[:, 0] / z, rays[:, 1] / z
+def _cone_inside(camera: Camera, basis: np.ndarray, dip, az: np.ndarray, points: bool = True):
+    """(inside, xy, uv) of the cone's rays at azimuths ``az`` (..., K) of bases (..., 3, 3) and
+    dips (...,); ``points`` False skips stacking xy and uv (None), which scans never read."""
+    rx, ry, rz = _cone_xyz(basis, dip, az)
+    front = rz > 1e-9
+    z = np.where(front, rz, 1.0)
+    x, y = rx / z, ry / z
     r_max = camera.undistorted_corner_radius() * (1.0 + 1e-9)
     u, v = camera.undistorted_to_pixel(x, y)
     inside = front & (x * x + y * y <= r_max * r_max) & camera.contains(u, v)
@@ -178,41 +193,74 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
 def cone_curve(camera: Camera, g_cam: np.ndarray, dip_rad: float, coarse: int = 4096, fine: int = 2048):
     """The horizon curve of a cone of rays, inside the image: lists of undistorted-normalized
     and of pixel polylines, one pair per piece, sampled densely in azimuth."""
-    basis = _cone_basis(_unit(g_cam))
+    return _cone_curves(camera, _unit(g_cam)[None], np.array([float(dip_rad)]), coarse, fine)[0]
+
+
+# Frames scanned together: bounds the scan's arrays (frames x coarse samples x 3) to a few MB.
+_CHUNK_FRAMES = 32
+
+
+def _cone_curves(camera: Camera, g: np.ndarray, dips: np.ndarray, coarse: int = 4096, fine: int = 2048):
+    """:func:`cone_curve` of frames with unit world-down vectors ``g`` (F, 3) and dips (F,) rad:
+    a list of (normalized pieces, pixel pieces), one per frame; every scan and the border's
+    bisection run over all frames at once."""
+    out = []
+    for f0 in range(0, len(g), _CHUNK_FRAMES):
+        out += _cone_curves_chunk(camera, g[f0 : f0 + _CHUNK_FRAMES], dips[f0 : f0 + _CHUNK_FRAMES], coarse, fine)
+    return out
+
+
+def _cone_curves_chunk(camera: Camera, g: np.ndarray, dips: np.ndarray, coarse: int, fine: int):
+    bases = _cone_bases(g)
     step = 2.0 * math.pi / coarse
     az = np.arange(coarse) * step
-    inside, _, _ = _cone_inside(camera, basis, dip_rad, az, points=False)
-    if not inside.any():
-        return [], []
-    if inside.all():
-        pieces = [(0.0, 2.0 * math.pi)]
-    else:
+    inside = _cone_inside(camera, bases, dips, az, points=False)[0]  # az broadcasts over frames
+    pieces = []  # (frame, a0, a1)
+    for f, ins in enumerate(inside):
+        if not ins.any():
+            continue
+        if ins.all():
+            pieces.append((f, 0.0, 2.0 * math.pi))
+            continue
         # Start the scan at an outside sample so that no piece wraps past 2 pi.
-        shift = int(np.flatnonzero(~inside)[0])
-        rolled = np.roll(inside, -shift)
-        pieces = [((i0 + shift - 1) * step, (i1 + shift) * step) for i0, i1 in _runs(rolled)]
-    runs = []
-    for a0, a1 in pieces:
-        az_f = np.linspace(a0, a1, fine)
-        ins, _, _ = _cone_inside(camera, basis, dip_rad, az_f, points=False)
-        runs += [(az_f, i0, i1) for i0, i1 in _runs(ins) if i1 - i0 >= 2]
-    # Close each piece onto the image border: bisect, all ends at once, between the last outside
-    # and the first inside azimuth.
-    a_in = np.array([az[i] for az, i0, i1 in runs for i in (i0, i1 - 1)])
-    a_out = np.array(
-        [az[o] if 0 <= o < len(az) else az[i] for az, i0, i1 in runs for i, o in ((i0, i0 - 1), (i1 - 1, i1))]
-    )
-    for _ in range(32):  # 2^-32 of a fine step: far below a pixel
-        mid = 0.5 * (a_in + a_out)
-        ok = _cone_inside(camera, basis, dip_rad, mid, points=False)[0]
-        a_in = np.where(ok, mid, a_in)
-        a_out = np.where(ok, a_out, mid)
-    norm_out, px_out = [], []
-    for j, (az, i0, i1) in enumerate(runs):
-        _, xy, uv = _cone_inside(camera, basis, dip_rad, np.concatenate([[a_in[2 * j]], az[i0:i1], [a_in[2 * j + 1]]]))
-        norm_out.append(xy)
-        px_out.append(uv)
-    return norm_out, px_out
+        shift = int(np.flatnonzero(~ins)[0])
+        rolled = np.roll(ins, -shift)
+        pieces += [(f, (i0 + shift - 1) * step, (i1 + shift) * step) for i0, i1 in _runs(rolled)]
+    runs = []  # (frame, fine azimuths, i0, i1)
+    if pieces:
+        frame_of = np.array([f for f, _, _ in pieces])
+        az_f = np.stack([np.linspace(a0, a1, fine) for _, a0, a1 in pieces])
+        ins_f = _cone_inside(camera, bases[frame_of], dips[frame_of], az_f, points=False)[0]
+        for f, a, ins in zip(frame_of, az_f, ins_f, strict=True):
+            runs += [(int(f), a, i0, i1) for i0, i1 in _runs(ins) if i1 - i0 >= 2]
+    # Close each piece onto the image border: bisect, all ends of all frames at once, between
+    # the last outside and the first inside azimuth.
+    if runs:
+        end_frame = np.repeat([f for f, _, _, _ in runs], 2)
+        a_in = np.array([a[i] for _, a, i0, i1 in runs for i in (i0, i1 - 1)])
+        a_out = np.array(
+            [a[o] if 0 <= o < len(a) else a[i] for _, a, i0, i1 in runs for i, o in ((i0, i0 - 1), (i1 - 1, i1))]
+        )
+        end_bases, end_dips = bases[end_frame], dips[end_frame]
+        for _ in range(32):  # 2^-32 of a fine step: far below a pixel
+            mid = 0.5 * (a_in + a_out)
+            ok = _cone_inside(camera, end_bases, end_dips, mid[:, None], points=False)[0][:, 0]
+            a_in = np.where(ok, mid, a_in)
+            a_out = np.where(ok, a_out, mid)
+    result: list[tuple[list[np.ndarray], list[np.ndarray]]] = [([], []) for _ in range(len(g))]
+    if runs:
+        curve_az = [
+            np.concatenate([[a_in[2 * j]], a[i0:i1], [a_in[2 * j + 1]]]) for j, (_, a, i0, i1) in enumerate(runs)
+        ]
+        sizes = [len(c) for c in curve_az]
+        point_frame = np.repeat([f for f, _, _, _ in runs], sizes)
+        flat = np.concatenate(curve_az)
+        _, xy, uv = _cone_inside(camera, bases[point_frame], dips[point_frame], flat[:, None])
+        cuts = np.cumsum(sizes)[:-1]
+        for (f, _, _, _), p_xy, p_uv in zip(runs, np.split(xy[:, 0], cuts), np.split(uv[:, 0], cuts), strict=True):
+            result[f][0].append(p_xy)
+            result[f][1].append(p_uv)
+    return result
 
 
 def _length(polyline: np.ndarray) -> float:
@@ -239,15 +287,32 @@ def true_horizon(camera: Camera, g_cam: np.ndarray, dip_rad: float = 0.0, spacin
     ``dip_rad = 0`` is the flat earth: the line is exact and the curve is the degree-5 polynomial.
     Otherwise the curve is the distorted conic and the line is its TLS fit inside the image.
     """
-    g = _unit(g_cam)
-    dip = require_finite("dip_rad", dip_rad)
-    if dip == 0.0:
-        line = flat_horizon_line(g)
+    return true_horizons(camera, np.asarray(g_cam, dtype=float)[None], [dip_rad], spacing_px)[0]
+
+
+def true_horizons(camera: Camera, g_cams: np.ndarray, dips_rad, spacing_px: float = 2.0) -> list[HorizonTruth]:
+    """:func:`true_horizon` of many frames of one camera (world down ``g_cams`` (F, 3), dips
+    ``dips_rad`` (F,) in radians); the spherical frames' curves are searched together."""
+    g = np.stack([_unit(v) for v in np.asarray(g_cams, dtype=float)]) if len(g_cams) else np.empty((0, 3))
+    dips = np.array([require_finite("dip_rad", d) for d in dips_rad], dtype=float)
+    if len(dips) != len(g):
+        raise InvalidParameterError("dips_rad", len(dips), f"must hold one dip per down vector ({len(g)})")
+    out: list[HorizonTruth | None] = [None] * len(g)
+    sphere = np.flatnonzero(dips != 0.0)
+    for k in np.flatnonzero(dips == 0.0):
+        line = flat_horizon_line(g[k])
         if line is None:
-            return HorizonTruth(None, False)
+            out[k] = HorizonTruth(None, False)
+            continue
         curve = DistortedLine.from_line(camera, line).polyline(spacing_px)
-        return HorizonTruth(line, bool(curve), curve, 0.0)
-    pieces_xy, pieces_px = cone_curve(camera, g, dip)
+        out[k] = HorizonTruth(line, bool(curve), curve, 0.0)
+    for k, (pieces_xy, pieces_px) in zip(sphere, _cone_curves(camera, g[sphere], dips[sphere]), strict=True):
+        out[k] = _curve_truth(camera, g[k], float(dips[k]), pieces_xy, pieces_px, spacing_px)
+    return out  # type: ignore[return-value]  # every frame is filled above
+
+
+def _curve_truth(camera: Camera, g: np.ndarray, dip: float, pieces_xy, pieces_px, spacing_px: float) -> HorizonTruth:
+    """The spherical earth's truth from its cone curve's pieces."""
     if not pieces_xy:
         return HorizonTruth(None, False, [], dip)
     pts = _resample_by_length(pieces_xy)
@@ -273,6 +338,64 @@ def ground_masks_of_rays(rays: np.ndarray, g_cams: np.ndarray, dip_rad: np.ndarr
     g = np.asarray(g_cams, dtype=float)
     sin_dip = np.sin(np.broadcast_to(np.asarray(dip_rad, dtype=float), (len(g),)))
     return g @ np.asarray(rays, dtype=float).T > sin_dip[:, None]
+
+
+def sky_fractions(camera: Camera, g_cams: np.ndarray, dips_rad) -> np.ndarray:
+    """Per frame (world down ``g_cams`` (F, 3), dips ``dips_rad`` (F,) rad), the fraction of the
+    pixel centres that are sky by :func:`ground_mask_of_rays`: ``1 - mean(ground)``, exactly.
+
+    Only the pixels of blocks that the horizon may cross are tested one by one: a block whose
+    centre ray lies farther from the cone than the block's angular radius is all sky or all ground.
+    """
+    blocks = _pixel_blocks(camera)
+    n = camera.width * camera.height
+    g = np.stack([_unit(v) for v in np.asarray(g_cams, dtype=float)]) if len(g_cams) else np.empty((0, 3))
+    dips = np.asarray(dips_rad, dtype=float)
+    if dips.shape != (len(g),):
+        raise InvalidParameterError("dips_rad", dips.shape, f"must hold one dip per down vector ({len(g)})")
+    dips = np.array([require_finite("dip_rad", d) for d in dips], dtype=float)
+    out = np.empty(len(g))
+    for f0 in range(0, len(g), _CHUNK_FRAMES):
+        gs, ds = g[f0 : f0 + _CHUNK_FRAMES], dips[f0 : f0 + _CHUNK_FRAMES]
+        # |g . r - g . c| <= |r - c| <= radius; the margin covers rounding, far below a pixel's angle.
+        off = blocks.centres @ gs.T - np.sin(ds)  # (blocks, frames)
+        unsure = np.abs(off) <= (blocks.radius * (1.0 + 1e-6) + 1e-12)[:, None]
+        ground = blocks.sizes @ ((off > 0.0) & ~unsure)
+        for j in range(len(gs)):
+            # The short border blocks' padding rays are NaN: never ground.
+            rays = blocks.rays[unsure[:, j]].reshape(-1, 3)
+            ground[j] += np.count_nonzero(ground_masks_of_rays(rays, gs[j][None], ds[j : j + 1]))
+        out[f0 : f0 + len(gs)] = 1.0 - ground / n
+    return out
+
+
+@dataclass(frozen=True)
+class _Blocks:
+    rays: np.ndarray  # (B, S, 3) pixel rays block by block, NaN where a border block is short
+    sizes: np.ndarray  # (B,) pixels in each block
+    centres: np.ndarray  # (B, 3) unit mean ray of each block
+    radius: np.ndarray  # (B,) largest |ray - centre| in the block
+
+
+_BLOCK_PX = 8
+
+
+@functools.lru_cache(maxsize=2)  # a copy of the pixel rays: about 30 MB at 1280 x 960
+def _pixel_blocks(camera: Camera) -> _Blocks:
+    rays = camera.pixel_rays()
+    h, w = rays.shape[:2]
+    bh, bw = -(-h // _BLOCK_PX), -(-w // _BLOCK_PX)
+    padded = np.full((bh * _BLOCK_PX, bw * _BLOCK_PX, 3), np.nan)
+    padded[:h, :w] = rays
+    blocks = padded.reshape(bh, _BLOCK_PX, bw, _BLOCK_PX, 3).swapaxes(1, 2).reshape(bh * bw, -1, 3)
+    valid = ~np.isnan(blocks[..., 0])
+    centres = np.nansum(blocks, axis=1)
+    centres /= np.linalg.norm(centres, axis=-1, keepdims=True)
+    radius = np.nanmax(np.linalg.norm(blocks - centres[:, None], axis=-1), axis=1)
+    cached = _Blocks(np.ascontiguousarray(blocks), valid.sum(1), centres, radius)
+    for a in (cached.rays, cached.sizes, cached.centres, cached.radius):
+        a.flags.writeable = False  # shared by every later call for this camera
+    return cached
 
 
 def below_horizon(camera: Camera, g_cam: np.ndarray, dip_rad: float = 0.0) -> np.ndarray:

@@ -16,13 +16,15 @@ import pandas as pd
 from horizon_bench.scenes import ahrs_model
 from horizon_bench.scenes.attitude import Mount, world_down_in_camera, world_from_body
 from horizon_bench.scenes.flight import Trajectory, fly
-from horizon_bench.scenes.horizon import ground_mask_of_rays, true_horizon
+from horizon_bench.scenes.horizon import sky_fractions, true_horizons
 from horizon_bench.scenes.rig import Rig
 from horizon_bench.scenes.sequence import SCHEMA, camera_entry
 from horizon_bench.scenes.spec import SequenceSpec
 
 # Flight before the first frame, so that filters settle and latency has a past to look at.
 LEAD_S = 30.0
+# Frames of one camera whose horizons are searched together (progress is reported between chunks).
+LABEL_CHUNK_FRAMES = 64
 
 
 @dataclass(frozen=True)
@@ -61,40 +63,42 @@ def make_labels(spec: SequenceSpec, progress: Callable[[int], None] | None = Non
     rows = []
     for cal in rig.cameras:
         g_all = world_down_in_camera(r_wb, true_mounts[cal.name].body_from_camera())
-        rays = cal.camera.pixel_rays()
-        for k in range(spec.frames):
-            truth = true_horizon(cal.camera, g_all[k], float(dips[k]))
-            sky = 1.0 - float(np.mean(ground_mask_of_rays(rays, g_all[k], float(dips[k]))))
-            line = truth.line
-            rows.append(
-                {
-                    "frame": k,
-                    "camera": cal.name,
-                    "t_s": float(t[k]),
-                    "image": None,
-                    "mask": None,
-                    "yaw_deg": math.degrees(yaw[k]),
-                    "pitch_deg": math.degrees(pitch[k]),
-                    "roll_deg": math.degrees(roll[k]),
-                    "ahrs_yaw_deg": float(ahrs[k, 0]),
-                    "ahrs_pitch_deg": float(ahrs[k, 1]),
-                    "ahrs_roll_deg": float(ahrs[k, 2]),
-                    "altitude_m": float(altitude[k]),
-                    "visible": truth.visible,
-                    "gt_nx": line.nx if line else math.nan,
-                    "gt_ny": line.ny if line else math.nan,
-                    "gt_d": line.d if line else math.nan,
-                    "gt_roll_deg": line.roll_deg if line else math.nan,
-                    "gt_pitch_deg": line.pitch_deg if line else math.nan,
-                    "sky_fraction": sky,
-                    "north_m": float(traj.position_m[idx[k], 0]),
-                    "east_m": float(traj.position_m[idx[k], 1]),
-                    "speed_mps": float(np.linalg.norm(traj.velocity_mps[idx[k]])),
-                    "dip_deg": math.degrees(dips[k]),
-                }
-            )
-            if progress is not None:
-                progress(1)
+        # Frames in chunks: searched together, and progress reported between chunks.
+        for k0 in range(0, spec.frames, LABEL_CHUNK_FRAMES):
+            chunk = slice(k0, k0 + LABEL_CHUNK_FRAMES)
+            truths = true_horizons(cal.camera, g_all[chunk], dips[chunk])
+            skies = sky_fractions(cal.camera, g_all[chunk], dips[chunk])
+            for k, truth, sky in zip(range(k0, k0 + len(truths)), truths, skies.tolist(), strict=True):
+                line = truth.line
+                rows.append(
+                    {
+                        "frame": k,
+                        "camera": cal.name,
+                        "t_s": float(t[k]),
+                        "image": None,
+                        "mask": None,
+                        "yaw_deg": math.degrees(yaw[k]),
+                        "pitch_deg": math.degrees(pitch[k]),
+                        "roll_deg": math.degrees(roll[k]),
+                        "ahrs_yaw_deg": float(ahrs[k, 0]),
+                        "ahrs_pitch_deg": float(ahrs[k, 1]),
+                        "ahrs_roll_deg": float(ahrs[k, 2]),
+                        "altitude_m": float(altitude[k]),
+                        "visible": truth.visible,
+                        "gt_nx": line.nx if line else math.nan,
+                        "gt_ny": line.ny if line else math.nan,
+                        "gt_d": line.d if line else math.nan,
+                        "gt_roll_deg": line.roll_deg if line else math.nan,
+                        "gt_pitch_deg": line.pitch_deg if line else math.nan,
+                        "sky_fraction": sky,
+                        "north_m": float(traj.position_m[idx[k], 0]),
+                        "east_m": float(traj.position_m[idx[k], 1]),
+                        "speed_mps": float(np.linalg.norm(traj.velocity_mps[idx[k]])),
+                        "dip_deg": math.degrees(dips[k]),
+                    }
+                )
+                if progress is not None:
+                    progress(1)
     frames = pd.DataFrame(rows)
     frames["image"] = frames["image"].astype("string")
     frames["mask"] = frames["mask"].astype("string")

@@ -55,7 +55,7 @@ class TerrainSpec(_Model):
     building_height_m: Annotated[float, Field(ge=0.0, le=500.0)] = 12.0
     # "plain": fields of one flat tone each (the clean look); "rich": parcels, crop rows, hedges,
     # tracks, roads and woods at every scale an aerial camera resolves (render.land_texture).
-    ground_detail: Literal["plain", "rich"] = "plain"
+    ground_detail: Literal["plain", "rich"] = "rich"
     # Trees as 3D geometry on the rich land's woods and hedgerows (render.vegetation); needs "rich".
     trees: bool = False
 
@@ -69,7 +69,7 @@ class TerrainSpec(_Model):
 class SkySpec(_Model):
     sun_elevation_deg: Annotated[float, Field(ge=-10.0, le=90.0)] = 35.0
     sun_azimuth_deg: Annotated[float, Field(ge=0.0, lt=360.0)] = 150.0
-    aerosol_density: Annotated[float, Field(ge=0.0, le=10.0)] = 1.0
+    aerosol_density: Annotated[float, Field(ge=0.0, le=10.0)] = 10.0
     haze_visibility_km: Annotated[float, Field(gt=0.05, le=500.0)] = 50.0
     cloud_cover: Annotated[float, Field(ge=0.0, le=1.0)] = 0.0
     # A cloud layer between these altitudes above the datum (render/clouds.py); cover 0 has none.
@@ -89,17 +89,17 @@ class SensorSpec(_Model):
     exposure_ev: Annotated[float, Field(ge=-20.0, le=20.0)] = -4.5
     full_well_e: Annotated[float, Field(gt=100.0, le=1e6)] = 10_000.0
     read_noise_e: Annotated[float, Field(ge=0.0, le=1000.0)] = 5.0
-    vignetting: Annotated[float, Field(ge=0.0, le=1.0)] = 0.2
-    # The camera beyond a raw linear sensor (render/sensor.py); every default reproduces that sensor
-    # (REALISTIC_LOOK below is the colour camera calibrated against real footage).
+    vignetting: Annotated[float, Field(ge=0.0, le=1.0)] = 0.05
+    # The camera beyond a raw linear sensor (render/sensor.py). The defaults are REALISTIC_LOOK's
+    # colour camera, calibrated against real footage; RAW_MONO / CLEAN_LOOK below is the raw sensor.
     # Tone curve of the ISP (render/camera_response.py); ``gamma`` is the "gamma" curve's exponent.
-    response: Literal["linear", "srgb", "gamma", "film"] = "linear"
+    response: Literal["linear", "srgb", "gamma", "film"] = "film"
     gamma: Annotated[float, Field(ge=1.0, le=5.0)] = 2.2
     # "auto": the frame's own meter (render/exposure.py) sets the EV within [auto_min_ev, auto_max_ev].
-    exposure: Literal["fixed", "auto"] = "fixed"
-    metering: Literal["centre-weighted", "percentile"] = "centre-weighted"
-    meter_percentile: Annotated[float, Field(ge=1.0, le=100.0)] = 99.0
-    meter_target: Annotated[float, Field(gt=0.0, le=1.0)] = 0.18  # linear share of full scale
+    exposure: Literal["fixed", "auto"] = "auto"
+    metering: Literal["centre-weighted", "percentile"] = "percentile"
+    meter_percentile: Annotated[float, Field(ge=1.0, le=100.0)] = 95.0
+    meter_target: Annotated[float, Field(gt=0.0, le=1.0)] = 0.55  # linear share of full scale
     auto_min_ev: Annotated[float, Field(ge=-20.0, le=20.0)] = -20.0
     auto_max_ev: Annotated[float, Field(ge=-20.0, le=20.0)] = 20.0
     # With "auto": the EV follows the meter with this time constant (s) across frames, as a camera's
@@ -107,12 +107,12 @@ class SensorSpec(_Model):
     exposure_lag_s: Annotated[float, Field(ge=0.0, le=60.0)] = 0.0
     # An RGB sensor, optionally behind a Bayer mosaic demosaiced by OpenCV (render/bayer.py); "mono"
     # with a mosaic stores the luminance of the demosaiced colour image.
-    colour: Literal["mono", "rgb"] = "mono"
-    bayer: Literal["none", "RGGB", "BGGR", "GRBG", "GBRG"] = "none"
+    colour: Literal["mono", "rgb"] = "rgb"
+    bayer: Literal["none", "RGGB", "BGGR", "GRBG", "GBRG"] = "RGGB"
     # Edge-aware demosaicing moves the horizon's step 0.1-0.2 px less towards the ground than bilinear.
-    demosaic: Literal["bilinear", "edge-aware"] = "bilinear"
+    demosaic: Literal["bilinear", "edge-aware"] = "edge-aware"
     # The camera's encoder on the 8-bit image, decoded back (render/compression.py).
-    compression: Literal["none", "jpeg", "h264"] = "none"
+    compression: Literal["none", "jpeg", "h264"] = "jpeg"
     jpeg_quality: Annotated[int, Field(ge=1, le=100)] = 90
     h264_crf: Annotated[int, Field(ge=0, le=51)] = 23
     # The sun's light the lens spreads around its image (render/glare.py): shares of its energy in a
@@ -415,9 +415,9 @@ def parse_resolution(text: str) -> tuple[int, int]:
     return w, h
 
 
-# The clean look (today's defaults, written out): a raw linear monochrome sensor at a fixed
-# exposure and fields of one flat tone each. The sky, haze and vignetting stay the spec's (a hazy
-# preset stays hazy).
+# The clean look (the defaults before the realistic look, an explicit option for tests): a raw
+# linear monochrome sensor at a fixed exposure and fields of one flat tone each. The sky, haze and
+# vignetting stay the spec's (a hazy preset stays hazy).
 # The sensor fields whose values make the raw monochrome sensor (render.sensor keeps its exact
 # code path for them).
 RAW_MONO: dict[str, Any] = {"response": "linear", "exposure": "fixed", "colour": "mono", "bayer": "none",
@@ -432,8 +432,8 @@ CLEAN_LOOK: dict[str, dict[str, Any]] = {
 # appearance statistics): a colour camera's film curve, highlight-protecting metering (the 95th
 # percentile at 0.55 of full scale puts a clear sky near 0.8, as real footage shows it), a Bayer
 # mosaic demosaiced edge-aware and JPEG; a hazy summer day's aerosol (about 17 km visibility) that
-# whitens and evens the sky; the rich land. Not yet the default: behind its tone curve the soft
-# horizon's steepest step lies 0.5-1.0 px towards the ground at 640x480 (docs/design.md, "Looks").
+# whitens and evens the sky; the rich land. These are the specs' defaults; the picture check finds
+# the horizon's step in linear light, behind the tone curve (render/visibility.py).
 REALISTIC_LOOK: dict[str, dict[str, Any]] = {
     "sensor": {"vignetting": 0.05, "response": "film", "exposure": "auto", "metering": "percentile",
                "meter_percentile": 95.0, "meter_target": 0.55, "colour": "rgb", "bayer": "RGGB",

@@ -5,13 +5,13 @@ The benchmarks are in ``benchmark.perf``; the hardware ones (``fxp``, ``fpga``) 
 
 from __future__ import annotations
 
-import statistics
-
 import typer
 from horizon_bench.benchmark.cli import bench_hardware
-from horizon_bench.benchmark.cli.options import json_option, out_file_option, renderer_names, sample_counts
+from horizon_bench.benchmark.cli.bench_render import print_render_speed
+from horizon_bench.benchmark.cli.options import json_option, look_list, out_file_option, renderer_names, sample_counts
 from horizon_bench.core.jsontext import json_text
 from horizon_bench.render.base import REGISTRY
+from horizon_bench.scenes.spec import LOOKS
 from rich.console import Console
 from rich.table import Table
 
@@ -56,35 +56,28 @@ def bench_render(
     renderers: str = typer.Option(
         "blender", "--renderer", help=f"Comma-separated renderers ({RENDERERS}) timed side by side."
     ),
+    looks: str = typer.Option(
+        "", "--look", help=f"Comma-separated looks ({', '.join(LOOKS)}) timed side by side, the first the baseline."
+    ),
     as_json: bool = json_option(),
 ) -> None:
     """Seconds per rendered image for each preset at the default quality, on this machine.
 
     Each preset renders ``frames + 1`` frames of its first camera in one worker process per
     renderer; the first frame (scene build, first-render start-up) is reported separately from
-    the rest, and Mitsuba's one-off sky bake (cached per sequence) apart from both.
+    the rest, and Mitsuba's one-off sky bake (cached per sequence) apart from both. With
+    ``--look clean,realistic`` each preset is timed in each look in this one run, with the ratio
+    of its seconds per frame to the first look's.
     """
     from horizon_bench.benchmark.perf.render import render_speed
 
     names = renderer_names(renderers)
-    result = render_speed(presets, resolution, frames, samples, names)
+    look_names = look_list(looks)
+    result = render_speed(presets, resolution, frames, samples, names, look_names)
     if as_json:
         typer.echo(json_text(result))
         return
-    rows = {r: result["renderers"][r]["presets"] for r in names}
-    label = ", ".join(" ".join(result["renderers"][r]["renderer"].values()) for r in names)
-    t = Table(title=f"render {resolution}, {samples} spp, {label} on {result['machine']['cpu']}")
-    t.add_column("preset")
-    for r in names:
-        t.add_column(f"{r} first frame s", justify="right")
-        t.add_column(f"{r} s per frame", justify="right")
-    for name in rows[names[0]]:
-        t.add_row(name, *(f"{rows[r][name][k]:{f}}" for r in names for k, f in (("first_s", ".1f"),
-                                                                                 ("s_per_frame", ".2f"))))  # fmt: skip
-    Console().print(t)
-    if "mitsuba" in names:
-        bakes = [v["sky_bake_s"] for v in rows["mitsuba"].values()]
-        Console().print(f"mitsuba's sky bake (once per sequence, cached): {statistics.median(bakes):.1f} s median")
+    print_render_speed(result, names, look_names)
 
 
 @app.command("quality")

@@ -68,10 +68,13 @@ def _print(seq: Path, r: dict) -> None:
         return
     t = Table(title=f"{seq}: the horizon in the pictures")
     t.caption = "contrast, offset and noise are medians; offset > 0: the step lies below the label"
-    for col in ("in frame", "measured", "seen", "clear air", "contrast", "offset px", "|offset| px", "noise"):
+    columns = ("in frame", "measured", "seen", "seen at skyline", "clear air", "contrast", "offset px", "|offset| px",
+               "noise")  # fmt: skip
+    for col in columns:
         t.add_column(col, justify="right")
     t.add_row(
-        str(r["horizon_in_frame"]), str(r["measured"]), str(r["seen"]), str(r["clear_air"]),
+        str(r["horizon_in_frame"]), str(r["measured"]), str(r["seen"]), str(r["shown"] - r["seen"]),
+        str(r["clear_air"]),
         _f(r["median_contrast"]), _f(r["median_edge_offset_px"], 2), _f(r["median_abs_edge_offset_px"], 2),
         _f(r["median_noise"], 4),
     )  # fmt: skip

@@ -34,7 +34,7 @@ def generate(
     ahrs: Tier | None = typer.Option(None, "--ahrs", help="Override the spec's AHRS tier."),
     seed: int | None = typer.Option(None, "--seed", min=0, help="Override the spec's seed."),
     look: Look | None = typer.Option(None, "--look", help="Give the spec a named look's camera, sky and land: "
-                                     "'realistic' (calibrated against real footage) or 'clean'."),
+                                     "'clean' (raw linear mono sensor, flat fields) or 'realistic' (the defaults)."),
     labels_only: bool = typer.Option(False, "--labels-only", help="Write sequence.json and frames.parquet, no images."),
     renderer: Renderer = typer.Option(Renderer("blender"), "--renderer", help="Which renderer draws the images."),
     workers: int = workers_option("Render processes"),

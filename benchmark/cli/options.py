@@ -123,6 +123,14 @@ def renderer_names(text: str) -> list[str]:
     return names
 
 
+def look_list(text: str) -> list[str]:
+    """``--look``'s comma-separated look names (``scenes.spec.LOOKS``), each once; ``""``: none."""
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    if len(set(names)) != len(names) or any(n not in LOOKS for n in names):
+        raise InvalidParameterError("--look", text, f"comma-separated look names, each once: {','.join(LOOKS)}")
+    return names
+
+
 def sample_counts(text: str) -> list[int]:
     """``--samples``'s comma-separated counts: distinct whole numbers from 1 to ``MAX_SAMPLES``."""
     parts = [x.strip() for x in text.split(",")]

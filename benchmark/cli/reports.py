@@ -15,7 +15,9 @@ def report_visibility(out: Path, con: Console) -> None:
     seq = read_sequence(out)
     r = summary(seq, seq.frames)
     con.print(
-        f"{out}: horizon seen in {r['seen']}/{r['measured']} frame(s); median contrast {r['median_contrast']:.3f},"
+        f"{out}: horizon seen in {r['shown']}/{r['measured']} frame(s)"
+        + (f" ({r['shown'] - r['seen']} at a ridge's skyline)" if r["shown"] > r["seen"] else "")
+        + f"; median contrast {r['median_contrast']:.3f},"
         f" median edge offset {r['median_edge_offset_px']:+.2f} px (horizon-bench check {out})"
     )
     if r["failures"]:

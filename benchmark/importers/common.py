@@ -205,9 +205,11 @@ def sequence_meta(
     frames: int,
     frame_rate_hz: float | None,
     has_ahrs: bool,
+    simulated_ahrs: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """sequence.json of an imported sequence: the keys of docs/design.md ("The sequence directory"),
-    plus ``truth`` and ``source``."""
+    plus ``truth`` and ``source``; ``simulated_ahrs`` is the ``spec.ahrs`` entry of a prior drawn over
+    the labels (:mod:`benchmark.importers.simulated_ahrs`)."""
     if truth not in TRUTH_KINDS:
         raise ValueError(f"truth must be one of {TRUTH_KINDS}")
     ours = project_version()
@@ -215,8 +217,10 @@ def sequence_meta(
         "schema": SCHEMA,
         "seed": None,
         # No scene spec made these images; the spec says where they came from. "ahrs.tier" is read
-        # by the leaderboard: "recorded" for a flight log, "none" where the source has no AHRS.
-        "spec": {"imported": kind, "ahrs": {"tier": "recorded" if has_ahrs else "none"}, "source": source},
+        # by the leaderboard: "recorded" for a flight log, "none" where the source has no AHRS, a
+        # named tier with "simulated": true for a prior drawn over the labels.
+        "spec": {"imported": kind, "ahrs": simulated_ahrs or {"tier": "recorded" if has_ahrs else "none"},
+                 "source": source},
         "renderer": {"name": f"import-{kind}", "version": ours},
         "cameras": {name: camera_entry(cal) for name, cal in cameras.items()},
         "world": {"earth": "flat", "radius_m": EARTH_RADIUS_M, "refraction": 0.0},

@@ -1,6 +1,7 @@
 """A flight recording as a sequence directory: frames of one or more cameras (video or image
 folders) with their times, the AHRS attitude interpolated to each frame time, the calibrated
-camera and mount, and optional hand labels as the truth.
+camera and mount, and optional hand labels as the truth. A labelled recording without a log
+(``ahrs`` left out) gets a simulated prior instead (:mod:`benchmark.importers.simulated_ahrs`).
 
 Several cameras are described by a small TOML file (paths relative to it)::
 
@@ -40,6 +41,7 @@ from horizon_bench.benchmark.importers.frames import (
     video_frames,
 )
 from horizon_bench.benchmark.importers.labels import PointLabel, match_labels, read_point_labels
+from horizon_bench.benchmark.importers.simulated_ahrs import SimulatedAhrs, with_simulated_prior
 from horizon_bench.core.errors import InvalidParameterError, require_finite
 from horizon_bench.core.names import check_name
 from horizon_bench.scenes.calibration import Calibration, load_calibration
@@ -77,12 +79,12 @@ class CameraSource(_Model):
 
 
 class FlightConfig(_Model):
-    ahrs: Path
+    ahrs: Path | None = None  # none: labelled footage given a simulated prior (--simulated-ahrs)
     ahrs_columns: AhrsColumns = AhrsColumns()
     cameras: list[CameraSource] = Field(min_length=1)
 
 
-def load_flight_config(path: str | Path) -> tuple[list[CameraSource], Path, AhrsColumns]:
+def load_flight_config(path: str | Path) -> tuple[list[CameraSource], Path | None, AhrsColumns]:
     """Read a flight TOML; relative paths are resolved against its folder."""
     p = Path(path)
     cfg = load_toml_model(p, FlightConfig, "flight", ImportInputError)[0]
@@ -111,18 +113,20 @@ def sources_from_options(
     times: Path | None = None,
     labels: Path | None = None,
     time_offset: float = 0.0,
-) -> tuple[list[CameraSource], Path, AhrsColumns]:
+    simulated: bool = False,
+) -> tuple[list[CameraSource], Path | None, AhrsColumns]:
     """What ``import flight`` imports: the cameras, AHRS log and log columns of a flight TOML
     (``config``; ``ahrs`` and any column given override its own), or of the one camera the other
-    options name (then ``ahrs`` and ``calib`` are required). Mixing the two is refused; each
-    value is checked by the rule of a flight TOML's camera table, named by its option."""
+    options name (then ``ahrs`` and ``calib`` are required; ``ahrs`` not where a prior is
+    ``simulated``). Mixing the two is refused; each value is checked by the rule of a flight TOML's
+    camera table, named by its option."""
     if config is not None:
         if any(v is not None for v in (video, images, calib, labels, times, frame_rate)):
             raise ImportInputError("--config names the cameras; do not combine it with --video/--images/--calib")
         sources, log, cfg_columns = load_flight_config(config)
         given = any(v is not None for v in vars(columns).values())
         return sources, ahrs or log, columns if given else cfg_columns
-    if ahrs is None or calib is None:
+    if (ahrs is None and not simulated) or calib is None:
         raise ImportInputError("--ahrs LOG.csv and --calib CALIB are required (or --config FLIGHT.toml)")
     if frame_rate is not None:
         check_frame_rate("--frame-rate", frame_rate)
@@ -177,7 +181,7 @@ def _labels_by_index(src: CameraSource, names: list[str]) -> dict[int, PointLabe
     return out
 
 
-def _import_camera(writer: SequenceWriter, src: CameraSource, cal: Calibration, log: AhrsLog) -> list[dict]:
+def _import_camera(writer: SequenceWriter, src: CameraSource, cal: Calibration, log: AhrsLog | None) -> list[dict]:
     where = f"camera {cal.name}"
     names, items, times = _frames(src, where)
     labels = _labels_by_index(src, names)
@@ -193,7 +197,10 @@ def _import_camera(writer: SequenceWriter, src: CameraSource, cal: Calibration, 
             )
         t_src = k / rate if rate is not None else float(times[k])
         t_log = t_src + src.time_offset_s
-        yaw, pitch, roll, alt = log.at(np.array([t_log]), [f"frame {k} of camera {cal.name}"])
+        if log is None:  # labelled footage without a log: its prior is drawn after (simulated_ahrs)
+            yaw = pitch = roll = alt = np.full(1, math.nan)
+        else:
+            yaw, pitch, roll, alt = log.at(np.array([t_log]), [f"frame {k} of camera {cal.name}"])
         truth = None
         if k in labels:
             left, right = labels[k].pixels(cam.width, cam.height, str(src.labels))
@@ -213,9 +220,24 @@ def _import_camera(writer: SequenceWriter, src: CameraSource, cal: Calibration, 
     return rows
 
 
-def import_flight(sources: list[CameraSource], ahrs: str | Path, columns: AhrsColumns, out: str | Path) -> Path:
-    """Import a recording; returns the sequence directory. Nothing is left at ``out`` on an error."""
-    log = read_ahrs_log(ahrs, columns)
+def import_flight(
+    sources: list[CameraSource],
+    ahrs: str | Path | None,
+    columns: AhrsColumns,
+    out: str | Path,
+    simulated: SimulatedAhrs | None = None,
+) -> Path:
+    """Import a recording with its AHRS log ``ahrs``, or without one (None) and ``simulated``'s prior
+    drawn over its labels, all cameras as one clip; returns the sequence directory. Nothing is left
+    at ``out`` on an error."""
+    if simulated is not None and ahrs is not None:
+        raise ImportInputError(
+            f"--simulated-ahrs {simulated.tier}: this recording has a measured AHRS log ({ahrs}); a simulated prior"
+            " is for labelled footage without one"
+        )
+    if ahrs is None and simulated is None:
+        raise ImportInputError("--ahrs LOG.csv is required (or --simulated-ahrs TIER with --labels)")
+    log = None if ahrs is None else read_ahrs_log(ahrs, columns)
     cals: dict[str, Calibration] = {}
     for src in sources:
         cal = load_calibration(src.calib, src.camera)
@@ -227,15 +249,15 @@ def import_flight(sources: list[CameraSource], ahrs: str | Path, columns: AhrsCo
         rows = []
         for src, cal in zip(sources, cals.values(), strict=True):
             rows += _import_camera(writer, src, cal, log)
-        frames = pd.DataFrame(rows)
+        frames, prior = with_simulated_prior(pd.DataFrame(rows), cals, simulated, ["recording"] * len(rows))
         labelled = bool(frames["labelled"].any())
         source = {
-            "ahrs_log": str(ahrs),
+            "ahrs_log": None if ahrs is None else str(ahrs),
             "cameras": {n: {k: str(v) for k, v in s.model_dump().items() if v is not None}
                         for n, s in zip(cals, sources, strict=True)},
         }  # fmt: skip
         meta = sequence_meta(
             "flight", cals, "hand-labelled" if labelled else "none", source,
-            int(frames.frame.max()) + 1, None, has_ahrs=True,
+            int(frames.frame.max()) + 1, None, has_ahrs=log is not None, simulated_ahrs=prior,
         )  # fmt: skip
         return writer.finish(frames, meta)

@@ -25,6 +25,7 @@ from horizon_bench.benchmark.importers.common import (
     sequence_meta,
 )
 from horizon_bench.benchmark.importers.labels import read_point_labels
+from horizon_bench.benchmark.importers.simulated_ahrs import SimulatedAhrs, with_simulated_prior
 from horizon_bench.core.names import check_name
 from horizon_bench.scenes.calibration import Calibration
 from horizon_bench.scenes.camera import Camera
@@ -61,9 +62,15 @@ def inside_images(root: Path, names: list[str], listed_in: Path) -> None:
 
 
 def import_hlw(
-    root: str | Path, out: str | Path, split: str | None = "test", hfov_deg: float = 60.0, limit: int | None = None
+    root: str | Path,
+    out: str | Path,
+    split: str | None = "test",
+    hfov_deg: float = 60.0,
+    limit: int | None = None,
+    simulated: SimulatedAhrs | None = None,
 ) -> Path:
-    """Import HLW images of ``split`` (or all labelled ones) from ``root``; returns the sequence directory."""
+    """Import HLW images of ``split`` (or all labelled ones) from ``root``, with ``simulated``'s prior
+    drawn for each image on its own; returns the sequence directory."""
     r = Path(root)
     labels = read_point_labels(r / "metadata.csv")
     names = split_names(r, split, labels)[:limit]
@@ -92,5 +99,6 @@ def import_hlw(
             row["source_image"] = name
             rows.append(row)
         source = {"dataset": "HLW", "root": str(r), "split": split, "hfov_deg": hfov_deg}
-        meta = sequence_meta("hlw", cals, "dataset", source, len(rows), None, has_ahrs=False)
-        return writer.finish(pd.DataFrame(rows), meta)
+        frames, prior = with_simulated_prior(pd.DataFrame(rows), cals, simulated, [r["source_image"] for r in rows])
+        meta = sequence_meta("hlw", cals, "dataset", source, len(rows), None, has_ahrs=False, simulated_ahrs=prior)
+        return writer.finish(frames, meta)

@@ -32,6 +32,7 @@ from horizon_bench.benchmark.importers.common import (
     sequence_meta,
 )
 from horizon_bench.benchmark.importers.frames import read_image_file
+from horizon_bench.benchmark.importers.simulated_ahrs import SimulatedAhrs, clip_of_name, with_simulated_prior
 from horizon_bench.scenes.calibration import Calibration
 from horizon_bench.scenes.camera import Camera
 
@@ -106,9 +107,16 @@ def read_sky_mask(path: Path, white_is_sky: bool, size: tuple[int, int]) -> np.n
     return np.where(white == white_is_sky, 255, 0).astype(np.uint8)
 
 
-def import_horizon_uav(root: str | Path, out: str | Path, hfov_deg: float = 60.0, limit: int | None = None) -> Path:
+def import_horizon_uav(
+    root: str | Path,
+    out: str | Path,
+    hfov_deg: float = 60.0,
+    limit: int | None = None,
+    simulated: SimulatedAhrs | None = None,
+) -> Path:
     """Import the labelled images of a Horizon-UAV folder ``root`` (the first ``limit`` of
-    ``label.csv``, or all); returns the sequence directory. Nothing is left at ``out`` on an error."""
+    ``label.csv``, or all), with ``simulated``'s prior drawn per clip (a file name without its
+    trailing ``_N``); returns the sequence directory. Nothing is left at ``out`` on an error."""
     if not (math.isfinite(hfov_deg) and 0.0 < hfov_deg < 180.0):
         raise ImportInputError(f"--hfov-deg {hfov_deg:g}: must be a finite number between 0 and 180 (degrees)")
     r = Path(root)
@@ -146,5 +154,7 @@ def import_horizon_uav(root: str | Path, out: str | Path, hfov_deg: float = 60.0
             "hfov_deg": hfov_deg,
             "masks": None if masks is None else str(masks[0]),
         }
-        meta = sequence_meta("horizon-uav", cals, "dataset", source, len(rows), None, has_ahrs=False)
-        return writer.finish(pd.DataFrame(rows), meta)
+        clips = [clip_of_name(Path(r["source_image"]).stem) for r in rows]
+        frames, prior = with_simulated_prior(pd.DataFrame(rows), cals, simulated, clips)
+        meta = sequence_meta("horizon-uav", cals, "dataset", source, len(rows), None, False, simulated_ahrs=prior)
+        return writer.finish(frames, meta)

@@ -29,6 +29,7 @@ from horizon_bench.benchmark.importers.common import (
     numeric_array,
     sequence_meta,
 )
+from horizon_bench.benchmark.importers.simulated_ahrs import SimulatedAhrs, with_simulated_prior
 from horizon_bench.core.errors import HorizonBenchError
 from horizon_bench.scenes.calibration import Calibration
 from horizon_bench.scenes.camera import Camera
@@ -93,8 +94,16 @@ def _to_uint8_bgr(image: np.ndarray) -> np.ndarray:
     return np.clip(np.rint(img[..., ::-1]), 0, 255).astype(np.uint8)  # RGB to OpenCV's BGR
 
 
-def import_kitti_horizon(root: str | Path, date: str, drive: str, out: str | Path, scale: float | None = None) -> Path:
-    """Import one drive (``ROOT/DATE/DRIVE/*.pkl``); returns the sequence directory."""
+def import_kitti_horizon(
+    root: str | Path,
+    date: str,
+    drive: str,
+    out: str | Path,
+    scale: float | None = None,
+    simulated: SimulatedAhrs | None = None,
+) -> Path:
+    """Import one drive (``ROOT/DATE/DRIVE/*.pkl``), with ``simulated``'s prior drawn over the drive as
+    one clip; returns the sequence directory."""
     folder = Path(root) / date / drive
     files = sorted(folder.glob("*.pkl"))
     if not files:
@@ -137,5 +146,7 @@ def import_kitti_horizon(root: str | Path, date: str, drive: str, out: str | Pat
             row["image"], row["image_sha256"] = writer.image("cam2", k, _to_uint8_bgr(data["image"]))
             rows.append(row)
         source = {"dataset": "KITTI-horizon", "root": str(root), "date": date, "drive": drive}
-        meta = sequence_meta("kitti-horizon", {"cam2": cal}, "dataset", source, len(rows), FRAME_RATE_HZ, False)
-        return writer.finish(pd.DataFrame(rows), meta)
+        clips = [f"{date}/{drive}"] * len(rows)
+        frames, prior = with_simulated_prior(pd.DataFrame(rows), {"cam2": cal}, simulated, clips)
+        meta = sequence_meta("kitti-horizon", {"cam2": cal}, "dataset", source, len(rows), FRAME_RATE_HZ, False, prior)
+        return writer.finish(frames, meta)

@@ -26,6 +26,7 @@ from horizon_bench.benchmark.importers.common import (
     sequence_meta,
 )
 from horizon_bench.benchmark.importers.frames import video_frames
+from horizon_bench.benchmark.importers.simulated_ahrs import SimulatedAhrs, with_simulated_prior
 from horizon_bench.scenes.calibration import Calibration
 from horizon_bench.scenes.camera import Camera
 
@@ -65,8 +66,11 @@ def _points(x: float, y: float, nx: float, ny: float, width: int) -> tuple[np.nd
     return (a, b) if a[0] <= b[0] else (b, a)
 
 
-def import_smd(video: str | Path, gt: str | Path, out: str | Path, hfov_deg: float = 60.0) -> Path:
-    """Import one SMD video and its horizon truth; returns the sequence directory."""
+def import_smd(
+    video: str | Path, gt: str | Path, out: str | Path, hfov_deg: float = 60.0, simulated: SimulatedAhrs | None = None
+) -> Path:
+    """Import one SMD video and its horizon truth, with ``simulated``'s prior drawn over the video as
+    one clip; returns the sequence directory."""
     truth = read_horizon_gt(gt)
     fps, frames = video_frames(video)
     rate = fps if math.isfinite(fps) else 30.0  # SMD videos are 30 fps; some containers omit it
@@ -90,5 +94,7 @@ def import_smd(video: str | Path, gt: str | Path, out: str | Path, hfov_deg: flo
                 " are they the same recording?"
             )
         source = {"dataset": "SMD", "video": str(video), "horizon_gt": str(gt), "hfov_deg": hfov_deg}
-        meta = sequence_meta("smd", {"cam0": cal}, "dataset", source, len(rows), rate, has_ahrs=False)
-        return writer.finish(pd.DataFrame(rows), meta)
+        clips = [Path(video).stem] * len(rows)
+        frames, prior = with_simulated_prior(pd.DataFrame(rows), {"cam0": cal}, simulated, clips)
+        meta = sequence_meta("smd", {"cam0": cal}, "dataset", source, len(rows), rate, False, simulated_ahrs=prior)
+        return writer.finish(frames, meta)

@@ -19,21 +19,31 @@ from horizon_bench.scenes.spec import SequenceSpec, first_camera, load_spec, par
 
 
 def render_speed(
-    presets: list[str], resolution: str, frames: int, samples: int, renderers: list[str]
+    presets: list[str], resolution: str, frames: int, samples: int, renderers: list[str], looks: list[str] | None = None
 ) -> dict[str, Any]:
     """Each preset (``[]``: all) renders ``frames + 1`` frames of its first camera at
     ``resolution`` (WxH) and ``samples`` per pixel, in one worker process per renderer: seconds
     for the first frame (scene build, first-render start-up) apart from seconds per later frame,
-    and Mitsuba's one-off sky bake (cached per sequence) apart from both."""
+    and Mitsuba's one-off sky bake (cached per sequence) apart from both. With ``looks`` (keys of
+    ``scenes.spec.LOOKS``), each preset is timed in each look, side by side in this one run
+    (``renderers -> r -> looks -> look -> preset``); without, in the spec's own fields."""
     infos = {r: renderer_class(r).info() for r in renderers}
     w, h = parse_resolution(resolution)
     rows: dict[str, dict] = {r: {} for r in renderers}
+    by_look: dict[str, dict] = {r: {look: {} for look in looks or []} for r in renderers}
     for name in presets or preset_names():
-        one = first_camera(with_overrides(load_spec(name), frames=frames + 1, resolution=(w, h)))
+        spec = with_overrides(load_spec(name), frames=frames + 1, resolution=(w, h))
         for r in renderers:
-            rows[r][name] = _time_one(one, r, infos[r], frames, samples)
+            if not looks:
+                rows[r][name] = _time_one(first_camera(spec), r, infos[r], frames, samples)
+            for look in looks or []:
+                one = first_camera(with_overrides(spec, look=look))
+                by_look[r][look][name] = _time_one(one, r, infos[r], frames, samples)
     result = {"machine": machine(), "resolution": resolution, "samples": samples,
               "renderers": {r: {"renderer": infos[r], "presets": rows[r]} for r in renderers}}  # fmt: skip
+    if looks:
+        for r in renderers:
+            result["renderers"][r]["looks"] = by_look[r]
     if len(renderers) == 1:  # the single-renderer form earlier versions printed
         result.update({"renderer": " ".join(infos[renderers[0]].values()), "presets": rows[renderers[0]]})
     return result

@@ -2,18 +2,14 @@
 
 from __future__ import annotations
 
+import numpy as np
 from horizon_bench.core.seeding import rng
 from horizon_bench.render.blender.nodes import float_image, link, map_range
 from horizon_bench.render.buildings import BUILDING_COLOR, BUILDING_ROUGHNESS
+from horizon_bench.render.field_texture import tile_size_m
 from horizon_bench.render.land_texture import WOODS_RGB, LandTiles
-from horizon_bench.render.water import (
-    WATER_COLOR,
-    WATER_IOR,
-    WAVE_OCTAVES,
-    water_roughness,
-    wave_bump_strength,
-    wave_frequency_per_m,
-)
+from horizon_bench.render.water import FOAM_ALBEDO, WATER_COLOR, WATER_IOR, water_roughness
+from horizon_bench.render.wave_texture import foam_sharp_distance_m, sea_tile, wave_tile_m
 from horizon_bench.scenes.spec import SequenceSpec
 
 
@@ -200,25 +196,62 @@ def _vector_op(nt, operation: str, a, b):
 
 
 def water(nt, spec: SequenceSpec):
-    """Open water: a dark dielectric whose microfacet slopes follow Cox and Munk
-    (``render.water``). Rough facets see the camera less grazingly, and mask and shadow each
-    other, so the distant sea reflects less of the bright horizon sky than a mirror would, as
-    real seas do."""
-    state = spec.terrain.sea_state
+    """Open water: a dark dielectric on ``render.wave_texture``'s tile by world position (the
+    same sea as Mitsuba's): its resolved wave slopes tilt the normal, its whitecaps mix in diffuse
+    foam, and the slopes finer than the tile stay microfacets of Cox and Munk's roughness
+    (``render.water``), which see the camera less grazingly and mask and shadow each other, so the
+    distant sea reflects less of the bright horizon sky than a mirror would, as real seas do."""
+    from horizon_bench.render.blender import require_bpy
+
+    bpy, state = require_bpy(), spec.terrain.sea_state
+    tile = sea_tile(state, spec.seed, wave_tile_m(state, tile_size_m(spec.terrain)))  # Mitsuba's side too
+    name = "sea-waves"
+    if name not in bpy.data.images:  # R, G: the normal's tilt -dh/dx, -dh/dy; B: foam
+        float_image(bpy, name, np.concatenate([-tile.slopes, tile.foam[..., None]], -1))
     geo = nt.nodes.new("ShaderNodeNewGeometry")
-    waves = nt.nodes.new("ShaderNodeTexNoise")
-    waves.inputs["Scale"].default_value = wave_frequency_per_m(state)
-    waves.inputs["Detail"].default_value = float(WAVE_OCTAVES - 1)
-    link(nt, geo.outputs["Position"], waves.inputs["Vector"])
-    bump = nt.nodes.new("ShaderNodeBump")
-    bump.inputs["Strength"].default_value = wave_bump_strength(state)
-    link(nt, waves.outputs["Fac"], bump.inputs["Height"])
+    uv = nt.nodes.new("ShaderNodeVectorMath")
+    uv.operation = "SCALE"
+    uv.inputs["Scale"].default_value = 1.0 / tile.tile_m
+    link(nt, geo.outputs["Position"], uv.inputs[0])
+    tex = nt.nodes.new("ShaderNodeTexImage")
+    tex.image, tex.interpolation, tex.extension = bpy.data.images[name], "Linear", "REPEAT"
+    link(nt, uv.outputs[0], tex.inputs["Vector"])
+    split = nt.nodes.new("ShaderNodeSeparateColor")
+    link(nt, tex.outputs["Color"], split.inputs["Color"])
+    tilt = nt.nodes.new("ShaderNodeCombineXYZ")
+    link(nt, split.outputs["Red"], tilt.inputs["X"])
+    link(nt, split.outputs["Green"], tilt.inputs["Y"])
+    # n = normalize(N - dh/dx e - dh/dy n): the tangent frame east, north (a normal map's, as Mitsuba's uv gives).
+    normal = nt.nodes.new("ShaderNodeVectorMath")
+    normal.operation = "NORMALIZE"
+    link(nt, _vector_op(nt, "ADD", geo.outputs["Normal"], tilt.outputs[0]), normal.inputs[0])
     bsdf = nt.nodes.new("ShaderNodeBsdfPrincipled")
     bsdf.inputs["Base Color"].default_value = (*WATER_COLOR, 1.0)
-    bsdf.inputs["Roughness"].default_value = water_roughness(state)
+    bsdf.inputs["Roughness"].default_value = water_roughness(state, tile.resolved_mss)
     bsdf.inputs["IOR"].default_value = WATER_IOR
-    link(nt, bump.outputs["Normal"], bsdf.inputs["Normal"])
-    return bsdf.outputs["BSDF"]
+    link(nt, normal.outputs[0], bsdf.inputs["Normal"])
+    foam = nt.nodes.new("ShaderNodeBsdfDiffuse")
+    foam.inputs["Color"].default_value = (*FOAM_ALBEDO, 1.0)
+    # Far off, the foam's mean: lerp(mean, tile, min(1, (sharp / d)^2)) (render.wave_texture).
+    cam = nt.nodes.new("ShaderNodeCameraData")
+    near = nt.nodes.new("ShaderNodeMath")
+    near.operation, near.use_clamp = "DIVIDE", True
+    near.inputs[0].default_value = foam_sharp_distance_m(spec) ** 2
+    square = nt.nodes.new("ShaderNodeMath")
+    square.operation = "MULTIPLY"
+    link(nt, cam.outputs["View Distance"], square.inputs[0])
+    link(nt, cam.outputs["View Distance"], square.inputs[1])
+    link(nt, square.outputs[0], near.inputs[1])
+    seen = nt.nodes.new("ShaderNodeMix")
+    seen.data_type = "FLOAT"
+    seen.inputs["A"].default_value = float(tile.foam.mean())
+    link(nt, near.outputs[0], seen.inputs["Factor"])
+    link(nt, split.outputs["Blue"], seen.inputs["B"])
+    mix = nt.nodes.new("ShaderNodeMixShader")
+    link(nt, seen.outputs["Result"], mix.inputs["Fac"])
+    link(nt, bsdf.outputs["BSDF"], mix.inputs[1])
+    link(nt, foam.outputs["BSDF"], mix.inputs[2])
+    return mix.outputs[0]
 
 
 def tree_material(bpy, spec: SequenceSpec, path_image):

@@ -14,8 +14,10 @@ from horizon_bench.scenes.spec import SequenceSpec
 # How this project builds Blender's scene, in sequence.json's ``renderer``: bumped whenever a
 # change here alters the pixels, so a resumed render never mixes images of two revisions.
 # 2: the haze's emission left Cycles' light sampling (render/blender/materials.py).
-# 3: the buildings' faces point outwards and are shaded flat (render/ground_mesh.py).
-SCENE_REVISION = "4"
+# 3: the buildings' faces point outwards and are shaded flat (render/ground_mesh.py). 4: one
+# relief for the flight, trees and clouds. 5: the sea's resolved waves and whitecaps
+# (render/wave_texture.py), the camera's exposure in steps of render.exposure.EV_STEP.
+SCENE_REVISION = "5"
 
 
 class BlenderRenderer(Renderer):

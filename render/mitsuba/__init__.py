@@ -18,8 +18,10 @@ MIN_LLVM = 16
 # whenever a change alters the pixels. 2: distorted cameras trace their own pixels in the llvm
 # variants (render/mitsuba/camera.py). 3: the buildings' faces point outwards (they rendered
 # black from inside) and are shaded flat. 4: the image pass samples pixels with the
-# low-discrepancy ldsampler (render/mitsuba/scene.py pixel_sampler).
-SCENE_REVISION = "5"
+# low-discrepancy ldsampler (render/mitsuba/scene.py pixel_sampler). 5: one relief for the
+# flight, trees and clouds. 6: the sea's resolved waves and whitecaps (render/wave_texture.py),
+# the camera's exposure in steps of render.exposure.EV_STEP.
+SCENE_REVISION = "6"
 FAST_VARIANT, FALLBACK_VARIANT = "llvm_ad_rgb", "scalar_rgb"
 INSTALL_HINT = (
     "the Mitsuba renderer needs the mitsuba module (Mitsuba 3.9): install it with"

@@ -30,10 +30,11 @@ from horizon_bench.render.land_texture import cached_land_tiles, periods_m
 from horizon_bench.render.mitsuba import choose_variant, require_mitsuba
 from horizon_bench.render.mitsuba.clouds import CloudHits, cloud_labels, cloud_shapes
 from horizon_bench.render.mitsuba.land import land_texture
+from horizon_bench.render.mitsuba.sea import foam_weight
 from horizon_bench.render.vegetation import cached_trees, curvature_matrix, merged_mesh
 from horizon_bench.render.warp import Overscan
-from horizon_bench.render.water import WATER_COLOR, WATER_IOR, water_roughness
-from horizon_bench.render.wave_texture import wave_normals, wave_tile_m
+from horizon_bench.render.water import FOAM_ALBEDO, WATER_COLOR, WATER_IOR, water_roughness
+from horizon_bench.render.wave_texture import foam_sharp_distance_m, sea_tile, wave_tile_m
 from horizon_bench.scenes.attitude import ENU_FROM_NED, Mount
 from horizon_bench.scenes.spec import SequenceSpec
 from horizon_bench.scenes.terrain import relief_z_m
@@ -124,14 +125,18 @@ class MitsubaScene:
         """The ground's BSDF; its texture's uv unit is a field tile (``render.field_texture``)."""
         mi, t = self.mi, self.spec.terrain
         if t.kind == "sea":
-            water = {"type": "principled", "base_color": {"type": "rgb", "value": list(WATER_COLOR)},
-                     "roughness": water_roughness(t.sea_state), "eta": WATER_IOR}  # fmt: skip
-            # The wave tile repeats a whole number of times per texture tile (the mesh's uv unit).
+            # The wave tile (render.wave_texture) repeats a whole number of times per texture tile (the mesh's uv unit).
             repeats = self.tile_m / wave_tile_m(t.sea_state, self.tile_m)
-            waves = wave_normals(t.sea_state, self.spec.seed, self.tile_m / repeats)
-            return mi.load_dict({"type": "normalmap", "bsdf": water, "normalmap": {
-                "type": "bitmap", "bitmap": mi.Bitmap(waves), "raw": True, "filter_type": "bilinear",
-                "wrap_mode": "repeat", "to_uv": mi.ScalarTransform3f().scale([repeats, repeats])}})  # fmt: skip
+            tile = sea_tile(t.sea_state, self.spec.seed, self.tile_m / repeats)
+
+            normals = {"type": "bitmap", "bitmap": mi.Bitmap(tile.normals()), "raw": True, "filter_type": "bilinear",
+                       "wrap_mode": "repeat", "to_uv": mi.ScalarTransform3f().scale([repeats, repeats])}  # fmt: skip
+            water = {"type": "normalmap", "normalmap": normals, "bsdf": {
+                "type": "principled", "base_color": {"type": "rgb", "value": list(WATER_COLOR)},
+                "roughness": water_roughness(t.sea_state, tile.resolved_mss), "eta": WATER_IOR}}  # fmt: skip
+            foam = {"type": "diffuse", "reflectance": {"type": "rgb", "value": list(FOAM_ALBEDO)}}
+            weight = foam_weight(mi, tile, repeats, foam_sharp_distance_m(self.spec))
+            return mi.load_dict({"type": "blendbsdf", "weight": weight, "bsdf_0": water, "bsdf_1": foam})
         if t.ground_detail == "rich":
             if self._albedo is None:
                 self._albedo = land_texture(mi, self._land_tiles())

@@ -259,7 +259,8 @@ def test_a_fixed_point_sweep_on_a_cluster_equals_one_process(cluster, tmp_path):
         r = _run("sweep", sweep, "--data", tmp_path / where / "data", "--out", tmp_path / where / "out", *extra)
         assert r.returncode == 0, r.stderr
     a, b = (pd.read_csv(tmp_path / w / "out/tiny-fxp.csv") for w in ("one", "many"))
-    assert len(a) == 5  # the base, three one-group designs and the combined one
+    # The base and three one-group designs, then the combined one unless it is one of them already.
+    assert list(a.config[:4]) == ["base", "coordinates=20", "trig=16", "accumulator=12"] and len(a) in (4, 5)
     pd.testing.assert_frame_equal(a, b)
     assert "run_configuration" in _tasks_done(cluster) - before  # this test's run, not an earlier one's
 

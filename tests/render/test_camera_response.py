@@ -1,6 +1,6 @@
 import numpy as np
 import pytest
-from horizon_bench.render.camera_response import tone_curve
+from horizon_bench.render.camera_response import linear_signal, tone_curve
 from horizon_bench.render.sensor import expose
 from horizon_bench.scenes.camera import Camera
 
@@ -24,6 +24,16 @@ def test_curves_follow_their_formulas():
     assert np.allclose(film, (1 + k) * X**1.5 / (X**1.5 + k))
     assert film[0] == 0.0 and film[-1] == pytest.approx(1.0) and np.all(np.diff(film) > 0)
     assert film[5] == pytest.approx((1 + k) / 2)
+
+
+@pytest.mark.parametrize("response", ["linear", "srgb", "gamma", "film"])
+def test_linear_signal_undoes_the_curve(response):
+    # The reference inverse: the forward curve, sampled finely and read backwards (np.interp).
+    x = np.linspace(0.0, 1.0, 200001)
+    y = tone_curve(x, response, 1.8)
+    codes = np.array([0.0, 0.003, 0.04, 0.2, 0.54, 0.8, 0.97, 1.0])
+    assert linear_signal(codes, response, 1.8) == pytest.approx(np.interp(codes, y, x), abs=2e-5)
+    assert linear_signal(tone_curve(X, response, 1.8), response, 1.8) == pytest.approx(X, abs=1e-12)
 
 
 @pytest.mark.parametrize("response", ["srgb", "gamma", "film"])

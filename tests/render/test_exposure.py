@@ -23,7 +23,8 @@ def test_centre_weighted_metering_weighs_the_centre():
     scene = np.where(v < 60, 1.0, 0.1)  # bright sky over dark ground
     s = clean_sensor(exposure="auto")
     assert metered(scene, s) == pytest.approx((w * scene).sum() / w.sum())
-    assert auto_ev(scene, s) == pytest.approx(np.log2(0.18 / ((w * scene).sum() / w.sum())))
+    assert auto_ev(scene, s) == pytest.approx(np.log2(0.18 / ((w * scene).sum() / w.sum())), abs=0.5 / 1024)
+    assert auto_ev(scene, s) * 1024 == round(auto_ev(scene, s) * 1024)  # in steps of 1/1024 EV
     centre_bright = np.where((abs(u - 80) < 30) & (abs(v - 60) < 20), 1.0, 0.1)
     assert metered(centre_bright, s) > centre_bright.mean()
 
@@ -31,7 +32,7 @@ def test_centre_weighted_metering_weighs_the_centre():
 def test_percentile_metering_and_the_limits():
     scene = np.linspace(0.0, 2.0, 120 * 160).reshape(120, 160)
     s = clean_sensor(exposure="auto", metering="percentile", meter_percentile=99.0, meter_target=0.9)
-    assert auto_ev(scene, s) == pytest.approx(np.log2(0.9 / np.percentile(scene, 99.0)))
+    assert auto_ev(scene, s) == pytest.approx(np.log2(0.9 / np.percentile(scene, 99.0)), abs=0.5 / 1024)
     limited = clean_sensor(exposure="auto", auto_min_ev=-1.0, auto_max_ev=2.0)
     assert auto_ev(np.full((4, 4), 1e-6), limited) == 2.0
     assert auto_ev(np.full((4, 4), 1e6), limited) == -1.0

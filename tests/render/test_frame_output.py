@@ -21,14 +21,19 @@ CAMERA = {"response": "srgb", "exposure": "auto", "colour": "rgb", "bayer": "RGG
 
 def test_a_colour_camera_frame_is_stored_as_16_bit_rgb_and_checked_on_its_luminance(tmp_path):
     seq, spec, name, camera, out, g_cam = _one_item(tmp_path, CAMERA, (96, 72))
-    record = write_frame(seq, spec, 0, name, None, out.rgb, out.sky, out.depth, g_cam, 0.0)
+    dip = seq.earth().dip_rad(float(seq.frames.iloc[0]["altitude_m"]))
+    record = write_frame(seq, spec, 0, name, None, out.rgb, out.sky, out.depth, g_cam, dip)
     stored = cv2.imread(str(tmp_path / record.image), cv2.IMREAD_UNCHANGED)
     assert stored.dtype == np.uint16 and stored.shape == (72, 96, 3)
     assert np.all(stored % 257 == 0)  # the decoded 8-bit JPEG, stored at 16 bits
-    # The check made while rendering is the one `horizon-bench check` makes from the file.
-    again = visibility.measure(read_image(tmp_path / record.image), camera, g_cam, 0.0,
-                               read_mask(tmp_path / record.mask)).to_row()  # fmt: skip
-    assert again == record.visibility and record.visibility["horizon_seen"]
+    # The check made while rendering is the one `horizon-bench check` makes from the file (the
+    # stored spec's tone curve undone), and it differs from one made on the code values.
+    row = seq.frames.iloc[0].copy()
+    row["image"], row["mask"] = record.image, record.mask
+    assert visibility.measure_frame(seq, row).to_row() == record.visibility and record.visibility["horizon_seen"]
+    image, mask = read_image(tmp_path / record.image), read_mask(tmp_path / record.mask)
+    coded = visibility.measure(image, camera, g_cam, dip, mask)
+    assert coded.edge_offset_px == record.visibility["coded_offset_px"] != record.visibility["edge_offset_px"]
 
 
 def _one_item(tmp_path, sensor: dict, size: tuple[int, int] = (64, 48)):

@@ -56,10 +56,10 @@ def test_mitsuba_and_blender_masks_differ_only_along_the_boundary(render_once, c
         assert dist.mean() <= 0.5, (row.camera, dist.mean())
 
 
-def _clear_spec(preset: str, earth: str):
+def _clear_spec(preset: str, earth: str, look: str | None = None):
     """A clear preset at 160x120, one frame, on a flat or spherical earth, with two cameras: the
-    preset's distorted lens and the same lens without distortion."""
-    data = with_overrides(load_spec(preset), frames=1, resolution=(160, 120)).model_dump(mode="python")
+    preset's distorted lens and the same lens without distortion (``look``: a named look over it)."""
+    data = with_overrides(load_spec(preset), frames=1, resolution=(160, 120), look=look).model_dump(mode="python")
     cam = data["rig"]["cameras"][0]
     data["rig"]["cameras"] = [cam, {**cam, "name": "pinhole", "k1": 0.0, "k2": 0.0}]
     data["world"]["earth"] = earth
@@ -71,6 +71,9 @@ def _clear_spec(preset: str, earth: str):
 # moves the answer by a step (0.4 deg of pitch, 1 deg of roll at 160x120). The paper's own search
 # from the AHRS prior is checked for its pitch alone: its neighbouring 1 deg turns score alike
 # within the pixel noise, and the noise, different in any two renders, picks one of them.
+# The geometry is compared in the clean look: on the default look's textured land the search from
+# the truth can take a field edge for the horizon, in one renderer's noise and not the other's (the
+# detector's weakness, not the renderers'); the default look's picture check is the next test's.
 DECISIVE_SEARCH = {"shift_step_px": 1.0, "shift_range_px": 20.0}
 
 
@@ -78,7 +81,7 @@ DECISIVE_SEARCH = {"shift_step_px": 1.0, "shift_range_px": 20.0}
 @pytest.mark.parametrize("earth", ["flat", "spherical"])
 @pytest.mark.parametrize("preset", ["paper-plains", "sea"])
 def test_both_renderers_show_the_horizon_and_give_the_same_detection(tmp_path, sky_bake, preset, earth):
-    spec = _clear_spec(preset, earth)
+    spec = _clear_spec(preset, earth, look="clean")
     assert spec.rig.cameras[0].k1 != 0.0
     seqs = {r: _sequence(tmp_path / r, spec, r, 4, sky_bake) for r in ("blender", "mitsuba")}
     detector = make_detector("gradient-sampling", DECISIVE_SEARCH)
@@ -105,6 +108,18 @@ def test_both_renderers_show_the_horizon_and_give_the_same_detection(tmp_path, s
         # whole 1 deg turns, and neighbouring turns score alike within the pixel noise; README).
         b, m = from_prior["blender", cam.name], from_prior["mitsuba", cam.name]
         assert b.valid and m.valid and abs(b.pitch_deg - m.pitch_deg) <= 0.1, (cam.name, b.pitch_deg, m.pitch_deg)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("preset", ["paper-plains", "sea"])
+def test_mitsuba_shows_the_horizon_at_the_label_in_the_default_look(tmp_path, sky_bake, preset):
+    # Film curve, Bayer mosaic, JPEG, rich land or whitecaps: in linear light the step stays at the label.
+    spec = _clear_spec(preset, "spherical")
+    assert (spec.rig.sensor.response, spec.rig.sensor.compression) == ("film", "jpeg")
+    seq = _sequence(tmp_path, spec, "mitsuba", 4, sky_bake)
+    assert visibility.summary(seq, seq.frames)["failures"] == []
+    for row in seq.frames.itertuples():
+        assert row.horizon_seen and abs(row.edge_offset_px) <= 0.5, (row.camera, row.edge_offset_px)
 
 
 @pytest.mark.slow

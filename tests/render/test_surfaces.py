@@ -1,45 +1,12 @@
-"""The surfaces every renderer shares: the sea's wave normals (render.wave_texture) and the urban
-edge's buildings (render.buildings, render.ground_mesh)."""
+"""The surfaces every renderer shares: the urban edge's buildings (render.buildings,
+render.ground_mesh); the sea's wave tile is tested in test_wave_texture.py."""
 
 import math
 
 import numpy as np
 from horizon_bench.render.buildings import buildings_drop_m
 from horizon_bench.render.ground_mesh import buildings_centre, buildings_mesh, quads_to_triangles
-from horizon_bench.render.water import wave_bump_strength, wave_frequency_per_m
-from horizon_bench.render.wave_texture import wave_normals, wave_tile_m
 from horizon_bench.scenes.spec import load_spec, with_overrides
-
-
-def _decode(tile):
-    return 2.0 * tile.astype(np.float64) - 1.0
-
-
-def test_wave_normals_are_unit_upward_and_seamless():
-    tile_m = wave_tile_m(4, 14400.0)
-    assert math.isclose(14400.0 / tile_m, round(14400.0 / tile_m))  # repeats in step with the field tile
-    n = _decode(wave_normals(4, 11, tile_m, texels=256))
-    np.testing.assert_allclose(np.linalg.norm(n, axis=-1), 1.0, atol=1e-5)
-    assert n[..., 2].min() > 0.9
-    # Seamless: the step from the last column (row) to the first is no larger than steps inside.
-    inner = np.abs(np.diff(n, axis=1)).max()
-    assert np.abs(n[:, 0] - n[:, -1]).max() <= 1.5 * inner
-    assert np.abs(n[0] - n[-1]).max() <= 1.5 * np.abs(np.diff(n, axis=0)).max()
-    # The same seed gives the same waves; another seed others.
-    np.testing.assert_array_equal(wave_normals(4, 11, tile_m, texels=64), wave_normals(4, 11, tile_m, texels=64))
-    assert not np.array_equal(wave_normals(4, 11, tile_m, texels=64), wave_normals(4, 12, tile_m, texels=64))
-
-
-def test_wave_tilt_follows_the_bump_strength():
-    # A flat surface (strength 0) would be untilted; the mixed normal is tilted less than the
-    # full bump's normal by about the strength, as Blender's Bump node mixes them.
-    tile_m = wave_tile_m(4)
-    n = _decode(wave_normals(4, 3, tile_m, texels=256))
-    tilt = np.arccos(np.clip(n[..., 2], -1, 1))
-    assert 0.0 < tilt.mean() < math.radians(10.0)
-    calmer = _decode(wave_normals(1, 3, wave_tile_m(1), texels=256))
-    assert np.arccos(calmer[..., 2]).mean() < tilt.mean()
-    assert wave_bump_strength(1) < wave_bump_strength(4) and wave_frequency_per_m(4) < wave_frequency_per_m(1)
 
 
 def test_buildings_drop_with_the_curvature_at_their_centre():

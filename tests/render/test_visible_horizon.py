@@ -12,6 +12,7 @@ import pytest
 from horizon_bench.core.images import read_image, read_mask
 from horizon_bench.core.tables import write_frames
 from horizon_bench.render import visibility
+from horizon_bench.render.camera_response import tone_curve
 from horizon_bench.render.dataset import RenderJob, render_pending
 from horizon_bench.scenes.attitude import Attitude, camera_down
 from horizon_bench.scenes.horizon import true_horizon
@@ -35,9 +36,15 @@ def _render(tmp_path, preset: str, cloud_cover: float = 0.0):
     return read_sequence(tmp_path)
 
 
-def _column_edges(image: np.ndarray, curve: np.ndarray, reach: int = 8):
+def _linear(image: np.ndarray, response: str) -> np.ndarray:
+    """The stored 16-bit image in linear light: the camera's forward curve, sampled finely and read
+    backwards (np.interp), an inverse independent of render.camera_response.linear_signal."""
+    x = np.linspace(0.0, 1.0, 100001)
+    return np.interp(image.astype(float) / 65535.0, tone_curve(x, response), x)
+
+
+def _column_edges(img: np.ndarray, curve: np.ndarray, reach: int = 8):
     """Per column the true curve crosses: (edge row - true row, mean sky - mean ground 2-4 rows out)."""
-    img = image.astype(float) / 65535.0
     h, w = img.shape
     offsets, contrasts = [], []
     for u in range(4, w - 4):
@@ -88,7 +95,10 @@ def test_clear_air_step_lies_at_the_label_with_the_sky_brighter(tmp_path, preset
             curve = _mask_skyline(read_mask(seq.root / row.mask))
         else:
             curve = np.concatenate(true_horizon(cam, g, dip, spacing_px=0.25).polyline_px)
-        offsets, contrasts = _column_edges(read_image(seq.root / row.image), curve)
+        # In linear light, where the scene puts the edge (the film curve's shoulder moves the steepest
+        # point of a soft edge in code values; the check records that shift apart).
+        linear = _linear(read_image(seq.root / row.image), seq.meta["spec"]["rig"]["sensor"]["response"])
+        offsets, contrasts = _column_edges(linear, curve)
         assert len(offsets) > 0.8 * SIZE[0]
         assert abs(np.median(offsets)) <= 0.5, (row.camera, np.median(offsets))
         assert np.median(contrasts) >= 0.02, (row.camera, np.median(contrasts))

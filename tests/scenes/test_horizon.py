@@ -14,8 +14,10 @@ from horizon_bench.scenes.horizon import (
     dip_angle,
     flat_horizon_line,
     ground_mask_of_rays,
+    sky_fractions,
     sky_mask,
     true_horizon,
+    true_horizons,
 )
 from horizon_bench.scenes.lines import wrap_deg
 from scipy.spatial import cKDTree
@@ -149,12 +151,12 @@ def test_sky_mask_matches_a_per_pixel_reference(cam, earth_alt):
     g = (r_wb @ body_from_camera).T @ [0.0, 0.0, 1.0]
     vv, uu = np.mgrid[0 : cam.height, 0 : cam.width]
     pts = np.stack([uu.ravel(), vv.ravel()], -1).astype(float).reshape(-1, 1, 2)
-    criteria = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 1000, 1e-15)
+    # OpenCV never meets an eps of 1e-15 and runs every iteration; by 100 its points stop changing.
+    criteria = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 100, 1e-15)
     xy = cv2.undistortPointsIter(pts, cam.matrix, np.array([cam.k1, cam.k2, 0, 0.0]), None, None, criteria)
-    expected = np.empty(cam.height * cam.width, np.uint8)
-    for i, (x, y) in enumerate(xy.reshape(-1, 2).tolist()):
-        ground = (g[0] * x + g[1] * y + g[2]) / math.sqrt(x * x + y * y + 1.0) > math.sin(dip)
-        expected[i] = 0 if ground else 255
+    x, y = xy.reshape(-1, 2).T
+    ground = (g[0] * x + g[1] * y + g[2]) / np.sqrt(x * x + y * y + 1.0) > math.sin(dip)
+    expected = np.where(ground, 0, 255).astype(np.uint8)
     got = sky_mask(cam, camera_down(Attitude(*att), Mount()), dip)
     assert got.dtype == np.uint8 and got.shape == (cam.height, cam.width)
     assert 0 < (expected == 255).sum() < expected.size  # the horizon crosses the image
@@ -181,3 +183,37 @@ def test_the_angle_below_the_horizon_is_positive_exactly_on_the_ground(dip):
     rays = cam.pixel_rays()
     want = np.degrees(np.arcsin(rays @ g) - dip)
     np.testing.assert_allclose(np.degrees(below), want, atol=1e-9)
+
+
+# Frames of one batch: level, banked and pitched, looking up (no horizon), straight down (all ground).
+BATCH_ATTITUDES = [(0.0, 0.0, 0.0), (10.0, 4.0, -28.0), (0.0, -9.0, 50.0), (0.0, 70.0, 0.0), (0.0, -90.0, 0.0)]
+
+
+def test_sky_fractions_count_the_ground_test_pixel_by_pixel():
+    # A size that the counting blocks do not divide, strong distortion, flat and spherical frames.
+    cam = Camera.from_fov(101, 75, 70.0, -0.3, 0.1)
+    g = np.array([camera_down(Attitude(*a), Mount()) for a in BATCH_ATTITUDES] * 2)
+    dips = np.repeat([0.0, Earth("spherical").dip_rad(900.0)], len(BATCH_ATTITUDES))
+    expected = [1.0 - ground_mask_of_rays(cam.pixel_rays(), gk, dk).mean() for gk, dk in zip(g, dips, strict=True)]
+    got = sky_fractions(cam, g, dips)
+    assert got.tolist() == expected  # the same pixels, exactly
+    assert 0.0 in got and 1.0 in got and ((got > 0.0) & (got < 1.0)).sum() >= 6
+
+
+def test_a_batch_of_horizons_is_each_frame_alone():
+    g = np.array([camera_down(Attitude(*a), Mount()) for a in BATCH_ATTITUDES] * 2)
+    dips = np.repeat([0.0, Earth("spherical").dip_rad(900.0)], len(BATCH_ATTITUDES))
+    batch = true_horizons(SMALL_BARREL, g, dips)
+    assert [t.visible for t in batch] == [True, True, True, False, False] * 2
+    for got, gk, dk in zip(batch, g, dips, strict=True):
+        alone = true_horizon(SMALL_BARREL, gk, dk)
+        assert got.visible == alone.visible and got.dip_rad == alone.dip_rad
+        assert (got.line is None) == (alone.line is None)
+        if got.line is not None:
+            line = (alone.line.nx, alone.line.ny, alone.line.d)
+            assert (got.line.nx, got.line.ny, got.line.d) == pytest.approx(line, abs=1e-12)
+        assert len(got.polyline_px) == len(alone.polyline_px)
+        for a, b in zip(got.polyline_px, alone.polyline_px, strict=True):
+            np.testing.assert_allclose(a, b, atol=1e-9)
+    with pytest.raises(InvalidParameterError, match="dips_rad"):
+        true_horizons(SMALL, g, dips[:3])

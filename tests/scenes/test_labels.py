@@ -41,7 +41,8 @@ def test_columns_and_paths():
 
 # Camera x, y, z (OpenCV) in body axes (x forward, y right wing, z down), written out by hand.
 BODY_FROM_CAMERA = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
-CONVERGED = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 1000, 1e-15)
+# OpenCV never meets an eps of 1e-15 and runs every iteration; by 20 its points stop changing.
+CONVERGED = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 100, 1e-15)
 
 
 def _ypr(yaw_deg: float, pitch_deg: float, roll_deg: float) -> np.ndarray:
@@ -70,11 +71,10 @@ def _tls(points: np.ndarray) -> tuple[np.ndarray, float]:
     q = np.linspace(0.0, s[-1], 4000)
     even = np.stack([np.interp(q, s, points[:, 0]), np.interp(q, s, points[:, 1])], -1)
     c = even.mean(0)
-    n = np.linalg.svd(even - c)[2][-1]
+    n = np.linalg.svd(even - c, full_matrices=False)[2][-1]
     return n, float(n @ c)
 
 
-@pytest.mark.slow
 def test_truth_uses_the_true_mount_and_sky_fraction_the_true_mask():
     # The truth, derived here independently of scenes.horizon: the true mount is the calibrated
     # one turned by the tier's misalignment (scipy rotations); a pixel is ground when its ray

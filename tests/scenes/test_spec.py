@@ -7,6 +7,7 @@ from horizon_bench.scenes import ahrs_model
 from horizon_bench.scenes.presets import preset_names, preset_path
 from horizon_bench.scenes.spec import (
     AHRS_TIERS,
+    CLEAN_LOOK,
     AhrsSpec,
     SensorSpec,
     SequenceSpec,
@@ -130,10 +131,9 @@ def test_a_named_look_sets_its_fields_and_nothing_else():
     clean = with_overrides(real, look="clean")
     assert (clean.rig.sensor.response, clean.rig.sensor.exposure, clean.terrain.ground_detail) == ("linear", "fixed",
                                                                                                    "plain")
-    assert clean.rig.sensor == SensorSpec(bit_depth=base.rig.sensor.bit_depth, exposure_ev=base.rig.sensor.exposure_ev,
-                                          full_well_e=base.rig.sensor.full_well_e,
-                                          read_noise_e=base.rig.sensor.read_noise_e,
-                                          vignetting=real.rig.sensor.vignetting)
+    assert clean.rig.sensor == base.rig.sensor.model_copy(update=CLEAN_LOOK["sensor"])
+    # The realistic look is the defaults: a preset that sets none of its fields is already in it.
+    assert real == base and SensorSpec().response == "film" and real.rig.sensor == SensorSpec()
     assert clean.sky == real.sky  # a look's camera and land only: a hazy preset stays hazy
     with pytest.raises(InvalidParameterError, match="look"):
         with_overrides(base, look="dusk")
