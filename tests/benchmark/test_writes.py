@@ -130,6 +130,9 @@ REFUSALS = {
 @pytest.mark.parametrize("case", REFUSALS)
 def test_a_refused_command_writes_nothing(rendered, tmp_path, capsys, monkeypatch, case):
     import dask
+    import distributed  # noqa: F401  (its config defaults first: leaving dask.config.set below would
+    # otherwise delete the whole "distributed" section that a first import inside it had loaded,
+    # and a later LocalCluster in this worker process would fail with KeyError: 'distributed')
 
     monkeypatch.chdir(tmp_path)  # "new" is under tmp_path
     args, says = REFUSALS[case]
