@@ -29,23 +29,19 @@ def render_speed(
     (``renderers -> r -> looks -> look -> preset``); without, in the spec's own fields."""
     infos = {r: renderer_class(r).info() for r in renderers}
     w, h = parse_resolution(resolution)
-    rows: dict[str, dict] = {r: {} for r in renderers}
-    by_look: dict[str, dict] = {r: {look: {} for look in looks or []} for r in renderers}
+    timed: list[str | None] = list(looks) if looks else [None]  # None: the spec's own fields
+    rows: dict[str, dict] = {r: {look: {} for look in timed} for r in renderers}
     for name in presets or preset_names():
         spec = with_overrides(load_spec(name), frames=frames + 1, resolution=(w, h))
         for r in renderers:
-            if not looks:
-                rows[r][name] = _time_one(first_camera(spec), r, infos[r], frames, samples)
-            for look in looks or []:
+            for look in timed:
                 one = first_camera(with_overrides(spec, look=look))
-                by_look[r][look][name] = _time_one(one, r, infos[r], frames, samples)
-    result = {"machine": machine(), "resolution": resolution, "samples": samples,
-              "renderers": {r: {"renderer": infos[r], "presets": rows[r]} for r in renderers}}  # fmt: skip
-    if looks:
-        for r in renderers:
-            result["renderers"][r]["looks"] = by_look[r]
-    if len(renderers) == 1:  # the single-renderer form earlier versions printed
-        result.update({"renderer": " ".join(infos[renderers[0]].values()), "presets": rows[renderers[0]]})
+                rows[r][look][name] = _time_one(one, r, infos[r], frames, samples)
+    by_renderer = {r: {"renderer": infos[r], **({"looks": rows[r]} if looks else {"presets": rows[r][None]})}
+                   for r in renderers}  # fmt: skip
+    result = {"machine": machine(), "resolution": resolution, "samples": samples, "renderers": by_renderer}
+    if len(renderers) == 1 and not looks:  # the single-renderer form earlier versions printed
+        result.update({"renderer": " ".join(infos[renderers[0]].values()), "presets": rows[renderers[0]][None]})
     return result
 
 
