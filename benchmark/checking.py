@@ -18,6 +18,7 @@ from horizon_bench.core.progress import Progress
 from horizon_bench.core.tables import VISIBILITY_COLUMNS, frames_path, write_frames
 from horizon_bench.render import visibility
 from horizon_bench.scenes.sequence import Sequence, open_sequence, read_sequence, verify_files
+from horizon_bench.scenes.spec import SensorSpec
 
 
 def remeasure(seq: Sequence, progress: Progress | None = None) -> pd.DataFrame:
@@ -55,8 +56,10 @@ def check_sequence(
     # a deleted, replaced or truncated file is a fault of its own, whatever its stored columns say.
     problems = verify_files(s, "image")[1] + verify_files(s, "mask")[1]
     # A table from before a picture column existed (or before the step was measured in linear light,
-    # which came with coded_offset_px) is measured anew.
+    # which came with coded_offset_px) is measured anew, and so is one of a camera with glare whose
+    # render did not give the check the sun (horizon_glare left empty: no frame could be glare-hidden).
     stored = all(c in frames for c in VISIBILITY_COLUMNS) and not frames["horizon_contrast"].isna().all()
+    stored = stored and not (_has_glare(s) and frames["horizon_glare"].isna().all())
     if not problems and images and (remeasure_images or not stored):
         with open_sequence(root, "check") as s:  # the table as it is once the lock is held
             frames = remeasure(s, progress)
@@ -66,3 +69,9 @@ def check_sequence(
         "images": images, "problems": problems, "imported": "truth" in s.meta, **visibility.summary(s, frames),
         "appearance": looks,
     }  # fmt: skip
+
+
+def _has_glare(seq: Sequence) -> bool:
+    """Does the sequence's camera spread the sun's light (``SensorSpec`` bloom or glare above 0)?"""
+    sensor = (seq.meta.get("spec") or {}).get("rig", {}).get("sensor")
+    return isinstance(sensor, dict) and SensorSpec.model_validate(sensor).spreads_sun

@@ -16,12 +16,19 @@ import cv2
 import numpy as np
 import pandas as pd
 from horizon_bench.benchmark.appearance import ISSUE_STATISTICS, STATISTICS, sequence_appearance
+from horizon_bench.benchmark.confusion import CONFUSION_KEYS
 from horizon_bench.benchmark.figures import error_distributions, frame_figure
 from horizon_bench.benchmark.importers.simulated_ahrs import prior_source
 from horizon_bench.benchmark.machine import machine
 from horizon_bench.benchmark.metrics import summarize
 from horizon_bench.benchmark.publish import publish
-from horizon_bench.benchmark.report_html import SequenceSection, SweepSection, render_page
+from horizon_bench.benchmark.published_metrics import PUBLIC_COLUMNS, public_line_errors
+from horizon_bench.benchmark.reliability import (
+    confidence_rows,
+    expected_calibration_error,
+    reliability_table,
+)
+from horizon_bench.benchmark.report_html import PublicSection, SequenceSection, SweepSection, TablePart, render_page
 from horizon_bench.benchmark.suite import Suite, load_suite, sequence_dir
 from horizon_bench.benchmark.sweeps.common import SweepFileError
 from horizon_bench.benchmark.sweeps.files import display_grid
@@ -33,8 +40,9 @@ from horizon_bench.core.files import require_output_folder
 from horizon_bench.core.images import decode_image
 from horizon_bench.core.locking import output_lock
 from horizon_bench.core.tables import detections_path, read_detections, read_scores, scores_path
+from horizon_bench.detector.base import RIGHT_DEG, RIGHT_HEIGHT_SHARE, detector_class
 from horizon_bench.render import visibility
-from horizon_bench.scenes.sequence import read_sequence
+from horizon_bench.scenes.sequence import Sequence, read_sequence
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 PAPER = {"ahrs-only": (4.01, 6.75), "gradient-sampling": (1.73, 1.08)}
@@ -54,6 +62,40 @@ SKYLINE_COLUMNS = [
     ("skyline_pitch_mae_deg", "skyline pitch MAE"),
 ]  # fmt: skip
 HW_COLUMNS = [("hw_cycles", "hw cycles"), ("hw_ms", "hw ms/frame"), ("hw_LUT", "hw LUT"), ("hw_DSP", "hw DSP")]
+# The public horizon benchmark (benchmark.published_metrics), horizon / no horizon (benchmark.confusion)
+# and, for a detector whose score is a confidence, its expected calibration error (benchmark.reliability).
+PUBLIC_TABLE_COLUMNS = [
+    ("public_pass_rate", "pass"), ("public_angle_mean_deg", "angle mean deg"),
+    ("public_angle_median_deg", "angle median deg"), ("public_hesse_mean_px", "Hesse mean px"),
+]  # fmt: skip
+CONFUSION_COLUMNS = [
+    ("horizon_tp", "TP"), ("horizon_fn", "FN"), ("horizon_fp", "FP"), ("horizon_tn", "TN"),
+    ("no_horizon_answered_invalid_rate", "no horizon: answered invalid"),
+    ("horizon_answered_invalid_rate", "horizon: answered invalid"),
+]  # fmt: skip
+CONFIDENCE_COLUMNS = [("confidence_frames", "confident frames"), ("ece", "ECE")]
+# Appended to leaderboard.csv after its older columns, in this order.
+NEW_CSV_COLUMNS = [
+    "public_pass_rate", "public_angle_mean_deg", "public_angle_median_deg", "public_hesse_mean_px",
+    "public_hesse_mean_share", *CONFUSION_KEYS, "confidence_frames", "ece",
+]  # fmt: skip
+PUBLIC_NOTE = (
+    "The public horizon benchmark's scores, in the ideal (undistorted) image: `angle` is the angle between the"
+    " detected and the true line (0-90 deg), `Hesse` the difference of the two lines' distances from the top-left"
+    " pixel in Hesse normal form; a frame passes with an angle error below 5 deg and a Hesse error below 5 % of"
+    " the image height, over the frames where the horizon is visible and seen (a missing detection fails)."
+)
+CONFUSION_NOTE = (
+    "Horizon / no horizon: the truth is whether the true horizon lies inside the frame, the answer whether the"
+    " detector gave a valid line (TP: horizon and a line, FN: horizon and none, FP: no horizon and a line, TN:"
+    " neither)."
+)
+RELIABILITY_NOTE = (
+    f"Reliability of the detectors whose score is a confidence: a detection is right within {RIGHT_DEG:g} deg"
+    f" and {100 * RIGHT_HEIGHT_SHARE:g} % of the image height (angle and Hesse distance); over the valid"
+    " detections on frames whose horizon is visible and seen, pooled over the suite's sequences. ECE: the"
+    " count-weighted mean of |share right - mean confidence| over the bins."
+)
 
 
 def _fmt(key: str, v) -> str:
@@ -61,8 +103,13 @@ def _fmt(key: str, v) -> str:
         return v
     if v is None or (isinstance(v, float) and math.isnan(v)):
         return "-"
-    if key == "success_1deg":
+    if key in ("success_1deg", "public_pass_rate", "no_horizon_answered_invalid_rate",
+               "horizon_answered_invalid_rate", "share_right"):  # fmt: skip
         return f"{100 * v:.1f}%"
+    if key in ("ece", "mean_confidence"):
+        return f"{v:.3f}"
+    if key in (*CONFUSION_KEYS[:4], "confidence_frames", "count"):
+        return str(int(v))
     if key in ("auc_hlw", "auc_hlw_published"):
         return f"{v:.3f}"
     if key == "ms_per_frame":
@@ -74,23 +121,109 @@ def _fmt(key: str, v) -> str:
     return f"{v:.2f}"
 
 
-def collect(suite: Suite, data: Path) -> pd.DataFrame:
-    """One row per sequence and detector with the summary metrics."""
-    rows = []
+def is_confidence(detector: str, warn: Callable[[str], None] | None = None) -> bool:
+    """Whether the registered detector ``detector``'s score is a confidence (``Detector.confidence``);
+    a detector not installed here is not, with one ``warn`` line (default: :func:`warning`)."""
+    try:
+        return bool(detector_class(detector).confidence)
+    except HorizonBenchError as exc:
+        (warn or warning)(f"{exc}; its reliability is left out of the leaderboard")
+        return False
+
+
+def with_public_errors(seq: Sequence, scores: pd.DataFrame, detections: pd.DataFrame) -> pd.DataFrame:
+    """``scores`` with the horizon benchmark's per-frame errors (``published_metrics.PUBLIC_COLUMNS``),
+    computed from the detections when the table was scored before they existed."""
+    if set(PUBLIC_COLUMNS) <= set(scores.columns):
+        return scores
+    f = seq.frames.merge(detections, on=["frame", "camera"], how="left", suffixes=("", "_det"))
+    errors = public_line_errors(seq, f)
+    errors["frame"], errors["camera"] = f["frame"].to_numpy(), f["camera"].to_numpy()
+    return scores.drop(columns=[c for c in PUBLIC_COLUMNS if c in scores]).merge(errors, on=["frame", "camera"])
+
+
+def sequence_scores(suite: Suite, data: Path):
+    """Per sequence entry and detector entry of the suite: the sequence, its score table (with
+    :func:`with_public_errors`) and its detection table."""
     for entry in suite.sequences:
         root = sequence_dir(data, entry)
         seq = read_sequence(root)
         for d in suite.detectors:
-            scores = read_scores(scores_path(root, d.label))
             det = read_detections(detections_path(root, d.label))
-            s = summarize(scores)
-            rows.append({
-                "sequence": entry.key, "preset": entry.preset or "imported", "ahrs": prior_source(seq.meta),
-                "seed": seq.meta["seed"], "detector": d.label, "valid": f"{s['valid_frames']}/{s['frames']}",
-                **s, "ms_per_frame": 1000.0 * float(np.median(det.runtime_s)),
-                **hardware_columns(root / "detections" / f"{d.label}.json"),
-            })  # fmt: skip
+            scores = with_public_errors(seq, read_scores(scores_path(root, d.label)), det)
+            yield entry, seq, d, scores, det
+
+
+def collect(suite: Suite, data: Path) -> pd.DataFrame:
+    """One row per sequence and detector with the summary metrics."""
+    rows = []
+    confident = {d.label: is_confidence(d.detector) for d in suite.detectors}
+    for entry, seq, d, scores, det in sequence_scores(suite, data):
+        root = seq.root
+        s = summarize(scores)
+        conf = {"confidence_frames": math.nan, "ece": math.nan}
+        if confident[d.label]:
+            c, right = confidence_rows(scores, det)
+            conf = {"confidence_frames": len(c), "ece": expected_calibration_error(reliability_table(c, right))}
+        rows.append({
+            "sequence": entry.key, "preset": entry.preset or "imported", "ahrs": prior_source(seq.meta),
+            "seed": seq.meta["seed"], "detector": d.label, "valid": f"{s['valid_frames']}/{s['frames']}",
+            **s, "ms_per_frame": 1000.0 * float(np.median(det.runtime_s)),
+            **hardware_columns(root / "detections" / f"{d.label}.json"), **conf,
+        })  # fmt: skip
     return pd.DataFrame(rows)
+
+
+def pooled_reliability(suite: Suite, data: Path) -> dict[str, pd.DataFrame]:
+    """Per detector label whose score is a confidence: its reliability table
+    (``benchmark.reliability``) pooled over the suite's sequences."""
+    confident = {d.label for d in suite.detectors if is_confidence(d.detector, warn=lambda _: None)}
+    parts: dict[str, list] = {label: [] for label in confident}
+    for _, _, d, scores, det in sequence_scores(suite, data):
+        if d.label in confident:
+            parts[d.label].append(confidence_rows(scores, det))
+    out = {}
+    for label, pieces in parts.items():
+        c = np.concatenate([p[0] for p in pieces]) if pieces else np.empty(0)
+        right = np.concatenate([p[1] for p in pieces]) if pieces else np.empty(0, bool)
+        out[label] = reliability_table(c, right)
+    return out
+
+
+def part_markdown(part: TablePart) -> str:
+    """A :class:`TablePart` as Markdown: its note, then its table (the text columns, the others by :func:`_fmt`)."""
+    if part.table is None:
+        return part.note
+    first, cols = list(part.text_columns), list(part.columns)
+    lines = [part.note, "", "| " + " | ".join(label for _, label in first + cols) + " |"]
+    lines.append("|" + "---|" * (len(first) + len(cols)))
+    for _, r in part.table.iterrows():
+        cells = [str(r[k]) for k, _ in first] + [_fmt(k, r.get(k)) for k, _ in cols]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def public_sections(table: pd.DataFrame, reliability: dict[str, pd.DataFrame]) -> list[TablePart]:
+    """The compact section of the public metrics, horizon / no horizon and reliability, in order. The
+    confusion table holds only sequences with frames without a horizon; each confidence detector's
+    reliability table has its ECE in its note."""
+    who = [("sequence", "sequence"), ("detector", "detector")]
+    parts = [TablePart(PUBLIC_NOTE, table, who, PUBLIC_TABLE_COLUMNS)]
+    negatives = table[(table["horizon_fp"] + table["horizon_tn"]) > 0] if "horizon_fp" in table else table.iloc[:0]
+    if len(negatives):
+        parts.append(TablePart(CONFUSION_NOTE, negatives, who, CONFUSION_COLUMNS))
+    else:
+        parts.append(
+            TablePart(CONFUSION_NOTE + " No sequence of this suite has frames without a horizon in view.", None)
+        )
+    cols = [("count", "count"), ("mean_confidence", "mean confidence"), ("share_right", "share right")]
+    for i, (label, rel) in enumerate(sorted(reliability.items())):
+        rel = rel.assign(bin=[f"{lo:.1f}-{hi:.1f}" for lo, hi in zip(rel.bin_lo, rel.bin_hi, strict=True)])
+        ece = _fmt("ece", expected_calibration_error(rel))
+        first = RELIABILITY_NOTE + " " if i == 0 else ""
+        note = f"{first}`{label}`: ECE {ece} over {int(rel['count'].sum())} detections."
+        parts.append(TablePart(note, rel, [("bin", "confidence")], cols))
+    return parts
 
 
 def hardware_columns(meta_path: Path) -> dict[str, float]:
@@ -152,10 +285,10 @@ HEADLINE_NOTES = """How to read it against the paper:
   (0.47 deg at 640x480), and since aerial perspective darkens the ground away from the horizon, a
   candidate just below the true line (its sky samples still in the sky, its ground samples on
   darker ground) outscores one just above it: the search errs towards the ground by up to half a
-  shift step (a mean of +0.18 to +0.53 deg on the clear presets, results/presets/; the camera's
-  film curve, which moves the steepest point of the soft horizon 0.2-0.7 px towards the ground in
+  shift step (a mean of +0.19 to +0.53 deg on the clear presets, results/presets/; the camera's
+  film curve, which moves the steepest point of the soft horizon 0.2-0.4 px towards the ground in
   code values, adds to it). The paper chose 5 px on 1280-px frames; 2.5 px is its step in angle at
-  640 px, and there the bias falls to +0.10..+0.23 deg on the presets whose ground holds no edge
+  640 px, and there the bias falls to +0.06..+0.14 deg on the presets whose ground holds no edge
   that outscores the horizon (`gradient-sampling-fine` in results/presets/; see also the sweep).
 - The pictures are made to look like real footage: a colour camera's film curve, Bayer mosaic and
   JPEG, textured farmland, a hazy summer sky (their appearance statistics against real footage's
@@ -311,7 +444,7 @@ def write_leaderboard(suite: Suite, suite_path: Path, suite_sha: str, data: Path
     csv_cols = [
         "sequence", "preset", "ahrs", "seed", "detector", "frames", "valid_frames", *[k for k, _ in COLUMNS[1:]],
         "roll_median_deg", "pitch_median_deg", "roll_p95_deg", "pitch_p95_deg", "success_0.5deg", "success_2deg",
-        "no_detection_rate", "center_mae_px", *[k for k, _ in SKYLINE_COLUMNS],
+        "no_detection_rate", "center_mae_px", *[k for k, _ in SKYLINE_COLUMNS], *NEW_CSV_COLUMNS,
     ]  # fmt: skip
     files["leaderboard.csv"] = table[csv_cols].to_csv(index=False, float_format="%.6g").encode("utf-8")
     md = [f"# Leaderboard: {suite.name}", "", suite.description, ""]
@@ -368,13 +501,18 @@ def write_leaderboard(suite: Suite, suite_path: Path, suite_sha: str, data: Path
             appearance=looks_md, appearance_note=APPEARANCE_NOTE,
         ))  # fmt: skip
     files["appearance.csv"] = pd.DataFrame(looks_rows).to_csv(index=False, float_format="%.6g").encode("utf-8")
+    public = public_sections(table, pooled_reliability(suite, data))
+    md += ["## Public benchmark metrics", ""]
+    for part in public:
+        md += [part_markdown(part), ""]
     sweep_md, sweep_parts = sweeps_sections(out_dir / "sweeps", suite.name)
     if sweep_md:
         md += ["## Sweeps", "", *sweep_md]
     md += [f"Reproduce: `horizon-bench run {suite_path}` then `horizon-bench leaderboard {suite_path}`.", ""]
     files["LEADERBOARD.md"] = "\n".join(md).encode("utf-8")
     page = render_page(suite.name, suite.description, provenance, head, HEADLINE_NOTES, sections, sweep_parts,
-                       table_columns(table), _fmt, reproduce=md[-2])  # fmt: skip
+                       table_columns(table), _fmt, reproduce=md[-2],
+                       public=PublicSection("Public benchmark metrics", public))  # fmt: skip
     files["leaderboard.html"] = page.encode("utf-8")
     publish(out_dir, files, f"leaderboard {suite.name}")
     return out_dir / "LEADERBOARD.md"

@@ -5,7 +5,9 @@ error (share of pixels whose sky/ground class differs, in percent), the HLW-styl
 (the larger vertical gap between the detected and true lines at the left and right image
 borders, over the image height), the vertical error at the centre column in pixels, and the
 attitude-domain errors (the detected horizon turned back into aircraft roll and pitch through
-the calibrated mount, assuming a flat earth as a user would). Lines are compared in the ideal
+the calibrated mount, assuming a flat earth as a user would), and the public horizon
+benchmark's angle and Hesse distance errors (``angle_err_deg``, ``hesse_err_px``,
+``hesse_err_share``; ``benchmark.published_metrics``). Lines are compared in the ideal
 (undistorted) image, where they are straight.
 
 Beside the geometric truth, the visible skyline (the line fitted to the sky mask's skyline,
@@ -27,8 +29,14 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from horizon_bench.benchmark.confusion import confusion
 from horizon_bench.benchmark.kernels import mask_mismatch_truth
-from horizon_bench.benchmark.published_metrics import auc_published
+from horizon_bench.benchmark.published_metrics import (
+    PUBLIC_COLUMNS,
+    auc_published,
+    public_line_errors,
+    public_summary,
+)
 from horizon_bench.core.errors import SequenceError
 from horizon_bench.core.files import sha256_bytes
 from horizon_bench.core.images import decode_mask
@@ -100,6 +108,8 @@ def score_detections(seq: Sequence, detections: pd.DataFrame, masks: Mapping[str
     # a ridge above it (then scored against both truths, apart); sequences without the check
     # (labels only, imported footage) count every visible horizon as seen.
     out["seen"] = shown(f)
+    if "labelled" in f:  # imported footage: a frame without a label has no truth either way
+        out["labelled"] = f["labelled"].fillna(True).astype(bool).to_numpy()
     out["skyline_above"] = skyline_flags(f)[0]
     out["roll_err_deg"] = np.where(f.valid, wrap_deg(f.roll_deg_det - f.gt_roll_deg), np.nan)
     out["pitch_err_deg"] = np.where(f.valid, f.pitch_deg_det - f.gt_pitch_deg, np.nan)
@@ -109,6 +119,10 @@ def score_detections(seq: Sequence, detections: pd.DataFrame, masks: Mapping[str
         out["skyline_pitch_err_deg"] = np.where(f.valid, f.pitch_deg_det.to_numpy(float) - sky_pitch, np.nan)
     for col in ("hlw_error", "center_err_px", "mask_error_pct", "att_roll_err_deg", "att_pitch_err_deg"):
         out[col] = np.nan
+    # The horizon benchmark's angle and Hesse distance errors (benchmark.published_metrics).
+    public = public_line_errors(seq, f)
+    for col in PUBLIC_COLUMNS:
+        out[col] = public[col].to_numpy(float)
     for name in seq.camera_names:
         sel = (f.camera == name).to_numpy()
         if not sel.any():
@@ -184,7 +198,9 @@ def _jitter(scores: pd.DataFrame, col: str) -> float:
 def summarize(scores: pd.DataFrame, seen: bool = True) -> dict:
     """Aggregates over the frames whose true horizon is inside the frame and, with ``seen``, shown
     by the picture (``seen=False``: those whose picture does not show it, such as dense haze;
-    an annotator could not have labelled them either, so they are reported apart)."""
+    an annotator could not have labelled them either, so they are reported apart). The horizon
+    benchmark's ``public_*`` keys (``published_metrics.public_summary``) cover the same frames;
+    with ``seen``, the horizon / no horizon counts and rates (``benchmark.confusion``) cover all."""
     shown = scores["seen"].astype(bool) if "seen" in scores else pd.Series(True, index=scores.index)
     s = scores[scores.visible & (shown if seen else ~shown)]
     ok = s[s.valid]
@@ -218,4 +234,8 @@ def summarize(scores: pd.DataFrame, seen: bool = True) -> dict:
     worst = np.where(np.isfinite(worst), worst, np.inf)
     for t in SUCCESS_DEG:
         out[f"success_{t:g}deg"] = float(np.mean(worst <= t)) if len(s) else math.nan
+    # The horizon benchmark's angle / Hesse errors and pass rate (a miss fails), over the same frames.
+    out.update(public_summary(s))
+    if seen:  # horizon / no horizon over every frame: the frames without a visible horizon are its negatives
+        out.update(confusion(scores))
     return out

@@ -23,6 +23,14 @@
   has no direction. Reported as mean, standard deviation, median and 95th percentile of the
   absolute values.
 
+- **Horizon benchmark (angle and Hesse distance)**: per frame, the angle between the estimated
+  and the true line (``line_angle_error_deg``, in [0, 90] deg) and the difference of the two
+  lines' distances from the top-left pixel in Hesse normal form (``hesse_distance_px``; that
+  pixel's centre is the origin ``(0, 0)`` of the pixel convention), in pixels and as a share of
+  the image height. A frame passes when the angle error is below ``PUBLIC_PASS_DEG`` and the
+  Hesse error below ``PUBLIC_PASS_HEIGHT_SHARE`` of the height; the pass rate is taken over the
+  frames whose horizon is visible and seen, a missing detection failing (``public_summary``).
+
 Lines are compared in the ideal (undistorted) image, where they are straight; for the public
 datasets, which have no distortion, that is the image itself. A missing detection counts as an
 error beyond every cut-off (the published code has no notion of one; where it would be the upper
@@ -40,6 +48,9 @@ from horizon_bench.scenes.lines import ideal_row, wrap_deg
 
 HLW_CUTOFF = 0.25
 KITTI_ANGLE_CUTOFF_DEG = 5.0
+# The horizon benchmark's pass: angle error and Hesse distance error both below these.
+PUBLIC_PASS_DEG = 5.0
+PUBLIC_PASS_HEIGHT_SHARE = 0.05
 
 
 def auc_published(errors: np.ndarray, cutoff: float = HLW_CUTOFF) -> float:
@@ -94,9 +105,92 @@ def smd_errors(camera: Camera, det: np.ndarray, truth: np.ndarray) -> tuple[np.n
     """
     u = (camera.width - 1) / 2.0
     pos = row_at(camera, *det.T, u) - row_at(camera, *truth.T, u)
+    return pos, line_angle_diff_deg(camera, det, truth)
+
+
+def line_angle_diff_deg(camera: Camera, det: np.ndarray, truth: np.ndarray) -> np.ndarray:
+    """Signed angle from the true to the detected line in the ideal image, degrees in (-90, 90]
+    (lines have no direction: 180 deg apart is no difference). ``det``, ``truth``: (F, 3) nx, ny, d."""
     a = angle_to_rows_deg(camera, det[:, 0], det[:, 1]) - angle_to_rows_deg(camera, truth[:, 0], truth[:, 1])
-    ang = wrap_deg(2.0 * a) / 2.0  # undirected lines: 180 deg apart is no error
-    return pos, np.asarray(ang, float)
+    return np.asarray(wrap_deg(2.0 * a) / 2.0, float)
+
+
+def line_angle_error_deg(camera: Camera, det: np.ndarray, truth: np.ndarray) -> np.ndarray:
+    """The angle between the detected and the true line in the ideal image, degrees in [0, 90]; NaN rows give NaN."""
+    return np.abs(line_angle_diff_deg(camera, det, truth))
+
+
+def hesse_distance_px(camera: Camera, lines: np.ndarray) -> np.ndarray:
+    """Distance (ideal pixels, >= 0) of each line ``n . (x, y) = d`` ((F, 3) nx, ny, d) from the centre
+    of the top-left pixel, the origin of the pixel convention: the ``rho`` of its Hesse normal form."""
+    a = np.asarray(lines, float)
+    with np.errstate(invalid="ignore", divide="ignore"):  # a detector's normal need not be a unit vector
+        a = a / np.linalg.norm(a[:, :2], axis=1, keepdims=True)
+    normal = camera.normal_to_pixels(a[:, :2])
+    foot = camera.normalized_to_pixels(a[:, 2:3] * a[:, :2])  # d n lies on the line, n being a unit vector
+    return np.abs(np.sum(normal * foot, axis=-1))
+
+
+def hesse_error_px(camera: Camera, det: np.ndarray, truth: np.ndarray) -> np.ndarray:
+    """``|rho_det - rho_true|``, the difference of the lines' Hesse distances (:func:`hesse_distance_px`), pixels."""
+    return np.abs(hesse_distance_px(camera, det) - hesse_distance_px(camera, truth))
+
+
+def public_pass(angle_err_deg, hesse_err_share) -> np.ndarray:
+    """Whether each frame passes the horizon benchmark: angle error (deg) below ``PUBLIC_PASS_DEG`` and Hesse
+    error (share of the image height) below ``PUBLIC_PASS_HEIGHT_SHARE``; a NaN (no detection) fails."""
+    a = np.asarray(angle_err_deg, float)
+    h = np.asarray(hesse_err_share, float)
+    with np.errstate(invalid="ignore"):
+        return (a < PUBLIC_PASS_DEG) & (h < PUBLIC_PASS_HEIGHT_SHARE)
+
+
+PUBLIC_COLUMNS = ("angle_err_deg", "hesse_err_px", "hesse_err_share")
+
+
+def public_line_errors(seq, frames: pd.DataFrame) -> pd.DataFrame:
+    """Per row of ``frames`` (frames.parquet merged with a detection table: ``camera``, ``valid``,
+    ``nx``, ``ny``, ``d``, ``gt_nx``, ``gt_ny``, ``gt_d``), the horizon benchmark's errors
+    (:data:`PUBLIC_COLUMNS`: angle deg, Hesse distance px and share of the image height), with the
+    index of ``frames``; NaN where the detection is not valid."""
+    out = pd.DataFrame(np.nan, index=frames.index, columns=list(PUBLIC_COLUMNS))
+    valid = frames["valid"].fillna(False).astype(bool).to_numpy()
+    for name in pd.unique(frames["camera"]):
+        sel = (frames["camera"] == name).to_numpy() & valid
+        if not sel.any():
+            continue
+        cam = seq.calibration(str(name)).camera
+        det = frames.loc[sel, ["nx", "ny", "d"]].to_numpy(float)
+        truth = frames.loc[sel, ["gt_nx", "gt_ny", "gt_d"]].to_numpy(float)
+        hesse = hesse_error_px(cam, det, truth)
+        out.loc[sel, "angle_err_deg"] = line_angle_error_deg(cam, det, truth)
+        out.loc[sel, "hesse_err_px"] = hesse
+        out.loc[sel, "hesse_err_share"] = hesse / cam.height
+    return out
+
+
+def public_summary(scores: pd.DataFrame) -> dict[str, float]:
+    """The horizon benchmark's aggregates of a score table (columns :data:`PUBLIC_COLUMNS`, ``valid``):
+    ``public_angle_mean_deg``, ``public_angle_median_deg``, ``public_hesse_mean_px``,
+    ``public_hesse_mean_share`` over the valid rows, and ``public_pass_rate`` over all rows (a row
+    not valid fails). The caller selects the rows (the visible and seen frames); a table scored
+    before these columns existed gives NaN."""
+    if not set(PUBLIC_COLUMNS) <= set(scores.columns):
+        keys = ("angle_mean_deg", "angle_median_deg", "hesse_mean_px", "hesse_mean_share", "pass_rate")
+        return {f"public_{k}": math.nan for k in keys}
+    ok = scores[scores["valid"].astype(bool)]
+    angle = ok["angle_err_deg"].to_numpy(float)
+    hesse = ok["hesse_err_px"].to_numpy(float)
+    share = ok["hesse_err_share"].to_numpy(float)
+    passed = public_pass(scores["angle_err_deg"].to_numpy(float), scores["hesse_err_share"].to_numpy(float))
+    passed &= scores["valid"].astype(bool).to_numpy()
+    return {
+        "public_angle_mean_deg": float(angle.mean()) if angle.size else math.nan,
+        "public_angle_median_deg": float(np.median(angle)) if angle.size else math.nan,
+        "public_hesse_mean_px": float(hesse.mean()) if hesse.size else math.nan,
+        "public_hesse_mean_share": float(share.mean()) if share.size else math.nan,
+        "public_pass_rate": float(passed.mean()) if len(scores) else math.nan,
+    }
 
 
 def signed_border_error(camera: Camera, det: np.ndarray, truth: np.ndarray) -> np.ndarray:

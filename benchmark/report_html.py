@@ -1,6 +1,6 @@
 """The leaderboard as one self-contained HTML page: contents, the paper's headline as a table with
-its notes, a section per sequence (the pictures' appearance, table, error distributions, a frame)
-and the sweeps.
+its notes, a section per sequence (the pictures' appearance, table, error distributions, a frame),
+the public benchmark's metrics (with horizon / no horizon and reliability) and the sweeps.
 
 Everything is inline (stylesheet, a small sorting script, figures as data: URLs), so the page
 works offline and from any folder. The data and their Markdown come from
@@ -33,6 +33,20 @@ class SequenceSection:
     frame_caption: str  # Markdown
     appearance: str | None = None  # Markdown table: the pictures' appearance medians, if it has pictures
     appearance_note: str = ""  # Markdown: what that table is
+
+
+@dataclass(frozen=True)
+class TablePart:
+    note: str  # Markdown
+    table: pd.DataFrame | None  # the rows, or None for a note alone
+    text_columns: Sequence[tuple[str, str]] = ()  # (column, header) shown as they are
+    columns: Sequence[tuple[str, str]] = ()  # (column, header) formatted by ``fmt``, sorting by value
+
+
+@dataclass(frozen=True)
+class PublicSection:
+    title: str
+    parts: Sequence[TablePart]  # the public benchmark's metrics, horizon / no horizon, reliability
 
 
 @dataclass(frozen=True)
@@ -194,6 +208,18 @@ def detector_rows(table: pd.DataFrame, columns: Sequence[tuple[str, str]], fmt: 
     return headers, rows
 
 
+def table_part_html(part: TablePart, fmt: Callable[[str, object], str]) -> str:
+    """A :class:`TablePart`'s table: its text columns as they are, the others through ``fmt``, each
+    number sorting by its value."""
+    headers = [label for _, label in (*part.text_columns, *part.columns)]
+    rows: list[list[Cell]] = []
+    for _, r in part.table.iterrows():
+        row: list[Cell] = [str(r[k]) for k, _ in part.text_columns]
+        row += [(fmt(k, r[k]), r[k]) for k, _ in part.columns]
+        rows.append(row)
+    return table_html(headers, rows)
+
+
 def _appearance(s: SequenceSection) -> str:
     return f"<p>{inline(s.appearance_note)}</p>" + markdown_table_html(s.appearance or "", "appearance")
 
@@ -217,8 +243,10 @@ def render_page(
     columns: Sequence[tuple[str, str]],
     fmt: Callable[[str, object], str],
     reproduce: str = "",
+    public: PublicSection | None = None,
 ) -> str:
-    """The whole page as one HTML string. Markdown arguments use only `code` and **bold**."""
+    """The whole page as one HTML string. Markdown arguments use only `code` and **bold**. ``public``:
+    the public benchmark's metrics, horizon / no horizon and reliability tables, after the sequences."""
     toc, body = [], []
     if headline_md:
         toc.append(("s-headline", "The paper's headline"))
@@ -241,6 +269,12 @@ def render_page(
             + _figure(s.frame_png, f"{s.key}: a frame with its horizons", s.frame_caption)
             + "</section>"
         )
+    if public is not None:
+        toc.append(("s-public", public.title))
+        parts = [f"<section id='s-public'><h2>{html.escape(public.title)}</h2>"]
+        for part in public.parts:
+            parts.append(f"<p>{inline(part.note)}</p>" + (table_part_html(part, fmt) if part.table is not None else ""))
+        body.append("".join(parts) + "</section>")
     if sweeps:
         toc.append(("s-sweeps", "Sweeps"))
         parts = ["<section id='s-sweeps'><h2>Sweeps</h2>"]

@@ -13,7 +13,8 @@ import pandas as pd
 from horizon_bench.benchmark.agreement import unlabelled_summary
 from horizon_bench.benchmark.metrics import checked_mask, score_detections, summarize
 from horizon_bench.benchmark.published_metrics import published_scores
-from horizon_bench.core.errors import HorizonBenchError, SequenceError
+from horizon_bench.benchmark.reliability import confidence_rows, expected_calibration_error, reliability_table
+from horizon_bench.core.errors import HorizonBenchError, InvalidParameterError, SequenceError
 from horizon_bench.core.files import sha256_file
 from horizon_bench.core.locking import Wait
 from horizon_bench.core.names import check_name
@@ -27,6 +28,7 @@ from horizon_bench.core.tables import (
 )
 from horizon_bench.core.tasks import map_tasks
 from horizon_bench.core.version import project_version
+from horizon_bench.detector.base import detector_class
 from horizon_bench.scenes.sequence import Sequence, open_sequence, read_json_object, write_json
 
 
@@ -209,6 +211,7 @@ def score_all(seq: Sequence, names: list[str], client: Any = None) -> dict[str, 
         computed = _compute_on_cluster(client, seq, list(todo), tables)
     for n, inputs in todo.items():
         scores, summary = computed[n]
+        summary.update(_reliability(seq, n, scores, tables[n]))
         table_path = write_scores(scores_path(seq.root, n), scores)
         if n in params:
             summary["params"] = params[n]
@@ -259,6 +262,24 @@ def _compute_on_cluster(client: Any, seq: Sequence, names: list[str], tables: di
 def score_task(seq: Sequence, tables: dict[str, pd.DataFrame], masks, name: str) -> tuple[pd.DataFrame, dict]:
     """:func:`compute_scores` as a Dask task (the shared arguments first, as ``map_tasks`` sends them)."""
     return compute_scores(seq, name, tables, masks)
+
+
+def _reliability(seq: Sequence, name: str, scores: pd.DataFrame, table: pd.DataFrame) -> dict:
+    """``{"reliability": {"bins": [...], "ece": ...}}`` (``benchmark.reliability``) when the detector that
+    ``detections/NAME.json`` names gives a confidence as its score (``Detector.confidence``); else {}
+    (also for a detector not installed here, or a table without NAME.json)."""
+    try:
+        detector = json.loads((seq.root / "detections" / f"{name}.json").read_text(encoding="utf-8"))["detector"]
+        confident = bool(detector_class(detector).confidence)
+    except (OSError, UnicodeDecodeError, ValueError, TypeError, KeyError, HorizonBenchError):
+        return {}
+    if not confident:
+        return {}
+    try:
+        bins = reliability_table(*confidence_rows(scores, table))
+    except InvalidParameterError as exc:
+        raise SequenceError(f"{detections_path(seq.root, name)}: {exc}; {_detect_again(seq, name)}") from None
+    return {"reliability": {"bins": bins.to_dict(orient="records"), "ece": expected_calibration_error(bins)}}
 
 
 def _with_hardware(summary: dict, seq: Sequence, name: str) -> dict:

@@ -175,6 +175,8 @@ VISIBILITY_COLUMNS = (
     "skyline_offset_px", "skyline_step",
     # The step's offset in the stored code values, where the tone curve moves it (not judged).
     "coded_offset_px",
+    # The sun's glare and bloom on the horizon, in units of the frame's median sky (NaN: no glare).
+    "horizon_glare",
 )  # fmt: skip
 
 

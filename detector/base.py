@@ -23,6 +23,11 @@ from pydantic import BaseModel, ConfigDict, ValidationError
 
 ENTRY_POINT_GROUP = "horizon_bench.detectors"
 
+# What "right" means for a confidence (``Detector.confidence``): the line within this angle of the
+# truth, and its Hesse distance within this share of the image height.
+RIGHT_DEG = 1.0
+RIGHT_HEIGHT_SHARE = 0.01
+
 
 class Params(BaseModel):
     """Base of every detector's parameters: unknown keys and bad values are refused."""
@@ -79,6 +84,10 @@ class Detector:
     name: ClassVar[str] = ""
     Params: ClassVar[type[Params]] = Params
     uses_prior: ClassVar[bool] = True
+    # True when ``Detection.score`` is a confidence: the probability, calibrated on the presets
+    # suite, that the detection is right (within ``RIGHT_DEG`` and ``RIGHT_HEIGHT_SHARE`` of the
+    # truth, see ``benchmark`` for the scoring); the leaderboard's reliability table reads it.
+    confidence: ClassVar[bool] = False
 
     def __init__(self, params: Params | None = None) -> None:
         self.params = params if params is not None else self.Params()
@@ -137,6 +146,7 @@ _BUILTIN: dict[str, str] = {
     "hough": "horizon_bench.detector.hough:Hough",
     "ettinger": "horizon_bench.detector.ettinger:Ettinger",
     "gradient-sampling-fxp": "horizon_bench.detector.fpga.detector:GradientSamplingFxp",
+    "robust": "horizon_bench.detector.robust:Robust",
 }
 
 

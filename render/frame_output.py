@@ -146,10 +146,13 @@ def _develop(
     frame, camera_name = staged.frame, staged.camera
     cal = seq.calibration(camera_name)
     sensor = spec.rig.sensor
-    sun = _sun(seq, spec, frame, camera_name) if sensor.bloom + sensor.glare > 0.0 else None
+    sun = _sun(seq, spec, frame, camera_name) if sensor.spreads_sun else None
     image, ev = expose_with_ev(rgb_cam, cal.camera, sensor, spec.seed, frame, camera_name, sun, sky_cam, follow)
     grey_image = grey(image) if image.ndim == 3 else image
-    seen = visibility.measure(grey_image, cal.camera, g_cam, dip_rad, sky_cam, sensor.response, sensor.gamma)
+    glare_of = sensor if sensor.spreads_sun else None  # the glare on the horizon, as check measures it
+    seen = visibility.measure(
+        grey_image, cal.camera, g_cam, dip_rad, sky_cam, sensor.response, sensor.gamma, glare_of, sun
+    )
     rel_img = Path("images") / camera_name / f"{frame:06d}.png"
     write_png(seq.root / rel_img, image, rgb=True)
     return replace(staged, image=rel_img.as_posix(), image_sha256=sha256_file(seq.root / rel_img),

@@ -57,17 +57,43 @@ def sun_energy(lum: np.ndarray, sky: np.ndarray | None, camera: Camera, sensor: 
     """The sun's energy on the sensor, in the image's radiance units times pixels."""
     ref = lum[sky] if sky is not None and sky.any() else None
     level = float(np.median(ref)) if ref is not None else float(np.percentile(lum, SKY_PERCENTILE))
+    return disc_energy(camera, sensor, level)
+
+
+def disc_energy(camera: Camera, sensor: SensorSpec, level: float = 1.0) -> float:
+    """The sun disc's energy on the sensor (radiance units times pixels) for a reference sky
+    radiance ``level``: ``sun_to_sky`` times that radiance over the disc's solid angle."""
     return sensor.sun_to_sky * level * SUN_SOLID_ANGLE_SR * camera.fx * camera.fy
+
+
+def _sun_cosines(camera: Camera, sensor: SensorSpec, sun_cam: np.ndarray | None) -> np.ndarray | None:
+    """Cosines (H, W) of every pixel's angle from the sun, or None when the sun adds no light."""
+    if sun_cam is None or not sensor.spreads_sun:
+        return None
+    cos = np.clip(camera.pixel_rays() @ (sun_cam / np.linalg.norm(sun_cam)), -1.0, 1.0)
+    if math.degrees(math.acos(float(cos.max()))) > REACH_DEG:
+        return None
+    return cos
 
 
 def sun_glare(
     lum: np.ndarray, sky: np.ndarray | None, camera: Camera, sensor: SensorSpec, sun_cam: np.ndarray | None
 ) -> np.ndarray | None:
     """The glare and bloom (H, W) to add to the linear luminance ``lum``, or None when the sun adds none."""
-    if sun_cam is None or sensor.bloom + sensor.glare == 0.0:
-        return None
-    cos = np.clip(camera.pixel_rays() @ (sun_cam / np.linalg.norm(sun_cam)), -1.0, 1.0)
-    if math.degrees(math.acos(float(cos.max()))) > REACH_DEG:
+    cos = _sun_cosines(camera, sensor, sun_cam)
+    if cos is None:
         return None
     r_px = np.arccos(cos) * math.sqrt(camera.fx * camera.fy)
     return sun_energy(lum, sky, camera, sensor) * psf(r_px, sensor)
+
+
+def glare_to_sky(camera: Camera, sensor: SensorSpec, sun_cam: np.ndarray | None, rays: np.ndarray) -> np.ndarray:
+    """The glare and bloom that :func:`sun_glare` adds along unit ``rays`` (..., 3, camera frame), in
+    units of the frame's reference sky radiance (its median sky, see :func:`sun_energy`): 1 doubles
+    the light of a median sky there. Zero everywhere where the sun adds none."""
+    rays = np.asarray(rays, dtype=np.float64)
+    if _sun_cosines(camera, sensor, sun_cam) is None:
+        return np.zeros(rays.shape[:-1])
+    cos = np.clip(rays @ (sun_cam / np.linalg.norm(sun_cam)), -1.0, 1.0)
+    r_px = np.arccos(cos) * math.sqrt(camera.fx * camera.fy)
+    return disc_energy(camera, sensor) * psf(r_px, sensor)

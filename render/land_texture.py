@@ -17,9 +17,12 @@ bilinear between texel centres at ``(i + 0.5) / n`` of a period, repeating:
   together): the woods' cover, 0..1.
 
 Luminance (``core.images.LUMA``) of the fields' albedo lies in ``FIELD_LUMINANCE``, of woods in
-``WOODS_LUMINANCE`` (visible albedos of vegetation and soil). A fourth array, ``hedges`` (the
-hedgerows' cover on the fields' texels), is the layout that ``render.vegetation`` plants tree
-lines on; it is already part of ``fields``' colour.
+``WOODS_LUMINANCE`` (visible albedos of vegetation and soil). ``TerrainSpec.land_cover`` picks
+the fields' palette (:data:`PALETTES`): "summer" as above, or "snow", fields of snow in
+``SNOW_LUMINANCE`` with dark hedges, fences, roads and trodden tracks, under the same woods (the
+formula and ``WOODS_RGB`` are the same for both, so the renderers need nothing of their own).
+A fourth array, ``hedges`` (the hedgerows' cover on the fields' texels), is the layout that
+``render.vegetation`` plants tree lines on; it is already part of ``fields``' colour.
 
 Building the tiles takes seconds, so a renderer reads them through :func:`cached_land_tiles`:
 one ``.npz`` per terrain and seed in ``SEQ/cache/`` (as the baked sky, ``render.mitsuba.sky``).
@@ -57,7 +60,7 @@ WOODS_LUMINANCE = (0.03, 0.08)
 WOODS_COVER = {"plains": 0.25, "hills": 0.25, "mixed": 0.25, "urban-edge": 0.25, "sea": 0.0}
 FIELD_GRAIN, CROWN_GRAIN = 0.12, 0.4  # amplitude of the detail multipliers (tanh-bounded)
 # Bumped whenever the tiles' formula changes, so a cached tile of an older formula is never read.
-TILES_REVISION = 2
+TILES_REVISION = 2  # the cache key also holds the terrain (land_cover among it, where not "summer")
 FULL_WIDTH_PX = 640  # from this image width up the tiles have their full texels
 MAX_SHRINK = 8
 
@@ -79,6 +82,43 @@ WOODS_RGB = 0.05 * _chroma(0.6, 1.1, 0.4)
 HEDGE_RGB, HEDGE_HALF_M = 0.0315 * _chroma(0.6, 1.1, 0.4), 2.5
 TRACK_RGB, TRACK_HALF_M = 0.14 * _chroma(1.15, 1.0, 0.8), 2.0
 ROAD_RGB, ROAD_HALF_M = 0.063 * _chroma(1.0, 1.0, 1.0), 3.5
+# Winter: snow reflects 0.6-0.9 of visible light fresh, less where wind-packed, thin over stubble or
+# ploughed soil, or trodden; roads are cleared (wet asphalt), hedges and fences stand dark above it.
+SNOW_LUMINANCE = (0.3, 0.9)
+SNOW_CLASSES = (
+    (0.45, 0.78, _chroma(0.96, 1.0, 1.06)),  # fresh snow
+    (0.30, 0.68, _chroma(0.95, 1.0, 1.04)),  # wind-packed, older snow
+    (0.15, 0.52, _chroma(1.05, 1.0, 0.92)),  # thin snow, stubble showing
+    (0.10, 0.40, _chroma(1.08, 1.0, 0.9)),  # thin snow over ploughed soil
+)
+SNOW_GRAIN = 0.05  # snow's grain below the fields' texels is weaker than crops'
+SNOW_TRACK_RGB, SNOW_ROAD_RGB = 0.5 * _chroma(1.02, 1.0, 0.96), 0.05 * _chroma(1.0, 1.0, 1.0)
+FENCE_RGB, FENCE_HALF_M = 0.04 * _chroma(1.1, 1.0, 0.85), 0.4
+
+
+@dataclass(frozen=True)
+class Palette:
+    """The fields' colours of one land cover: classes (share, middle luminance, colour), the range
+    of the fields' luminance, the edges' colours, the grain's amplitude, the share of field edges
+    with a fence (drawn in colour only: no trees stand on it) and the woods' cover relative to
+    ``WOODS_COVER``."""
+
+    classes: tuple
+    luminance: tuple[float, float]
+    hedge_rgb: np.ndarray
+    track_rgb: np.ndarray
+    road_rgb: np.ndarray
+    grain: float
+    fences: float
+    woods: float
+
+
+PALETTES = {
+    "summer": Palette(CLASSES, FIELD_LUMINANCE, HEDGE_RGB, TRACK_RGB, ROAD_RGB, FIELD_GRAIN, 0.0, 1.0),
+    # Half the summer's woods: dark on white, a quarter of the land under them would give the land
+    # more texture than real winter footage shows (ground_edges above its band at 320x240).
+    "snow": Palette(SNOW_CLASSES, SNOW_LUMINANCE, HEDGE_RGB, SNOW_TRACK_RGB, SNOW_ROAD_RGB, SNOW_GRAIN, 0.15, 0.5),
+}
 
 
 @dataclass(frozen=True)
@@ -113,7 +153,7 @@ def land_tiles(terrain: TerrainSpec, seed: int, field_texels: int = FIELD_TEXELS
     return LandTiles(
         fields=rgb,
         fields_m=p,
-        detail=_detail(seed, detail_texels, d),
+        detail=_detail(seed, detail_texels, d, PALETTES[terrain.land_cover].grain),
         detail_m=d,
         woods=_woods(terrain, seed, woods_texels, v),
         woods_m=v,
@@ -252,15 +292,16 @@ def _fields(terrain: TerrainSpec, seed: int, n: int, period: float) -> np.ndarra
         pts = np.stack([x.ravel(), y.ravel()], -1)
         i1, i2 = tree.query(pts, k=2, workers=-1)[1].T
         rgb, hedge = _field_rows(pts, seeds, i1, i2, angle, width, offset, keys, size, texel, period,
-                                 terrain.field_contrast, moisture[r0 : r0 + 256].ravel())  # fmt: skip
+                                 terrain.field_contrast, moisture[r0 : r0 + 256].ravel(),
+                                 PALETTES[terrain.land_cover])  # fmt: skip
         out[r0 : r0 + 256] = rgb.reshape(-1, n, 3)
         hedges[r0 : r0 + 256] = hedge.reshape(-1, n)
     return out, hedges
 
 
-def _field_rows(pts, seeds, i1, i2, angle, width, offset, keys, size, texel, period, contrast, moisture):
-    """The fields' RGB at points (x, y) whose nearest and second-nearest block seeds are i1, i2, and
-    the hedgerows' cover there."""
+def _field_rows(pts, seeds, i1, i2, angle, width, offset, keys, size, texel, period, contrast, moisture, palette):
+    """The fields' RGB in ``palette`` at points (x, y) whose nearest and second-nearest block seeds
+    are i1, i2, and the hedgerows' cover there."""
 
     def wrap(a):
         return (a + period / 2) % period - period / 2
@@ -280,11 +321,12 @@ def _field_rows(pts, seeds, i1, i2, angle, width, offset, keys, size, texel, per
     ids = (i1, strip, seg)
     # Land cover and tone per field; field_contrast spreads the tone as in the plain look.
     pick = _hash01(keys[2], *ids)
-    shares = np.cumsum([cl[0] for cl in CLASSES])
-    cls = np.minimum(np.searchsorted(shares, pick, side="right"), len(CLASSES) - 1)
-    mids = np.array([cl[1] for cl in CLASSES])[cls]
-    tone = np.clip(mids * (1 + contrast * (2 * _hash01(keys[3], *ids) - 1)), *FIELD_LUMINANCE)
-    rgb = tone[:, None] * np.stack([cl[2] for cl in CLASSES])[cls]
+    classes, (lum_lo, lum_hi), grain = palette.classes, palette.luminance, palette.grain
+    shares = np.cumsum([cl[0] for cl in classes])
+    cls = np.minimum(np.searchsorted(shares, pick, side="right"), len(classes) - 1)
+    mids = np.array([cl[1] for cl in classes])[cls]
+    tone = np.clip(mids * (1 + contrast * (2 * _hash01(keys[3], *ids) - 1)), lum_lo, lum_hi)
+    rgb = tone[:, None] * np.stack([cl[2] for cl in classes])[cls]
     # Work inside a field runs along or across its strip: tramlines, swaths, plough passes.
     along = _hash01(keys[4], *ids) < 0.5
     across = np.where(along, u, v)
@@ -297,7 +339,7 @@ def _field_rows(pts, seeds, i1, i2, angle, width, offset, keys, size, texel, per
     shade = np.select([cls == 0, cls == 1, cls == 2], [1 - 0.35 * tram, 1 + 0.05 * (2 * band - 1),
                                                        1 + 0.07 * (2 * band - 1)], stubble)  # fmt: skip
     # The detail tile's grain multiplies this by 1 -/+ FIELD_GRAIN: keep the product in range.
-    lo, hi = FIELD_LUMINANCE[0] / (1 - FIELD_GRAIN), FIELD_LUMINANCE[1] / (1 + FIELD_GRAIN)
+    lo, hi = lum_lo / (1 - grain), lum_hi / (1 + grain)
     lum = np.clip(tone * shade * moisture, lo, hi)
     rgb = rgb * (lum / tone)[:, None]
     # Field edges: some carry a hedgerow, a few a track.
@@ -313,23 +355,29 @@ def _field_rows(pts, seeds, i1, i2, angle, width, offset, keys, size, texel, per
     road = _cover(edge_b, ROAD_HALF_M, texel) * (kind_b < 0.25)
     track = np.maximum(track, _cover(edge_b, TRACK_HALF_M, texel) * ((kind_b >= 0.25) & (kind_b < 0.55)))
     hedge = np.maximum(hedge, _cover(edge_b, HEDGE_HALF_M, texel) * ((kind_b >= 0.55) & (kind_b < 0.85)))
-    for cover, colour in ((hedge, HEDGE_RGB), (track, TRACK_RGB), (road, ROAD_RGB)):
+    drawn = [(hedge, palette.hedge_rgb), (track, palette.track_rgb), (road, palette.road_rgb)]
+    if palette.fences > 0.0:  # on field edges that carry neither hedge nor track
+        top = 0.5 + palette.fences
+        fence = np.maximum(_cover(eu, FENCE_HALF_M, texel) * ((kind_u >= 0.5) & (kind_u < top)),
+                           _cover(ev, FENCE_HALF_M, texel) * ((kind_v >= 0.5) & (kind_v < top)))  # fmt: skip
+        drawn.insert(0, (fence, FENCE_RGB))
+    for cover, colour in drawn:
         rgb = rgb * (1 - cover[:, None]) + colour * cover[:, None]
     # What shows as hedge: not where a track or road is drawn over it.
     return rgb, hedge * (1 - track) * (1 - road)
 
 
-def _detail(seed: int, n: int, period: float) -> np.ndarray:
+def _detail(seed: int, n: int, period: float, amplitude: float) -> np.ndarray:
     gen = rng(seed, "terrain", "land", "detail")
     texel = period / n
-    grain = 1 + FIELD_GRAIN * np.tanh(_band_noise(gen, n, 0.3 / texel, 3.0 / texel))
+    grain = 1 + amplitude * np.tanh(_band_noise(gen, n, 0.3 / texel, 3.0 / texel))
     crowns = 1 + CROWN_GRAIN * np.tanh(1.2 * _band_noise(gen, n, 1.5 / texel, 8.0 / texel))
     return np.stack([grain, crowns, grain], -1).astype(np.float32)
 
 
 def _woods(terrain: TerrainSpec, seed: int, n: int, period: float) -> np.ndarray:
     gen = rng(seed, "terrain", "land", "woods")
-    share = WOODS_COVER[terrain.kind]
+    share = WOODS_COVER[terrain.kind] * PALETTES[terrain.land_cover].woods
     texel = period / n
     noise = _band_noise(gen, n, terrain.field_size_m / texel, 12 * terrain.field_size_m / texel)
     if share <= 0.0:

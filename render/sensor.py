@@ -9,10 +9,12 @@ MSB-aligned in 16 bits, as many cameras deliver it.
 The camera beyond it (``SensorSpec``), in a camera's order: the sun's glare and bloom added to
 the linear image (``render.glare``); the exposure, fixed or metered from the frame
 (``render.exposure``); an RGB sensor, each channel with its own shot and read noise, optionally
-as a Bayer mosaic whose raw image (quantized by the ADC) OpenCV demosaics (``render.bayer``); a
-monochrome camera stores the luminance of that colour image; the ISP's tone curve
-(``render.camera_response``), quantized again to ``bit_depth``; and optionally an encoder on the
-8-bit image (``render.compression``), decoded back and stored at 16 bits (``x 257``).
+as a Bayer mosaic whose raw image (quantized by the ADC) OpenCV demosaics (``render.bayer``),
+optionally an HDR capture whose light is locally tone mapped before the well clips it
+(``render.local_tone``, off unless ``local_tone`` > 0); a monochrome camera stores the luminance
+of that colour image; the ISP's tone curve (``render.camera_response``), quantized again to
+``bit_depth``; and optionally an encoder on the 8-bit image (``render.compression``), decoded
+back and stored at 16 bits (``x 257``).
 Every draw comes from a generator seeded by the sequence seed, the frame and the camera.
 
 The exposure of one frame is fixed or metered from that frame alone; the auto-exposure's lag
@@ -29,7 +31,7 @@ from collections.abc import Callable
 import numpy as np
 from horizon_bench.core.images import LUMA
 from horizon_bench.core.seeding import rng
-from horizon_bench.render import bayer, camera_response, compression, exposure, glare
+from horizon_bench.render import bayer, camera_response, compression, exposure, glare, local_tone
 from horizon_bench.scenes.camera import Camera
 from horizon_bench.scenes.spec import RAW_MONO, SensorSpec
 
@@ -47,7 +49,8 @@ def vignetting(camera: Camera, strength: float) -> np.ndarray:
 
 
 def is_raw_mono(sensor: SensorSpec) -> bool:
-    """True for the raw monochrome sensor (the clean look's): linear, fixed exposure, no colour, encoder or glare."""
+    """True for the raw monochrome sensor (the clean look's): linear, fixed exposure, no colour, encoder,
+    glare or local tone mapping."""
     return all(getattr(sensor, k) == v for k, v in RAW_MONO.items())
 
 
@@ -119,6 +122,7 @@ def _camera(
     if follow is not None:
         ev = follow(ev)
     signal = np.clip(radiance * 2.0**ev, 0.0, None) * (vig[..., None] if radiance.ndim == 3 else vig)
+    signal = local_tone.local_tone_map(signal, sensor.local_tone)  # on light the well has not clipped yet
     if sensor.bayer != "none":
         signal = bayer.mosaic(signal, sensor.bayer)
     electrons = np.minimum(signal, 1.0) * sensor.full_well_e

@@ -28,7 +28,7 @@ import hashlib
 import io
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -122,6 +122,33 @@ def curvature_matrix(earth: Earth, camera_xy: np.ndarray) -> np.ndarray:
     return m
 
 
+def select_in_reach(path: np.ndarray, earth: Earth, base_xyz: np.ndarray, ground_m: np.ndarray, span_m: np.ndarray,
+                    top_m: np.ndarray, focal_px: float, *, min_px: float, most: int,
+                    eligible: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """Which of N objects to build near the flight ``path`` (camera positions, x east, y north, z up,
+    m): those ``eligible`` (all when None) whose ``span_m`` (m) covers at least ``min_px`` pixels of
+    ``focal_px`` from the nearest frame (the distance from the base ``base_xyz[:, :2]`` at height
+    ``ground_m``, m), whose top (``top_m`` above the base's z, m) stays ``HORIZON_MARGIN_RAD`` below
+    the geometric horizon from every frame, at most ``most`` of them, the largest in the picture
+    first. Returns their indices (ascending) and their bases (K, 3) stored with the curvature drop
+    seen from the origin (see :func:`curvature_matrix`)."""
+    near = np.full(len(base_xyz), np.inf)
+    for cam in path:
+        near = np.minimum(near, np.sqrt(np.sum((base_xyz[:, :2] - cam[:2]) ** 2, 1) + (cam[2] - ground_m) ** 2))
+    pixels = span_m * focal_px / near
+    large = pixels >= min_px
+    chosen = np.flatnonzero(large if eligible is None else eligible & large)
+    top = base_xyz[chosen] + np.c_[np.zeros((len(chosen), 2)), top_m[chosen]]
+    safe = np.ones(len(chosen), bool)
+    for cam in path:
+        safe &= below_horizon_rad(cam, top, earth) > HORIZON_MARGIN_RAD
+    chosen = chosen[safe]
+    chosen = np.sort(chosen[np.argsort(-pixels[chosen], kind="stable")[:most]])
+    stored = base_xyz[chosen].copy()
+    stored[:, 2] -= earth.drop_m(np.hypot(stored[:, 0], stored[:, 1]))
+    return chosen, stored
+
+
 def plant_trees(spec: SequenceSpec, tiles: LandTiles) -> Trees:
     """The trees of ``spec`` on the rich land ``tiles``; deterministic in the spec's seed, base z
     with the curvature drop seen from the origin (see :func:`curvature_matrix`)."""
@@ -160,21 +187,9 @@ def plant_trees(spec: SequenceSpec, tiles: LandTiles) -> Trees:
     ground = relief_surface_m(spec, xy[:, 0], xy[:, 1])
     trees = Trees(np.c_[xy, ground - SINK_M], height, crown, yaw, kind, albedo)
     # Seen from the nearest frame: how many pixels the crown spans; the largest first, within budget.
-    near = np.full(n, np.inf)
-    for cam in path:
-        near = np.minimum(near, np.sqrt(np.sum((xy - cam[:2]) ** 2, 1) + (cam[2] - ground) ** 2))
-    pixels = 2.0 * crown * focal / near
-    chosen = np.flatnonzero(pixels >= MIN_CROWN_PX)
-    top = trees.xyz[chosen] + np.c_[np.zeros((len(chosen), 2)), height[chosen]]
-    safe = np.ones(len(chosen), bool)
-    for cam in path:
-        safe &= below_horizon_rad(cam, top, earth) > HORIZON_MARGIN_RAD
-    chosen = chosen[safe]
-    chosen = np.sort(chosen[np.argsort(-pixels[chosen], kind="stable")[:MAX_TREES]])
-    trees = trees.take(chosen)
-    stored = trees.xyz.copy()
-    stored[:, 2] -= earth.drop_m(np.hypot(stored[:, 0], stored[:, 1]))
-    return Trees(stored, trees.height_m, trees.crown_m, trees.yaw_rad, trees.kind, trees.albedo)
+    chosen, stored = select_in_reach(path, earth, trees.xyz, ground, 2.0 * crown, height, focal,
+                                     min_px=MIN_CROWN_PX, most=MAX_TREES)  # fmt: skip
+    return replace(trees.take(chosen), xyz=stored)
 
 
 def _budget_reach_m(tiles: LandTiles, path: np.ndarray) -> float:

@@ -5,20 +5,29 @@ curve it samples the image across the curve, from the sky side to the ground sid
 those profiles. From the mean profile it reads
 
 - ``horizon_contrast``: mean sky minus mean ground, 2-4 px either side of the label, in
-  full-scale units (positive when the sky is the brighter side);
-- ``edge_offset_px``: where the strongest sky-to-ground step lies relative to the label, positive
-  towards the ground (sub-pixel, by a parabola through the peak of the profile's difference);
+  full-scale units (positive when the sky is the brighter side, negative where the ground is, as
+  snow under a hazy sky); its sign is the sign of the step the finder looks for;
+- ``edge_offset_px``: where the strongest step of that sign (sky to ground: a fall where the sky is
+  brighter, a rise where the ground is) lies relative to the label, positive towards the ground
+  (sub-pixel, by a parabola through the peak of the profile's signed difference);
 - ``horizon_noise``: the image's own pixel noise next to the curve (sky side, robust estimate
   from neighbouring samples along the curve), in full-scale units;
 - ``horizon_step``: the step across the label itself, mean profile half a pixel on the sky side
   minus half a pixel on the ground side (full scale);
-- ``horizon_seen``: whether that step stands clearly above the pixel noise
-  (``step >= SEEN_SIGMA * noise`` and ``>= SEEN_FLOOR``) with the sky the brighter side, and the
-  strongest step lies at the label (within ``SEEN_MAX_OFFSET_PX``). A hazy frame can still darken
-  gradually below the label (a difference of means), yet show no edge there: it is not seen. The
-  offset matters where the noise does not tell: an encoder smooths a hazy sky until neighbouring
-  samples are equal, and then only the place of the steepest step shows that there is no edge.
-  This is distinct from ``visible``, which says only that the true horizon lies inside the frame.
+- ``horizon_seen``: whether that step, of the contrast's sign, stands clearly above the pixel noise
+  (``|step| >= SEEN_SIGMA * noise`` and ``>= SEEN_FLOOR``), and the strongest step of that sign
+  lies at the label (within ``SEEN_MAX_OFFSET_PX``). With the sky the brighter side (every clear
+  frame of a summer land) this is the check as it was before either side could be the brighter.
+  A hazy frame can still darken gradually below the label (a difference of means), yet show no
+  edge there: it is not seen. The offset matters where the noise does not tell: an encoder smooths
+  a hazy sky until neighbouring samples are equal, and then only the place of the steepest step
+  shows that there is no edge.
+  This is distinct from ``visible``, which says only that the true horizon lies inside the frame;
+- ``horizon_glare``: the sun's glare and bloom on the horizon (``render.glare.glare_to_sky``, mean
+  over the curve's points), in units of the frame's median sky, where the camera has bloom or glare
+  and the check was given the sun (0 with the sun out of reach; NaN otherwise). A frame whose glare
+  is at least ``GLARE_HIDES`` (as bright as the sky itself) and whose check fails is hidden by the
+  glare (:func:`glare_hidden`), not a failure.
 
 Beside it, the visible skyline of the frame's sky mask (``scenes.skyline``), where the mask is
 given: its fitted line (``skyline_nx``, ``skyline_ny``, ``skyline_d``), how far it stands above
@@ -51,12 +60,13 @@ from horizon_bench.core.errors import SequenceError
 from horizon_bench.core.images import read_image, read_mask
 from horizon_bench.core.tables import VISIBILITY_COLUMNS
 from horizon_bench.render.camera_response import RESPONSES, linear_signal
+from horizon_bench.render.glare import glare_to_sky, sun_in_camera
 from horizon_bench.scenes.attitude import world_down_in_camera, world_from_body
 from horizon_bench.scenes.camera import Camera
 from horizon_bench.scenes.horizon import Earth, ground_mask_of_rays, true_horizon
 from horizon_bench.scenes.sequence import Sequence
 from horizon_bench.scenes.skyline import measure_skyline, skyline_points
-from horizon_bench.scenes.spec import SensorSpec
+from horizon_bench.scenes.spec import SensorSpec, SkySpec
 
 SPACING_PX = 2.0
 REACH_PX = 16.0  # how far across the curve the strongest step is looked for
@@ -74,6 +84,9 @@ CLEAR_AIR_MAX_OFFSET_PX = 1.0
 # farther below it (sky shown below the horizon: cloud or haze hiding the ground), the horizon is hidden.
 SKYLINE_MARGIN_PX = 1.0
 SKYLINE_NORMAL_SIGMA_PX = 1.5  # the mask is smoothed this much for the skyline's normals
+# Glare at the horizon as bright as the frame's median sky doubles the light there: where the check
+# then fails, the sun's veil (its slope, the sensor's clipping, its shot noise) hides the horizon.
+GLARE_HIDES = 1.0
 
 
 @dataclass(frozen=True)
@@ -95,11 +108,11 @@ class Visibility:
     skyline_offset_px: float = math.nan
     skyline_step: float = math.nan
     coded_offset_px: float = math.nan
+    horizon_glare: float = math.nan
 
     def to_row(self) -> dict:
         """The frame table's picture-check columns (``core.tables.VISIBILITY_COLUMNS``, named as the fields)."""
         return {col: getattr(self, col) for col in VISIBILITY_COLUMNS}
-
 
 
 def full_scale(image: np.ndarray) -> np.ndarray:
@@ -136,10 +149,22 @@ def _curve_points(camera: Camera, g_cam: np.ndarray, dip_rad: float) -> tuple[np
 Step = tuple[float, float, float]  # contrast, offset of the strongest step, step at the points
 
 
-def _step(img: np.ndarray, pts: np.ndarray, normals: np.ndarray) -> tuple[Step | None, np.ndarray]:
-    """((contrast, offset of the strongest step, step at the points) of the mean profile across
-    ``pts`` along ``normals`` (towards the ground), or None when fewer than ``MIN_POINTS``
-    profiles lie inside the image; which profiles do)."""
+def edge_sign(contrast):
+    """The sign of the step the finder looks for: -1 where the ground is the brighter side (a
+    negative contrast), else +1 (the sky brighter; also a contrast of 0 or NaN, as before); a
+    float for a float, an array for an array."""
+    sign = np.where(np.asarray(contrast, dtype=float) < 0, -1.0, 1.0)
+    return float(sign) if sign.ndim == 0 else sign
+
+
+def _step(
+    img: np.ndarray, pts: np.ndarray, normals: np.ndarray, sign: float | None = None
+) -> tuple[Step | None, np.ndarray]:
+    """((contrast, offset of the strongest step of the sign ``sign``, step at the points) of the mean
+    profile across ``pts`` along ``normals`` (towards the ground), or None when fewer than
+    ``MIN_POINTS`` profiles lie inside the image; which profiles do). Steps are sky minus ground
+    across one pixel; ``sign`` (+1 a fall towards the ground, -1 a rise) is the contrast's own
+    (:func:`edge_sign`) unless given."""
     s = np.arange(-REACH_PX - 1.0, REACH_PX + 1.0 + 1e-9, STEP_PX)
     u = pts[:, 0:1] + s[None, :] * normals[:, 0:1]
     v = pts[:, 1:2] + s[None, :] * normals[:, 1:2]
@@ -159,10 +184,13 @@ def _step(img: np.ndarray, pts: np.ndarray, normals: np.ndarray) -> tuple[Step |
     centre = s[half : len(s) - half]
     search = np.abs(centre) <= REACH_PX
     idx = np.flatnonzero(search)
-    i = int(idx[np.argmax(step[idx])])
+    # The strongest step of the expected sign; a sign of +1 takes the steps as they are, so frames
+    # whose sky is the brighter side get the very numbers of a finder that knew only that case.
+    signed = step if (edge_sign(contrast) if sign is None else sign) > 0 else -step
+    i = int(idx[np.argmax(signed[idx])])
     offset = float(centre[i])
     if 0 < i < len(step) - 1:
-        a, b, c = step[i - 1], step[i], step[i + 1]
+        a, b, c = signed[i - 1], signed[i], signed[i + 1]
         denom = a - 2.0 * b + c
         if denom < 0:
             offset += STEP_PX * float(np.clip(0.5 * (a - c) / denom, -0.5, 0.5))
@@ -178,10 +206,15 @@ def measure(
     sky: np.ndarray | None = None,
     response: str = "linear",
     gamma: float = 2.2,
+    sensor: SensorSpec | None = None,
+    sun_cam: np.ndarray | None = None,
 ) -> Visibility:
     """The visible step of the grey ``image`` at the true horizon of a camera seeing world down as
     ``g_cam``, in linear light (``response``, ``gamma``: the camera's tone curve, undone first), and,
-    given the frame's sky mask ``sky`` (H, W, True = sky), its skyline's columns."""
+    given the frame's sky mask ``sky`` (H, W, True = sky), its skyline's columns; given the camera's
+    ``sensor``, the sun's glare on the horizon from the sun's direction ``sun_cam`` (camera frame,
+    None: no sun) as ``horizon_glare`` (NaN without a ``sensor``; pass one only where it has bloom
+    or glare, as :func:`measure_frame` does, so that both agree)."""
     coded = full_scale(image)
     img = coded if response == "linear" else linear_signal(coded, response, gamma).astype(np.float32)
     pts, normals = _curve_points(camera, g_cam, dip_rad)
@@ -190,12 +223,22 @@ def measure(
         seen = Visibility(points=int(inside.sum()))
     else:
         contrast, offset, at_label = found
+        sign = edge_sign(contrast)
         noise = _pixel_noise(img, pts[inside] - 3.0 * normals[inside])
         at_edge = abs(offset) <= SEEN_MAX_OFFSET_PX
-        visible_step = bool(contrast > 0 and at_edge and at_label >= max(SEEN_SIGMA * noise, SEEN_FLOOR))
-        as_coded = offset if img is coded else _step(coded, pts, normals)[0][1]
-        seen = Visibility(contrast, offset, noise, at_label, visible_step, int(inside.sum()), coded_offset_px=as_coded)
+        # The step at the label judged by its size, in the contrast's sense (never against it).
+        strong = sign * at_label >= max(SEEN_SIGMA * noise, SEEN_FLOOR)
+        visible_step = bool(contrast != 0 and at_edge and strong)
+        as_coded = offset if img is coded else _step(coded, pts, normals, sign)[0][1]
+        glare = math.nan if sensor is None else _horizon_glare(camera, sensor, sun_cam, pts[inside])
+        seen = Visibility(contrast, offset, noise, at_label, visible_step, int(inside.sum()), coded_offset_px=as_coded,
+                          horizon_glare=glare)  # fmt: skip
     return seen if sky is None else _with_skyline(seen, img, camera, np.asarray(sky, bool), g_cam, dip_rad)
+
+
+def _horizon_glare(camera: Camera, sensor: SensorSpec, sun_cam: np.ndarray | None, pts: np.ndarray) -> float:
+    """The mean glare (``render.glare.glare_to_sky``) at the pixels ``pts`` (N, 2) of the curve."""
+    return float(np.mean(glare_to_sky(camera, sensor, sun_cam, camera.unproject(pts[:, 0], pts[:, 1]))))
 
 
 def _skyline_normals(sky: np.ndarray, pts: np.ndarray) -> np.ndarray:
@@ -216,7 +259,7 @@ def _with_skyline(
     if line.line is not None:
         fields.update(skyline_nx=line.line.nx, skyline_ny=line.line.ny, skyline_d=line.line.d)
         pts = skyline_points(sky)
-        found, _ = _step(img, pts, _skyline_normals(sky, pts))
+        found, _ = _step(img, pts, _skyline_normals(sky, pts), edge_sign(seen.horizon_contrast))
         if found is not None:
             fields.update(skyline_offset_px=found[1], skyline_step=found[2])
     return replace(seen, **fields)
@@ -262,7 +305,21 @@ def measure_frame(seq: Sequence, row: pd.Series) -> Visibility:
         raise SequenceError(f"{seq.root / 'sequence.json'}: rig.sensor.response = {response!r} is not one of"
                             f" {', '.join(RESPONSES)}")  # fmt: skip
     gamma = float(sensor.get("gamma", SensorSpec.model_fields["gamma"].default))
-    return measure(image, cal.camera, g_cam, dip, sky, response, gamma)
+    glare_of, sun_cam = _sun_of(spec, r_wb, seq.true_mount(str(row["camera"])).body_from_camera())
+    return measure(image, cal.camera, g_cam, dip, sky, response, gamma, glare_of, sun_cam)
+
+
+def _sun_of(spec: dict, r_wb: np.ndarray, r_bc: np.ndarray) -> tuple[SensorSpec | None, np.ndarray | None]:
+    """The rendered spec's sensor and the sun's direction in the camera frame (as ``render.glare``
+    has it) where the camera spreads the sun's light (bloom or glare), else (None, None): no glare
+    to measure (imported footage has neither)."""
+    sensor, sky = spec.get("rig", {}).get("sensor"), spec.get("sky")
+    if "imported" in spec or not isinstance(sensor, dict) or not isinstance(sky, dict):
+        return None, None
+    camera = SensorSpec.model_validate(sensor)
+    if not camera.spreads_sun:
+        return None, None
+    return camera, sun_in_camera(SkySpec.model_validate(sky), r_wb, r_bc)
 
 
 def clear_air(seq: Sequence, frames: pd.DataFrame) -> np.ndarray:
@@ -283,7 +340,8 @@ def summary(seq: Sequence, frames: pd.DataFrame) -> dict:
     whose strongest step lies more than ``CLEAR_AIR_MAX_OFFSET_PX`` from the label: such a render
     does not show what its labels say. A frame whose skyline stands above the geometric horizon
     (:func:`skyline_flags`) is judged the same way against its skyline instead; one whose horizon
-    is hidden is not judged (``hidden``, counted apart).
+    is hidden is not judged: behind cloud (``hidden``) or the sun's glare (``glare_hidden``, not
+    counted again where cloud hides it too), counted apart.
     """
     f = frames[frames["visible"].astype(bool)]
     measured = f[f["horizon_contrast"].notna()] if "horizon_contrast" in f else f.iloc[0:0]
@@ -291,8 +349,8 @@ def summary(seq: Sequence, frames: pd.DataFrame) -> dict:
     clear = clear_air(seq, measured)
     off = measured["edge_offset_px"].to_numpy(float) if len(measured) else np.empty(0)
     above, hidden = skyline_flags(measured)
-    at_label = seen.to_numpy() & (np.abs(off) <= CLEAR_AIR_MAX_OFFSET_PX)
-    bad = clear & ~hidden & ~np.where(above, seen_at_skyline(measured), at_label)
+    glared = glare_hidden(measured)
+    bad = clear & ~hidden & ~glared & ~passes(measured)
     fails = measured[bad]
 
     def med(x):
@@ -313,6 +371,7 @@ def summary(seq: Sequence, frames: pd.DataFrame) -> dict:
         "median_noise": med(measured.get("horizon_noise", [])),
         "skyline_above": int(above.sum()),
         "hidden": int(hidden.sum()),
+        "glare_hidden": int((glared & ~hidden).sum()),
         "failures": [
             {
                 "frame": int(r.frame),
@@ -340,20 +399,45 @@ def skyline_flags(frames: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
     return above, _column(frames, "skyline_below_px") > SKYLINE_MARGIN_PX
 
 
+def passes(frames: pd.DataFrame) -> np.ndarray:
+    """Per row: does the frame pass the check? Its horizon seen and its strongest step within
+    ``CLEAR_AIR_MAX_OFFSET_PX`` of the label, or, where a ridge stands above the geometric horizon
+    (:func:`skyline_flags`), of its skyline (:func:`seen_at_skyline`)."""
+    if not len(frames):
+        return np.zeros(0, bool)
+    seen = frames["horizon_seen"].astype(bool).to_numpy() if "horizon_seen" in frames else np.ones(len(frames), bool)
+    at_label = seen & (np.abs(_column(frames, "edge_offset_px")) <= CLEAR_AIR_MAX_OFFSET_PX)
+    return np.where(skyline_flags(frames)[0], seen_at_skyline(frames), at_label)
+
+
+def glare_hidden(frames: pd.DataFrame) -> np.ndarray:
+    """Per row: is the horizon hidden by the sun's glare? Its glare at the horizon
+    (``horizon_glare``) at least ``GLARE_HIDES`` and the frame failing the check (:func:`passes`).
+    False where the table has no glare column or no value in it (a camera without glare)."""
+    return (_column(frames, "horizon_glare") >= GLARE_HIDES) & ~passes(frames)  # NaN compares False
+
+
 def shown(frames: pd.DataFrame) -> np.ndarray:
     """Per row: does the picture show the horizon it is scored against? Its step seen at the label
     (``horizon_seen``; a table without the check counts every row as shown), or, where a ridge
-    stands above the geometric horizon, at its skyline; never where the horizon is hidden."""
+    stands above the geometric horizon, at its skyline; never where the horizon is hidden (by cloud,
+    :func:`skyline_flags`, or by the sun's glare, :func:`glare_hidden`). A row the check could not
+    measure (fewer than ``MIN_POINTS`` profiles inside the image) counts as shown."""
     if "horizon_seen" not in frames:
         return np.ones(len(frames), bool) & ~skyline_flags(frames)[1]
     seen = frames["horizon_seen"].fillna(True).to_numpy(bool)
+    if "horizon_contrast" in frames:
+        # A horizon too near the border for the check's profiles is not judged: scored as shown.
+        seen = seen | frames["horizon_contrast"].isna().to_numpy()
     above, hidden = skyline_flags(frames)
-    return (seen | (above & seen_at_skyline(frames))) & ~hidden
+    return (seen | (above & seen_at_skyline(frames))) & ~hidden & ~glare_hidden(frames)
 
 
 def seen_at_skyline(frames: pd.DataFrame) -> np.ndarray:
     """Per row: is the step across the skyline clearly above the pixel noise (as ``horizon_seen``
-    at the label) and the strongest step within ``CLEAR_AIR_MAX_OFFSET_PX`` of the skyline?"""
+    at the label, in the sense of the label's contrast, ``edge_sign``) and the strongest step within
+    ``CLEAR_AIR_MAX_OFFSET_PX`` of the skyline?"""
     step, noise = _column(frames, "skyline_step"), _column(frames, "horizon_noise")
-    strong = step >= np.maximum(SEEN_SIGMA * np.nan_to_num(noise, nan=0.0), SEEN_FLOOR)
+    sign = edge_sign(_column(frames, "horizon_contrast"))
+    strong = sign * step >= np.maximum(SEEN_SIGMA * np.nan_to_num(noise, nan=0.0), SEEN_FLOOR)
     return strong & (np.abs(_column(frames, "skyline_offset_px")) <= CLEAR_AIR_MAX_OFFSET_PX)

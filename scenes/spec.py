@@ -19,7 +19,15 @@ from horizon_bench.scenes.camera import Camera
 from horizon_bench.scenes.horizon import EARTH_RADIUS_M, Earth, EarthKind
 from horizon_bench.scenes.presets import preset_names, preset_path
 from horizon_bench.scenes.rig import Rig
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    SerializerFunctionWrapHandler,
+    ValidationError,
+    model_serializer,
+    model_validator,
+)
 from pydantic.fields import FieldInfo
 
 # The named AHRS tiers (their parameters are in scenes.ahrs_model.TIERS); the one list of them.
@@ -58,12 +66,37 @@ class TerrainSpec(_Model):
     ground_detail: Literal["plain", "rich"] = "rich"
     # Trees as 3D geometry on the rich land's woods and hedgerows (render.vegetation); needs "rich".
     trees: bool = False
+    # What covers the rich land's fields (render.land_texture): "summer" crops, pasture and soil, or
+    # "snow", white fields with dark woods, hedges, fences and roads (brighter than a hazy horizon sky).
+    land_cover: Literal["summer", "snow"] = "summer"
+    # Farmsteads and villages as 3D geometry on the rich land's farmland (render.farmsteads); needs "rich".
+    farmsteads: bool = False
+
+    @model_validator(mode="after")
+    def _farmsteads_on_rich_land(self) -> TerrainSpec:
+        if self.farmsteads and self.ground_detail != "rich":
+            raise ValueError(f'farmsteads = true needs ground_detail = "rich" (it is "{self.ground_detail}")')
+        return self
 
     @model_validator(mode="after")
     def _trees_on_rich_land(self) -> TerrainSpec:
         if self.trees and self.ground_detail != "rich":
-            raise ValueError(f"trees = true needs ground_detail = \"rich\" (it is \"{self.ground_detail}\")")
+            raise ValueError(f'trees = true needs ground_detail = "rich" (it is "{self.ground_detail}")')
+        if self.land_cover != "summer" and self.ground_detail != "rich":
+            raise ValueError(f"land_cover = \"{self.land_cover}\" needs ground_detail = \"rich\" (it is"
+                             f" \"{self.ground_detail}\")")  # fmt: skip
         return self
+
+    @model_serializer(mode="wrap")
+    def _without_default_cover(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
+        # The default cover is left out of the dump, so every spec written before the field existed
+        # keeps its resolved form: the same sequence (render.create), the same cached land tiles.
+        data = handler(self)
+        if self.land_cover == "summer":
+            data.pop("land_cover", None)
+        if not self.farmsteads:  # likewise: specs written before farmsteads existed keep their form
+            data.pop("farmsteads", None)
+        return data
 
 
 class SkySpec(_Model):
@@ -123,6 +156,14 @@ class SensorSpec(_Model):
     glare_px: Annotated[float, Field(gt=0.0, le=500.0)] = 4.0
     glare_power: Annotated[float, Field(gt=2.0, le=8.0)] = 3.0
     sun_to_sky: Annotated[float, Field(ge=1.0, le=1e8)] = 1.5e5  # sun disc radiance / the frame's median sky
+    # The ISP's local tone mapping (render/local_tone.py): share of the large-scale log contrast to mid
+    # grey it removes, detail kept; 0: none.
+    local_tone: Annotated[float, Field(ge=0.0, le=1.0)] = 0.0
+
+    @property
+    def spreads_sun(self) -> bool:
+        """Does the camera spread the sun's light around its image (bloom or glare)?"""
+        return self.bloom + self.glare > 0.0
 
     @model_validator(mode="after")
     def _auto_limits(self) -> SensorSpec:
@@ -131,6 +172,15 @@ class SensorSpec(_Model):
         if self.exposure_lag_s > 0.0 and self.exposure != "auto":
             raise ValueError(f"exposure_lag_s ({self.exposure_lag_s}) needs exposure = 'auto' (a fixed one has no lag)")
         return self
+
+    @model_serializer(mode="wrap")
+    def _without_default_local_tone(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
+        # No local tone mapping is left out of the dump, so every spec written before the field
+        # existed keeps its resolved form: the same sequence (render.create).
+        data = handler(self)
+        if self.local_tone == 0.0:
+            data.pop("local_tone", None)
+        return data
 
 
 class MountSpec(_Model):
@@ -291,7 +341,9 @@ class SequenceSpec(_Model):
         return (self.frames - 1) / self.frame_rate_hz
 
     def resolved(self) -> dict[str, Any]:
-        """The spec with every default filled in, as plain data (for sequence.json)."""
+        """The spec with every default filled in, as plain data (for sequence.json); the serializers
+        of ``TerrainSpec`` and ``SensorSpec`` leave out ``land_cover``, ``farmsteads`` and
+        ``local_tone`` at their defaults, so that older sequences keep their identity."""
         return self.model_dump(mode="json")
 
 
@@ -421,12 +473,12 @@ def parse_resolution(text: str) -> tuple[int, int]:
 # The sensor fields whose values make the raw monochrome sensor (render.sensor keeps its exact
 # code path for them).
 RAW_MONO: dict[str, Any] = {"response": "linear", "exposure": "fixed", "colour": "mono", "bayer": "none",
-                            "compression": "none", "bloom": 0.0, "glare": 0.0}  # fmt: skip
+                            "compression": "none", "bloom": 0.0, "glare": 0.0, "local_tone": 0.0}  # fmt: skip
 CLEAN_LOOK: dict[str, dict[str, Any]] = {
     "sensor": {**RAW_MONO, "exposure_lag_s": 0.0, "metering": "centre-weighted", "meter_percentile": 99.0,
                "meter_target": 0.18, "demosaic": "bilinear"},
     "sky": {},
-    "terrain": {"ground_detail": "plain", "trees": False},
+    "terrain": {"ground_detail": "plain", "trees": False, "farmsteads": False, "land_cover": "summer"},
 }  # fmt: skip
 # The look calibrated against real footage (results/real-footage/: Horizon-UAV's 10-90 % band of the
 # appearance statistics): a colour camera's film curve, highlight-protecting metering (the 95th
@@ -437,7 +489,7 @@ CLEAN_LOOK: dict[str, dict[str, Any]] = {
 REALISTIC_LOOK: dict[str, dict[str, Any]] = {
     "sensor": {"vignetting": 0.05, "response": "film", "exposure": "auto", "metering": "percentile",
                "meter_percentile": 95.0, "meter_target": 0.55, "colour": "rgb", "bayer": "RGGB",
-               "demosaic": "edge-aware", "compression": "jpeg", "jpeg_quality": 90},
+               "demosaic": "edge-aware", "compression": "jpeg", "jpeg_quality": 90, "local_tone": 0.0},
     "sky": {"aerosol_density": 10.0},
     "terrain": {"ground_detail": "rich"},
 }  # fmt: skip

@@ -1,18 +1,23 @@
 """Shared fixtures: small sequences whose images come from the analytic truth (no renderer); one
-folder made once for all the processes of a test run (``made_once``); the slow tests first."""
+folder made once for all the processes of a test run (``made_once``), among them one tiny Blender
+generation (``blender_whole``) that several files compare their runs with; the slow tests first."""
 
 from __future__ import annotations
 
 import fcntl
+import logging
 import math
 import os
 import shutil
 import subprocess
 import sys
+import warnings
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
+from horizon_bench.benchmark.cli import run_cli
 from horizon_bench.core.files import temporary_beside
 from horizon_bench.core.images import write_png
 from horizon_bench.core.tables import write_frames
@@ -23,6 +28,11 @@ from horizon_bench.scenes.spec import CLEAN_LOOK, SensorSpec, load_spec, with_ov
 from horizon_bench.scenes.synthetic import horizon_image
 
 ROOT = Path(__file__).resolve().parents[1]
+# One tiny Blender generation in one chunk, so one Blender worker (its start costs more than the 8
+# tiny renders: 4 frames x 2 cameras). Runs of it killed, resumed, split over workers or over a
+# cluster must equal ``blender_whole``, byte for byte.
+BLENDER_GENERATE = ["generate", "sea", "--frames", "4", "--resolution", "64x48", "--samples", "1",
+                    "--chunk-frames", "4"]  # fmt: skip
 
 
 def clean_sensor(**fields) -> SensorSpec:  # vignetting: SensorSpec's default, 0.2
@@ -115,3 +125,49 @@ def write_analytic_sequence(out: Path, preset: str = "paper-plains", frames: int
 @pytest.fixture(scope="session")
 def analytic_sequence(tmp_path_factory) -> Path:
     return write_analytic_sequence(tmp_path_factory.mktemp("seq") / "paper-plains-small")
+
+
+@pytest.fixture(scope="session")
+def blender_whole(tmp_path_factory) -> Path:
+    """An uninterrupted ``BLENDER_GENERATE`` by the command line in a process of its own, made once
+    for all the test run's processes (a Blender generation costs about 9 s of CPU, nearly all of
+    it the worker's start): read it, or copy it to change it."""
+
+    def make(folder: Path) -> None:
+        cmd = [sys.executable, "-m", "horizon_bench.benchmark.cli", *BLENDER_GENERATE, "--out", str(folder / "whole")]
+        env = {k: v for k, v in os.environ.items() if k != "HORIZON_BENCH_SCHEDULER"}  # here, not on a cluster
+        done = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
+        assert done.returncode == 0, done.stderr
+
+    return made_once(tmp_path_factory, "blender-whole", make) / "whole"
+
+
+@dataclass(frozen=True)
+class Ran:
+    """What a test reads of a command's run: its exit status and what it wrote to stderr."""
+
+    returncode: int
+    stderr: str
+
+
+@pytest.fixture
+def here(capsys, caplog) -> Callable[..., Ran]:
+    """``here(*args)``: ``horizon-bench ARGS`` run in this process (as tests/benchmark/test_writes.py
+    runs it), for the refusals of bad input, which are about messages, not processes: a process of
+    its own costs a second of CPU. Its stderr gets, after what the command wrote there, what a
+    process of its own would also print there: the warnings Python shows by default and the log
+    records of level WARNING and above (pytest captures both here)."""
+
+    def run(*args: str | Path) -> Ran:
+        capsys.readouterr()
+        caplog.clear()
+        with warnings.catch_warnings(record=True) as seen:
+            warnings.simplefilter("default")
+            code = run_cli([str(a) for a in args])
+        err = capsys.readouterr().err
+        err += "".join(warnings.formatwarning(w.message, w.category, w.filename, w.lineno) for w in seen
+                       if not issubclass(w.category, (DeprecationWarning, PendingDeprecationWarning)))  # fmt: skip
+        err += "".join(f"{r.getMessage()}\n" for r in caplog.records if r.levelno >= logging.WARNING)
+        return Ran(code, err)
+
+    return run

@@ -12,6 +12,7 @@ import typer
 from horizon_bench.benchmark.cli import (
     appearance,
     bench,
+    calibrate,
     camera,
     check,
     detect,
@@ -21,7 +22,7 @@ from horizon_bench.benchmark.cli import (
     run,
     scene,
     score,
-)  # fmt: skip
+)
 from horizon_bench.core.errors import HorizonBenchError
 
 app = typer.Typer(
@@ -43,6 +44,7 @@ app.command("score")(score.score)
 app.command("run")(run.run)
 app.command("sweep")(run.sweep)
 app.command("leaderboard")(run.leaderboard)
+app.command("calibrate-confidence")(calibrate.calibrate_confidence)
 app.add_typer(bench.app, name="bench")
 app.add_typer(import_.app, name="import")
 
@@ -128,11 +130,9 @@ def run_cli(argv: list[str] | None = None) -> int:
 def main() -> None:
     """The ``horizon-bench`` console script: :func:`run_cli`, then leave the process.
 
-    The work is done and every file is written and renamed. Leave without running native
-    destructors: pyarrow's C++ thread pools (and OpenCV's) are torn down at interpreter exit while a
-    worker thread may still be alive, and std::thread's destructor then calls std::terminate
-    ("terminate called without an active exception", exit 134), seen under load with two
-    concurrent runs. Python-level cleanup (atexit, buffers) still runs first.
+    The work is done and every file written. Leave without native destructors: pyarrow's (and
+    OpenCV's) C++ thread pools torn down at exit while a worker thread lives make std::thread's
+    destructor call std::terminate (exit 134, seen under load). atexit and buffers still run.
     """
     _leave(run_cli())
 

@@ -5,15 +5,17 @@ The benchmarks are in ``benchmark.perf``; the hardware ones (``fxp``, ``fpga``) 
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import typer
 from horizon_bench.benchmark.cli import bench_hardware
+from horizon_bench.benchmark.cli.bench_detect import print_detect_speed
 from horizon_bench.benchmark.cli.bench_render import print_render_speed
 from horizon_bench.benchmark.cli.options import json_option, look_list, out_file_option, renderer_names, sample_counts
 from horizon_bench.core.jsontext import json_text
 from horizon_bench.render.base import REGISTRY
 from horizon_bench.scenes.spec import LOOKS
 from rich.console import Console
-from rich.table import Table
 
 app = typer.Typer(
     help="Measure speed on this machine (figures are ratios measured side by side).", no_args_is_help=True
@@ -24,27 +26,21 @@ RENDERERS = ", ".join(REGISTRY)
 @app.command("detect")
 def bench_detect(
     repeats: int = typer.Option(300, "--repeats", min=5, help="Timed runs per measurement (the median is reported)."),
+    sequence: Path | None = typer.Option(
+        None, "--sequence", help="A rendered sequence directory: both detectors timed on its images too."
+    ),
     as_json: bool = json_option(),
 ) -> None:
     """Gradient sampling at the paper's parameters on a 1928x1208 frame, on one core: with native
-    distortion, without, and beside it the full-frame cv2.remap that undistortion would need."""
+    distortion, without, beside it the full-frame cv2.remap that undistortion would need, and
+    robust at its defaults on the same frames; each datapath's operations per frame."""
     from horizon_bench.benchmark.perf.detect import detect_speed
 
-    result = detect_speed(repeats)
+    result = detect_speed(repeats, sequence)
     if as_json:
         typer.echo(json_text(result))
         return
-    t = Table(title=f"detect on {result['machine']['cpu']} ({result['machine']['host']}), one core")
-    t.add_column("measurement")
-    t.add_column("median ms", justify="right")
-    t.add_row("gradient sampling, native distortion", f"{result['detect_ms']:.3f}")
-    t.add_row("gradient sampling, distortion-free", f"{result['detect_nodist_ms']:.3f}")
-    t.add_row(f"cv2.remap of the full {result['frame']} frame", f"{result['remap_ms']:.3f}")
-    Console().print(t)
-    Console().print(
-        f"distortion costs x{result['ratio_distortion']:.2f} of the distortion-free search;"
-        f" the whole detector takes {result['ratio_remap']:.3f} of one full-frame remap"
-    )
+    print_detect_speed(result)
 
 
 @app.command("render")

@@ -13,6 +13,8 @@ from rich.console import Console
 from rich.table import Table
 
 COLUMNS = ("detector", "valid", "roll deg", "pitch deg", "mask %", "AUC HLW", "<=1 deg", "att roll", "att pitch")
+# The public horizon benchmark (angle / Hesse distance, pass) and horizon / no horizon (TP FN FP TN).
+PUBLIC = ("detector", "pass", "angle mean", "angle median", "Hesse px", "TP", "FN", "FP", "TN", "ECE")
 
 
 def fmt(x, digits: int = 2, pct: bool = False) -> str:
@@ -57,8 +59,30 @@ def score(
             fmt(s["att_pitch_mae_deg"]),
         )
     Console().print(t)
+    Console().print(public_table(results))
     for name, s in results.items():
         if isinstance(s.get("hardware"), dict):  # a fixed-point configuration's cost (detector.fpga.rtl.cost)
             from horizon_bench.detector.fpga.rtl.cost import summary_line
 
             Console().print(f"{name} hardware: {summary_line(s['hardware'])}", soft_wrap=True)
+
+
+def public_table(results: dict) -> Table:
+    """The public horizon benchmark's scores, the horizon / no horizon counts and, for a detector
+    whose score is a confidence, its expected calibration error, a row per detector."""
+    t = Table(title="horizon benchmark: angle (deg) and Hesse distance errors; horizon / no horizon over all frames")
+    for col in PUBLIC:
+        t.add_column(col, justify="left" if col == "detector" else "right")
+    for name, s in results.items():
+        counts = [str(s.get(k, "-")) for k in ("horizon_tp", "horizon_fn", "horizon_fp", "horizon_tn")]
+        ece = s["reliability"]["ece"] if isinstance(s.get("reliability"), dict) else None
+        t.add_row(
+            name,
+            fmt(s.get("public_pass_rate"), pct=True),
+            fmt(s.get("public_angle_mean_deg")),
+            fmt(s.get("public_angle_median_deg")),
+            fmt(s.get("public_hesse_mean_px")),
+            *counts,
+            fmt(ece, 3),
+        )
+    return t

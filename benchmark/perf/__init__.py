@@ -4,7 +4,8 @@ only parses and prints.
 
 - ``common``: the median timer, the paper's eight analytic frames, a spec's first camera alone,
   Mitsuba's timed sky bake.
-- ``detect``: gradient sampling with and without native distortion, beside a full-frame remap.
+- ``detect``: gradient sampling with and without native distortion, beside a full-frame remap, and
+  ``robust`` at its defaults, with both datapaths' operation counts (``detector.op_counts``).
 - ``render``: seconds per rendered image for each preset and renderer.
 - ``quality``: what the sample count costs: noise against a reference count, and a figure.
 - ``score``: scoring the paper's 7,300 frame-camera pairs.

@@ -254,17 +254,24 @@ def water(nt, spec: SequenceSpec):
     return mix.outputs[0]
 
 
-def tree_material(bpy, spec: SequenceSpec, path_image):
-    """Tree crowns and trunks (``render.vegetation``): each tree's own dark albedo, read from its
-    instance's ``albedo`` attribute, with the same aerial perspective as the ground."""
-    mat, out = _hazy_material(bpy, "trees")
+def _albedo_material(bpy, spec: SequenceSpec, path_image, name: str, attribute_type: str):
+    """A diffuse material ``name`` whose colour is the ``albedo`` attribute of ``attribute_type``
+    (Blender's ``ShaderNodeAttribute`` type: ``"INSTANCER"`` per instance, ``"GEOMETRY"`` per
+    vertex), with the same aerial perspective as the ground."""
+    mat, out = _hazy_material(bpy, name)
     nt = mat.node_tree
     attr = nt.nodes.new("ShaderNodeAttribute")
-    attr.attribute_type, attr.attribute_name = "INSTANCER", "albedo"
+    attr.attribute_type, attr.attribute_name = attribute_type, "albedo"
     bsdf = nt.nodes.new("ShaderNodeBsdfDiffuse")
     link(nt, attr.outputs["Vector"], bsdf.inputs["Color"])
     link(nt, haze(nt, spec, bsdf.outputs["BSDF"], path_image), out.inputs["Surface"])
     return mat
+
+
+def tree_material(bpy, spec: SequenceSpec, path_image):
+    """Tree crowns and trunks (``render.vegetation``): each tree's own dark albedo, read from its
+    instance's ``albedo`` attribute, with the same aerial perspective as the ground."""
+    return _albedo_material(bpy, spec, path_image, "trees", "INSTANCER")
 
 
 def building_material(bpy, spec: SequenceSpec, path_image):
@@ -276,3 +283,9 @@ def building_material(bpy, spec: SequenceSpec, path_image):
     bsdf.inputs["Roughness"].default_value = BUILDING_ROUGHNESS
     link(nt, haze(nt, spec, bsdf.outputs["BSDF"], path_image), out.inputs["Surface"])
     return mat
+
+
+def farmstead_material(bpy, spec: SequenceSpec, path_image):
+    """Farm buildings' walls and roofs (``render.farmsteads``): each face's own albedo, read from
+    the mesh's per-vertex ``albedo`` attribute, with the same aerial perspective as the ground."""
+    return _albedo_material(bpy, spec, path_image, "farmsteads", "GEOMETRY")

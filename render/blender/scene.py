@@ -6,7 +6,7 @@ The camera renders the pinhole overscan of ``render.warp``; depth marks the sky 
 
 The parts live by job: ``quality`` (render settings), ``sky`` (world node graphs), ``materials``
 (land, water, haze, trees), ``meshes`` (from ``render.ground_mesh``'s arrays: earth, hills, buildings),
-``trees`` (``render.vegetation``'s trees, instanced),
+``trees`` (``render.vegetation``'s trees, instanced), ``farmsteads`` (``render.farmsteads``' buildings),
 ``camera`` (axes, intrinsics, pose) and ``readback`` (the EXR Cycles writes).
 """
 
@@ -20,6 +20,7 @@ from horizon_bench.core.seeding import sub_seed
 from horizon_bench.render.blender import require_bpy
 from horizon_bench.render.blender.camera import BLENDER_FROM_NED, camera_matrix, new_camera, set_intrinsics, set_matrix
 from horizon_bench.render.blender.clouds import build_clouds
+from horizon_bench.render.blender.farmsteads import build_farmsteads
 from horizon_bench.render.blender.materials import building_material, ground_material
 from horizon_bench.render.blender.meshes import mesh_object, set_vertices
 from horizon_bench.render.blender.quality import Quality, apply
@@ -27,6 +28,7 @@ from horizon_bench.render.blender.readback import SKY_DEPTH, read_rgb_depth, ren
 from horizon_bench.render.blender.sky import build_world
 from horizon_bench.render.blender.trees import build_trees
 from horizon_bench.render.buildings import buildings_drop_m
+from horizon_bench.render.farmsteads import place_buildings
 from horizon_bench.render.ground_mesh import RELIEF_GAP_M, buildings_mesh, earth_mesh, relief_mesh
 from horizon_bench.render.land_texture import cached_land_tiles
 from horizon_bench.render.vegetation import cached_trees
@@ -58,6 +60,10 @@ class BlenderScene:
         self.trees = None
         if spec.terrain.trees and spec.terrain.kind != "sea":
             self.trees = build_trees(bpy, sc, spec, cached_trees(root, spec, self._tiles), self._path_image)
+        self.farmsteads = None
+        if spec.terrain.farmsteads and spec.terrain.kind != "sea":
+            self.farmsteads = build_farmsteads(bpy, sc, spec, place_buildings(spec, self._tiles),
+                                               self._path_image)  # fmt: skip
         self.clouds = build_clouds(bpy, sc, spec, self._path_image)
         self.camera = new_camera(bpy, sc)
 
@@ -103,6 +109,8 @@ class BlenderScene:
             self.buildings.location.z = -buildings_drop_m(self.spec, earth, pos_b[:2])
         if self.trees is not None:
             self.trees.set_pose(earth, pos_b[:2])
+        if self.farmsteads is not None:
+            self.farmsteads.set_pose(earth, pos_b[:2])
 
     def set_camera(self, over: Overscan) -> None:
         set_intrinsics(self.scene, self.camera, over)

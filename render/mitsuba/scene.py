@@ -24,6 +24,8 @@ from pathlib import Path
 import numpy as np
 from horizon_bench.core.seeding import sub_seed
 from horizon_bench.render.buildings import BUILDING_COLOR, BUILDING_ROUGHNESS, buildings_drop_m
+from horizon_bench.render.farmsteads import merged_mesh as buildings_merged_mesh
+from horizon_bench.render.farmsteads import place_buildings
 from horizon_bench.render.field_texture import field_albedo, tile_size_m
 from horizon_bench.render.ground_mesh import RELIEF_GAP_M, buildings_mesh, earth_mesh, quads_to_triangles, relief_mesh
 from horizon_bench.render.land_texture import cached_land_tiles, periods_m
@@ -109,6 +111,11 @@ class MitsubaScene:
         self.trees = self.rich and spec.terrain.trees
         if self.trees:
             shapes.update(self._trees())
+        self.farmsteads = self.rich and spec.terrain.farmsteads
+        if self.farmsteads:
+            verts, faces, albedo = buildings_merged_mesh(place_buildings(spec, self._land_tiles()))
+            self.farmsteads = len(faces) > 0
+            shapes.update(self._coloured_group("farmsteads", verts, faces, albedo) if self.farmsteads else {})
         env = {"type": "envmap", "bitmap": mi.Bitmap(np.ascontiguousarray(sky["radiance"][..., :3], np.float32)),
                "to_world": mi.ScalarTransform4f(ENVMAP_TO_WORLD)}  # fmt: skip
         clouds, deck = cloud_shapes(mi, spec)
@@ -160,11 +167,16 @@ class MitsubaScene:
         if not len(faces):
             self.trees = False
             return {}
+        return self._coloured_group("trees", verts, faces, albedo)
+
+    def _coloured_group(self, name: str, verts: np.ndarray, faces: np.ndarray, albedo: np.ndarray) -> dict:
+        """A flat-shaded diffuse mesh of per-vertex albedo in a shape group, instanced as ``name``
+        (its ``to_world`` set per frame)."""
         bsdf = self.mi.load_dict({"type": "diffuse", "reflectance": {"type": "mesh_attribute", "name": "vertex_color"}})
-        mesh = self._mesh("trees", verts, faces, bsdf, texcoords=False, smooth=False)
+        mesh = self._mesh(name, verts, faces, bsdf, texcoords=False, smooth=False)
         mesh.add_attribute("vertex_color", 3, self.mi.Float(np.ascontiguousarray(albedo).ravel()))
-        return {"trees_group": {"type": "shapegroup", "trees_mesh": mesh},
-                "trees": {"type": "instance", "shapegroup": {"type": "ref", "id": "trees_group"}}}  # fmt: skip
+        return {f"{name}_group": {"type": "shapegroup", f"{name}_mesh": mesh},
+                name: {"type": "instance", "shapegroup": {"type": "ref", "id": f"{name}_group"}}}  # fmt: skip
 
     def _mesh(self, name: str, verts: np.ndarray, faces: np.ndarray, bsdf, texcoords: bool = True,
               smooth: bool = True):  # fmt: skip
@@ -249,8 +261,9 @@ class MitsubaScene:
             blocks = self._buildings_base - np.array([0.0, 0.0, buildings_drop_m(self.spec, earth, pos[:2])])
             self.params["buildings.vertex_positions"] = self.mi.Float(np.ascontiguousarray(blocks, np.float32).ravel())
         self.params["earth.to_world"] = self.mi.ScalarTransform4f().translate([float(pos[0]), float(pos[1]), -gap])
-        if self.trees:
-            self.params["trees.to_world"] = self.mi.ScalarTransform4f(curvature_matrix(earth, pos[:2]).tolist())
+        for group in ("trees", "farmsteads"):
+            if getattr(self, group):
+                self.params[f"{group}.to_world"] = self.mi.ScalarTransform4f(curvature_matrix(earth, pos[:2]).tolist())
         self._set_texcoords("earth_group.earth_mesh.vertex_texcoords", self._earth_base[:, :2] + pos[:2], origin)
         self.params.update()
 

@@ -1,6 +1,7 @@
 """``benchmark.checking``: verify the pictures, then measure (and store) or read the picture columns."""
 
 import hashlib
+import json
 import shutil
 
 import pandas as pd
@@ -54,3 +55,20 @@ def test_a_labels_only_sequence_has_no_images_to_check(tmp_path):
     made = make_sequence(tmp_path / "labels", spec, None)
     r = check_sequence(made.seq.root)
     assert r["images"] == 0 and r["problems"] == [] and r["measured"] == 0
+
+
+def test_a_glare_camera_whose_table_lacks_the_glare_is_measured_anew(rendered, tmp_path):
+    """A render whose check was not given the sun leaves ``horizon_glare`` empty; with glare in the
+    camera, ``check`` measures the pictures again so that a glare-hidden frame can be flagged."""
+    seq = shutil.copytree(rendered, tmp_path / "seq")
+    frames = pd.read_parquet(seq / "frames.parquet")
+    check_sequence(seq)  # paper-plains' camera has no glare: the stored columns are read as they are
+    assert pd.read_parquet(seq / "frames.parquet").equals(frames)
+    meta = json.loads((seq / "sequence.json").read_text())
+    meta["spec"]["rig"]["sensor"].update(glare=0.02, bloom=0.05)
+    (seq / "sequence.json").write_text(json.dumps(meta))
+    frames["horizon_glare"] = float("nan")
+    frames.to_parquet(seq / "frames.parquet")
+    r = check_sequence(seq)
+    again = pd.read_parquet(seq / "frames.parquet")
+    assert again["horizon_glare"].notna().all() and r["glare_hidden"] == 0 and r["failures"] == []

@@ -133,11 +133,12 @@ def test_bad_calibration_file_is_one_line(tmp_path):
     ],
     ids=["leaderboard", "sweep", "generate", "generate-under-a-file", "quality-folder", "quality-no-folder", "show"],
 )
-def test_an_out_that_cannot_be_written_is_refused_before_any_work(tmp_path, args):
-    """One line naming --out, before the suite, sweep, spec or sequence is even read."""
+def test_an_out_that_cannot_be_written_is_refused_before_any_work(tmp_path, args, here):
+    """One line naming --out, before the suite, sweep, spec or sequence is even read (in this
+    process: test_bad_input_is_one_line_without_traceback has the command line's own process)."""
     plain = tmp_path / "plain"
     plain.write_text("x")
-    proc = _run(*(a.format(file=plain, tmp=tmp_path) for a in args))
+    proc = here(*(a.format(file=plain, tmp=tmp_path) for a in args))
     assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: --out "), lines

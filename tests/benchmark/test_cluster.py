@@ -21,6 +21,8 @@ import pytest
 from horizon_bench.core.journal import JOURNAL_NAME, read_journal
 from horizon_bench.render.remote import CACHE_DIR
 
+from tests.conftest import BLENDER_GENERATE
+
 pytestmark = pytest.mark.slow  # a real scheduler and workers: every test here takes 6-45 s
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -170,6 +172,7 @@ def test_generate_on_a_cluster_named_by_the_environment_equals_one_process(clust
 
 def test_a_suite_on_a_cluster_survives_a_killed_worker_and_equals_one_process(own_cluster, tmp_path):
     cluster = own_cluster
+
     def suite(root: Path) -> Path:
         root.mkdir()
         p = root / "suite.toml"
@@ -233,14 +236,14 @@ def test_a_sweep_on_a_cluster_equals_one_process(cluster, tmp_path):
         assert _files(seq) == _files(tmp_path / "many/data/sequences" / seq.name)
 
 
-def test_blender_on_a_cluster_equals_one_process(cluster, tmp_path):
-    """bpy renders in the worker's private folder; the bytes that come back are a local run's."""
-    args = ["sea", "--frames", "1", "--resolution", "48x36", "--samples", "1"]
-    one, many = tmp_path / "one", tmp_path / "many"
-    assert _run("generate", *args, "--out", one).returncode == 0
-    r = _run("generate", *args, "--out", many, "--scheduler", cluster.address)
+def test_blender_on_a_cluster_equals_one_process(cluster, blender_whole, tmp_path):
+    """bpy renders in the worker's private folder; the bytes that come back are a local run's
+    (``blender_whole``: the same command in one process, made once for the test run and shared
+    with tests/render/test_dataset.py, which saves a Blender generation of about 9 s of CPU)."""
+    many = tmp_path / "many"
+    r = _run(*BLENDER_GENERATE, "--out", many, "--scheduler", cluster.address)
     assert r.returncode == 0, r.stderr
-    assert _files(one) == _files(many) and len(_files(many)) == 1 + 2 * 2
+    assert _files(blender_whole) == _files(many) and len(_files(many)) == 1 + 2 * 8
 
 
 def test_a_fixed_point_sweep_on_a_cluster_equals_one_process(cluster, tmp_path):

@@ -1,6 +1,7 @@
 """Issue #13: resume, caching and input handling that lose nothing under faults.
 
-Process-level faults (kills, concurrent runs) are tested with real processes of the command line.
+Process-level faults (kills, concurrent runs, locks held by another process) are tested with real
+processes of the command line; refusals of bad input run it in this process (``tests.conftest.here``).
 """
 
 from __future__ import annotations
@@ -82,9 +83,9 @@ def test_names_with_separators_or_dot_dot_are_refused(bad):
     assert check_name("--name", "gs-fast_v1.2") == "gs-fast_v1.2"
 
 
-def test_detect_name_cannot_overwrite_the_frame_table(seq):
+def test_detect_name_cannot_overwrite_the_frame_table(seq, here):
     before = sha(seq / "frames.parquet")
-    r = cli("detect", seq, "--detector", "ahrs-only", "--name", "../frames")
+    r = here("detect", seq, "--detector", "ahrs-only", "--name", "../frames")
     assert r.returncode == 2 and r.stderr.startswith("error: --name = '../frames'") and "Traceback" not in r.stderr
     assert sha(seq / "frames.parquet") == before
 
@@ -140,19 +141,19 @@ def test_a_changed_image_recomputes_only_its_row(seq):
     assert run_on_sequence(read_sequence(seq), det).up_to_date
 
 
-def test_an_image_that_differs_from_its_recorded_checksum_is_reported(seq):
+def test_an_image_that_differs_from_its_recorded_checksum_is_reported(seq, here):
     f = pd.read_parquet(seq / "frames.parquet")
     f["image_sha256"] = [sha(seq / p) for p in f.image]
     f.loc[1, "image_sha256"] = "0" * 64
     f.to_parquet(seq / "frames.parquet")
-    r = cli("detect", seq, "--detector", "ahrs-only")
+    r = here("detect", seq, "--detector", "ahrs-only")
     assert r.returncode == 2 and f.image[1] in r.stderr and "SHA-256" in r.stderr
 
 
-def test_an_image_of_the_wrong_size_is_reported_by_frame(seq):
+def test_an_image_of_the_wrong_size_is_reported_by_frame(seq, here):
     s = read_sequence(seq)
     write_png(seq / s.frames.image[3], np.zeros((10, 10), np.uint16))
-    r = cli("detect", seq, "--detector", "ahrs-only")
+    r = here("detect", seq, "--detector", "ahrs-only")
     assert r.returncode == 2 and "frame 1" in r.stderr and "10x10" in r.stderr
 
 
@@ -178,17 +179,17 @@ def test_scores_are_recomputed_only_when_their_inputs_change(seq):
     assert path.stat().st_mtime_ns != stamp
 
 
-def test_a_truncated_detection_table_is_one_line(seq):
+def test_a_truncated_detection_table_is_one_line(seq, here):
     run_on_sequence(read_sequence(seq), make_detector("ahrs-only"))
     p = seq / "detections" / "ahrs-only.parquet"
     p.write_bytes(p.read_bytes()[:50])
-    r = cli("score", seq)
+    r = here("score", seq)
     assert r.returncode == 2 and r.stderr.startswith("error: ") and "Traceback" not in r.stderr
 
 
 # -- bad sequence directories ------------------------------------------------------------------------
 @pytest.mark.parametrize("what", ["list", "no-cameras", "truncated-frames", "corrupt-frames"])
-def test_broken_sequences_are_one_line(seq, what):
+def test_broken_sequences_are_one_line(seq, what, here):
     meta = json.loads((seq / "sequence.json").read_text())
     if what == "list":
         (seq / "sequence.json").write_text("[1, 2]")
@@ -202,7 +203,7 @@ def test_broken_sequences_are_one_line(seq, what):
         (seq / "frames.parquet").write_bytes(b"not parquet at all" * 10)
     with pytest.raises(SequenceError):
         read_sequence(seq)
-    r = cli("detect", seq)
+    r = here("detect", seq)
     assert r.returncode == 2 and r.stderr.startswith("error: ") and "Traceback" not in r.stderr
 
 
@@ -218,7 +219,7 @@ def test_broken_sequences_are_one_line(seq, what):
         ("render_settings", [4], "'render_settings' must be a table (JSON object), got a list"),
     ],
 )
-def test_sequence_fields_that_must_be_tables_are_one_line(seq, field, value, message):
+def test_sequence_fields_that_must_be_tables_are_one_line(seq, field, value, message, here):
     meta = json.loads((seq / "sequence.json").read_text())
     if field.startswith("mount"):
         meta["cameras"]["cam0"][field] = value
@@ -228,7 +229,7 @@ def test_sequence_fields_that_must_be_tables_are_one_line(seq, field, value, mes
     with pytest.raises(SequenceError, match=message.replace("(", r"\(").replace(")", r"\)")):
         read_sequence(seq)
     for args in (["detect", seq], ["check", seq]):
-        r = cli(*args)
+        r = here(*args)
         assert r.returncode == 2 and r.stderr.startswith("error: ") and message in r.stderr, r.stderr
         assert len(r.stderr.strip().splitlines()) == 1
 
@@ -270,8 +271,19 @@ def test_check_remeasure_writes_only_under_the_sequence_lock(seq):
     assert sha(seq / "frames.parquet") == measured
 
 
+LABELS_ONLY = ["generate", "sea", "--frames", "2", "--labels-only"]
+
+
+@pytest.fixture(scope="session")
+def labels_only(tmp_path_factory) -> Path:
+    """A whole ``LABELS_ONLY`` sequence, made once in this process: the tests copy it to break it."""
+    out = tmp_path_factory.mktemp("labels-only") / "out"
+    invoke_ok(*LABELS_ONLY, "--out", out)
+    return out
+
+
 @pytest.mark.parametrize("what", ["file", "corrupt-json", "corrupt-frames", "under-a-file"])
-def test_generate_onto_broken_places_is_one_line(tmp_path, what):
+def test_generate_onto_broken_places_is_one_line(tmp_path, what, request, here):
     out = tmp_path / "out"
     if what == "file":
         out.write_text("x")
@@ -279,12 +291,12 @@ def test_generate_onto_broken_places_is_one_line(tmp_path, what):
         (tmp_path / "f").write_text("x")
         out = tmp_path / "f" / "out"
     else:
-        assert cli("generate", "sea", "--out", out, "--frames", "2", "--labels-only").returncode == 0
+        shutil.copytree(request.getfixturevalue("labels_only"), out)
         if what == "corrupt-json":
             (out / "sequence.json").write_text("{")
         else:
             (out / "frames.parquet").write_bytes(b"junk")
-    r = cli("generate", "sea", "--out", out, "--frames", "2", "--labels-only")
+    r = here(*LABELS_ONLY, "--out", out)
     assert r.returncode == 2 and r.stderr.startswith("error: ") and "Traceback" not in r.stderr, r.stderr
 
 
@@ -361,6 +373,27 @@ def long_seq(tmp_path_factory) -> Path:
     return write_analytic_sequence(tmp_path_factory.mktemp("faults") / "seq", frames=KILL_FRAMES, resolution=(160, 120))
 
 
+def _suite(root: Path, long_seq: Path) -> Path:
+    """A suite of two detectors on a copy of ``long_seq`` at ``root/seq``; its file."""
+    seq_dir = shutil.copytree(long_seq, root / "seq")
+    p = root / "suite.toml"
+    p.write_text(
+        f'name = "t"\n[[sequences]]\npath = "{seq_dir}"\n'
+        '[[detectors]]\ndetector = "gradient-sampling"\n[[detectors]]\ndetector = "ahrs-only"\n'
+    )
+    return p
+
+
+@pytest.fixture(scope="session")
+def uninterrupted(long_seq, tmp_path_factory) -> Path:
+    """The sequence directory of an uninterrupted ``run`` of ``_suite`` (in this process, once):
+    what every killed and resumed ``detect`` or ``run`` must equal (``detect`` writes the table
+    ``run`` writes for the same detector)."""
+    root = tmp_path_factory.mktemp("uninterrupted")
+    invoke_ok("run", _suite(root, long_seq))
+    return root / "seq"
+
+
 def _rows(path: Path) -> int:
     """Rows of a (partial) detection table, 0 while there is none."""
     try:
@@ -383,10 +416,8 @@ def _kill_once(args: list[str], ready: Callable[[], bool], what: str) -> None:
 
 
 @pytest.mark.slow
-def test_detect_killed_at_several_points_then_rerun_equals_an_uninterrupted_run(long_seq, tmp_path):
-    a = shutil.copytree(long_seq, tmp_path / "a")
+def test_detect_killed_at_several_points_then_rerun_equals_an_uninterrupted_run(long_seq, uninterrupted, tmp_path):
     b = shutil.copytree(long_seq, tmp_path / "b")
-    invoke_ok("detect", a)
     name = "detections/gradient-sampling"
     final, partial = b / f"{name}.parquet", b / f"{name}.partial.parquet"
     rows = 2 * KILL_FRAMES
@@ -396,24 +427,14 @@ def test_detect_killed_at_several_points_then_rerun_equals_an_uninterrupted_run(
         _kill_once(["detect", str(b)], lambda n=at_least: _rows(partial) >= n, f"{at_least} rows were flushed")
         assert at_least <= _rows(partial) < rows and not final.exists()
     invoke_ok("detect", b)
-    assert detections_digest(a / f"{name}.parquet") == detections_digest(final)
+    assert detections_digest(uninterrupted / f"{name}.parquet") == detections_digest(final)
     assert not partial.exists()
     assert not list((b / "detections").glob("*.tmp")) and not list((b / "detections").glob(".*"))
 
 
 @pytest.mark.slow
-def test_run_killed_at_several_points_then_rerun_equals_an_uninterrupted_run(long_seq, tmp_path):
-    def suite(root: Path) -> Path:
-        seq_dir = shutil.copytree(long_seq, root / "seq")
-        p = root / "suite.toml"
-        p.write_text(
-            f'name = "t"\n[[sequences]]\npath = "{seq_dir}"\n'
-            '[[detectors]]\ndetector = "gradient-sampling"\n[[detectors]]\ndetector = "ahrs-only"\n'
-        )
-        return p
-
-    a, b = suite(tmp_path / "a"), suite(tmp_path / "b")
-    invoke_ok("run", a)
+def test_run_killed_at_several_points_then_rerun_equals_an_uninterrupted_run(long_seq, uninterrupted, tmp_path):
+    b = _suite(tmp_path / "b", long_seq)
     det, scores = tmp_path / "b/seq/detections", tmp_path / "b/seq/scores"
     # Killed while it detects with the first detector (rows flushed, no table yet), then, resumed,
     # once that table is finished and the second detector runs (nothing scored yet).
@@ -423,9 +444,9 @@ def test_run_killed_at_several_points_then_rerun_equals_an_uninterrupted_run(lon
     assert not list(scores.glob("*.parquet")) and not (det / "ahrs-only.json").exists()
     invoke_ok("run", b)
     for name in ("gradient-sampling", "ahrs-only"):
-        assert sha(tmp_path / f"a/seq/scores/{name}.parquet") == sha(tmp_path / f"b/seq/scores/{name}.parquet")
-        da, db = (tmp_path / f"{x}/seq/detections/{name}.parquet" for x in "ab")
-        assert detections_digest(da) == detections_digest(db)
+        assert sha(uninterrupted / f"scores/{name}.parquet") == sha(tmp_path / f"b/seq/scores/{name}.parquet")
+        db = tmp_path / f"b/seq/detections/{name}.parquet"
+        assert detections_digest(uninterrupted / f"detections/{name}.parquet") == detections_digest(db)
 
 
 # -- silently wrong inputs ---------------------------------------------------------------------------
@@ -443,22 +464,22 @@ def test_calibrations_refuse_unknown_keys_and_impossible_mounts(tmp_path):
 
 
 @pytest.mark.parametrize("matrix", ["hello", "[1, 0, 2, 0, 1, 2, 0, 0, 1]", "[[1, 0, 2], [0, 1], [0, 0, 1]]"])
-def test_yaml_calibration_matrices_that_are_not_matrices_are_one_line(tmp_path, matrix):
+def test_yaml_calibration_matrices_that_are_not_matrices_are_one_line(tmp_path, matrix, here):
     text = (
         "%YAML:1.0\n---\nimage_width: 64\nimage_height: 48\n"
         f"camera_matrix: {matrix}\ndistortion_coefficients: [0.0, 0.0, 0.0, 0.0, 0.0]\n"
     )
     (tmp_path / "c.yaml").write_text(text)
-    r = cli("camera", "check", tmp_path / "c.yaml")
+    r = here("camera", "check", tmp_path / "c.yaml")
     assert r.returncode == 2 and "camera_matrix" in r.stderr and "Traceback" not in r.stderr
 
 
-def test_spec_not_utf8_and_a_mask_into_a_new_folder(tmp_path):
+def test_spec_not_utf8_and_a_mask_into_a_new_folder(tmp_path, here):
     (tmp_path / "s.toml").write_bytes(b'name = "\xff\xfe"\n')
-    r = cli("scene", "validate", tmp_path / "s.toml")
+    r = here("scene", "validate", tmp_path / "s.toml")
     assert r.returncode == 2 and "utf-8" in r.stderr and "Traceback" not in r.stderr
     calib = ROOT / "scenes/presets/cameras/basler-dart-60.yaml"
-    r = cli("horizon", "--calib", calib, "--yaw", 0, "--pitch", 0, "--roll", 0, "--mask", tmp_path / "new/dir/m.png")
+    r = here("horizon", "--calib", calib, "--yaw", 0, "--pitch", 0, "--roll", 0, "--mask", tmp_path / "new/dir/m.png")
     # Issue #25: no folder is made for it (tests/benchmark/test_writes.py has the other refusals).
     assert r.returncode == 2 and "does not exist" in r.stderr and not (tmp_path / "new").exists()
 

@@ -10,23 +10,15 @@ import pytest
 from horizon_bench.benchmark.appearance import ISSUE_STATISTICS, STATISTICS, sequence_appearance
 from horizon_bench.benchmark.leaderboard import write_leaderboard
 from horizon_bench.benchmark.scoring import score_one
-from horizon_bench.benchmark.suite import load_suite, sequence_dir
+from horizon_bench.benchmark.suite import sequence_dir
 from horizon_bench.detector.base import make_detector
 from horizon_bench.detector.runner import run_on_sequence
 from horizon_bench.scenes.sequence import read_sequence
 
 from tests.benchmark.test_appearance import appearance_sequence
+from tests.benchmark.tiny_suite import suite_toml, tiny_suite
 
-SUITE = """name = "looks"
-description = "a tiny suite for the appearance tables"
-[[sequences]]
-preset = "paper-plains"
-frames = 3
-resolution = "96x72"
-ahrs = "paper-like"
-[[detectors]]
-detector = "ahrs-only"
-"""
+SUITE = suite_toml("looks", "a tiny suite for the appearance tables", 3, "96x72", [{"detector": "ahrs-only"}])
 # leaderboard.csv's columns before the appearance was added: they must not change.
 CSV_COLUMNS = (
     "sequence,preset,ahrs,seed,detector,frames,valid_frames,unseen_frames,roll_mae_deg,pitch_mae_deg,"
@@ -38,15 +30,13 @@ CSV_COLUMNS = (
 
 @pytest.fixture(scope="module")
 def board(tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("looks")
-    (tmp / "looks.toml").write_text(SUITE)
-    suite, sha = load_suite(tmp / "looks.toml")
+    tmp, suite_file, suite, sha = tiny_suite(tmp_path_factory, "looks", SUITE)
     entry = suite.sequences[0]
     root = shutil.copytree(appearance_sequence(tmp_path_factory), sequence_dir(tmp / "data", entry))
     seq = read_sequence(root)
     run_on_sequence(seq, make_detector("ahrs-only"), "ahrs-only")
     score_one(seq, "ahrs-only")
-    write_leaderboard(suite, tmp / "looks.toml", sha, tmp / "data", tmp / "out", {"cpu": "test CPU", "cores": 2})
+    write_leaderboard(suite, suite_file, sha, tmp / "data", tmp / "out", {"cpu": "test CPU", "cores": 2})
     return tmp / "out", sequence_appearance(seq.root), entry.key
 
 

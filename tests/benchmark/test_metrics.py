@@ -81,3 +81,36 @@ def test_mask_grid_samples_pixel_centres():
     cam = Camera.from_fov(64, 48, 60.0)
     rays, vv, uu = mask_grid(cam, 4)
     assert len(rays) == 16 * 12 and uu.min() == 2 and vv.max() == 46
+
+
+def _rho_by_hand(cam, nx, ny, d):
+    """Distance (pixels) of the pixel origin from the line, from two of its points and a cross product."""
+    p = np.array([d * nx, d * ny])
+    q = p + np.array([ny, -nx])  # a second point along the line
+    p, q = (np.array([x * cam.fx + cam.cx, y * cam.fy + cam.cy]) for x, y in (p, q))
+    a = q - p
+    return abs(a[0] * p[1] - a[1] * p[0]) / np.linalg.norm(a)
+
+
+def test_public_errors_per_frame_and_their_summary(analytic_sequence, tmp_path):
+    seq = read_sequence(shutil.copytree(analytic_sequence, tmp_path / "s"))
+    perfect = score_detections(seq, _detections_from(seq.frames))
+    assert perfect.angle_err_deg.max() < 1e-9 and perfect.hesse_err_px.max() < 1e-6
+    det = _detections_from(seq.frames, d_roll=2.0, d_pitch=-1.0)
+    det.loc[det.index[:2], "valid"] = False
+    s = score_detections(seq, det)
+    assert s.angle_err_deg.iloc[:2].isna().all() and s.hesse_err_px.iloc[:2].isna().all()
+    for i in range(2, len(s)):
+        cam = seq.calibration(s.camera[i]).camera
+        row, gt = det.iloc[i], seq.frames.iloc[i]
+        # Square pixels: a turn of the normal by 2 deg is a turn of the line by 2 deg in the image.
+        assert cam.fx == cam.fy and s.angle_err_deg[i] == pytest.approx(2.0, abs=1e-9)
+        want = abs(_rho_by_hand(cam, row.nx, row.ny, row.d) - _rho_by_hand(cam, gt.gt_nx, gt.gt_ny, gt.gt_d))
+        assert s.hesse_err_px[i] == pytest.approx(want, rel=1e-9)
+        assert s.hesse_err_share[i] == pytest.approx(want / cam.height, rel=1e-9)
+    summary = summarize(s)
+    ok = s.iloc[2:]
+    assert summary["public_angle_mean_deg"] == pytest.approx(2.0) and summary["public_angle_median_deg"] == 2.0
+    assert summary["public_hesse_mean_px"] == pytest.approx(ok.hesse_err_px.mean())
+    passes = (ok.hesse_err_share < 0.05).sum()  # every angle error (2 deg) is below 5 deg
+    assert summary["public_pass_rate"] == pytest.approx(passes / len(s))

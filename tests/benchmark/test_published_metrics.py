@@ -4,11 +4,17 @@ import itertools
 import math
 
 import numpy as np
+import pandas as pd
 import pytest
 from horizon_bench.benchmark.metrics import auc_hlw
 from horizon_bench.benchmark.published_metrics import (
     auc_published,
     gravity_angle_deg,
+    hesse_distance_px,
+    hesse_error_px,
+    line_angle_error_deg,
+    public_pass,
+    public_summary,
     signed_border_error,
     smd_errors,
 )
@@ -128,3 +134,79 @@ def test_gravity_angle_is_the_attitude_difference():
     a, b = _line(cam, 1.0, 5.0), _line(cam, 3.5, 5.0)
     angle = gravity_angle_deg(np.array([[a.nx, a.ny, a.d]]), np.array([[b.nx, b.ny, b.d]]))
     assert angle[0] == pytest.approx(2.5, abs=1e-9)
+
+
+def _through(cam, p, q):
+    """The line through ideal pixels p and q as (nx, ny, d) in normalized coordinates, written out by
+    hand (not through the camera's methods): x = (u - cx) / fx, the normal perpendicular to q - p."""
+    x0, y0 = (p[0] - cam.cx) / cam.fx, (p[1] - cam.cy) / cam.fy
+    x1, y1 = (q[0] - cam.cx) / cam.fx, (q[1] - cam.cy) / cam.fy
+    n = np.array([-(y1 - y0), x1 - x0])
+    n /= np.linalg.norm(n)
+    return np.array([n[0], n[1], n[0] * x0 + n[1] * y0])
+
+
+def _ref_angle(p, q, r, s):
+    """The angle between the undirected lines pq and rs (pixels), degrees, from their directions."""
+    a, b = np.subtract(q, p), np.subtract(s, r)
+    c = abs(a @ b) / (np.linalg.norm(a) * np.linalg.norm(b))
+    return math.degrees(math.acos(min(1.0, c)))
+
+
+def _ref_rho(p, q):
+    """Distance of the origin (0, 0) from the line pq: twice the triangle's area over the base."""
+    a = np.subtract(q, p)
+    return abs(a[0] * p[1] - a[1] * p[0]) / np.linalg.norm(a)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_angle_and_hesse_errors_against_hand_geometry(seed):
+    # fx != fy and a distorted camera: the errors live in the ideal image, in pixels.
+    cam = Camera(640, 480, 520.0, 470.0, 318.0, 243.0, k1=-0.2, k2=0.05)
+    gen = np.random.default_rng(seed)
+    for _ in range(20):
+        pts = gen.uniform([-50, -50], [690, 530], (4, 2))
+        det, truth = _through(cam, pts[0], pts[1]), _through(cam, pts[2], pts[3])
+        if gen.random() < 0.5:
+            det = -det  # the same line with the normal turned round
+        ang = line_angle_error_deg(cam, det[None], truth[None])[0]
+        assert ang == pytest.approx(_ref_angle(*pts), abs=1e-7)
+        assert 0.0 <= ang <= 90.0
+        assert hesse_distance_px(cam, det[None])[0] == pytest.approx(_ref_rho(pts[0], pts[1]), rel=1e-9, abs=1e-9)
+        want = abs(_ref_rho(pts[0], pts[1]) - _ref_rho(pts[2], pts[3]))
+        assert hesse_error_px(cam, det[None], truth[None])[0] == pytest.approx(want, rel=1e-9, abs=1e-9)
+
+
+def test_hesse_distance_of_simple_lines():
+    cam = Camera(200, 100, 90.0, 110.0, 99.5, 49.5)
+    # The row v = 30 lies 30 px below the top-left pixel's centre; the column u = 12, 12 px right of it.
+    row = _through(cam, (0.0, 30.0), (10.0, 30.0))
+    col = _through(cam, (12.0, 0.0), (12.0, 10.0))
+    np.testing.assert_allclose(hesse_distance_px(cam, np.stack([row, col])), [30.0, 12.0], atol=1e-9)
+    assert line_angle_error_deg(cam, row[None], col[None])[0] == pytest.approx(90.0, abs=1e-9)
+    # The diagonal through (0, 0) and (100, 100): 45 deg to the rows, through the origin.
+    diag = _through(cam, (0.0, 0.0), (100.0, 100.0))
+    assert line_angle_error_deg(cam, diag[None], row[None])[0] == pytest.approx(45.0, abs=1e-9)
+    assert hesse_distance_px(cam, diag[None])[0] == pytest.approx(0.0, abs=1e-9)
+    assert np.isnan(line_angle_error_deg(cam, np.full((1, 3), np.nan), row[None])[0])
+
+
+def test_public_pass_thresholds():
+    np.testing.assert_array_equal(
+        public_pass([4.99, 5.0, 1.0, 1.0, np.nan], [0.01, 0.01, 0.0499, 0.05, 0.0]),
+        [True, False, True, False, False],
+    )
+
+
+def test_public_summary_counts_a_miss_as_a_failure():
+    scores = pd.DataFrame({
+        "valid": [True, True, True, False],
+        "angle_err_deg": [1.0, 3.0, 8.0, np.nan],
+        "hesse_err_px": [2.0, 4.0, 6.0, np.nan],
+        "hesse_err_share": [0.01, 0.02, 0.03, np.nan],
+    })  # fmt: skip
+    s = public_summary(scores)
+    assert s["public_pass_rate"] == pytest.approx(2 / 4)  # the 8 deg frame and the miss fail
+    assert s["public_angle_mean_deg"] == pytest.approx(4.0) and s["public_angle_median_deg"] == pytest.approx(3.0)
+    assert s["public_hesse_mean_px"] == pytest.approx(4.0) and s["public_hesse_mean_share"] == pytest.approx(0.02)
+    assert math.isnan(public_summary(scores.drop(columns="hesse_err_px"))["public_pass_rate"])  # an old table

@@ -18,28 +18,17 @@ import pytest
 from horizon_bench.benchmark.leaderboard import write_leaderboard
 from horizon_bench.benchmark.report_html import anchor
 from horizon_bench.benchmark.scoring import score_one
-from horizon_bench.benchmark.suite import load_suite, sequence_dir
 from horizon_bench.benchmark.sweeps.common import pareto_front
 from horizon_bench.benchmark.sweeps.grid import plot_sweep
 from horizon_bench.detector.base import make_detector
 from horizon_bench.detector.runner import run_on_sequence
 from horizon_bench.scenes.sequence import read_sequence
 
-from tests.conftest import write_analytic_sequence
+from tests.benchmark.tiny_suite import analytic_suite_sequence, suite_toml, tiny_suite
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
-SUITE = """name = "page"
-description = "a tiny suite for the page's tests"
-[[sequences]]
-preset = "paper-plains"
-frames = 4
-resolution = "160x120"
-ahrs = "paper-like"
-[[detectors]]
-detector = "ahrs-only"
-[[detectors]]
-detector = "gradient-sampling"
-"""
+SUITE = suite_toml("page", "a tiny suite for the page's tests", 4, "160x120",
+                   [{"detector": "ahrs-only"}, {"detector": "gradient-sampling"}])  # fmt: skip
 
 
 def _sweep_csv(path: Path) -> Path:
@@ -66,12 +55,9 @@ def _sweep_csv(path: Path) -> Path:
 
 @pytest.fixture(scope="session")
 def page(tmp_path_factory) -> Path:
-    tmp = tmp_path_factory.mktemp("page")
-    suite_file = tmp / "page.toml"
-    suite_file.write_text(SUITE)
-    suite, sha = load_suite(suite_file)
+    tmp, suite_file, suite, sha = tiny_suite(tmp_path_factory, "page", SUITE)
     data, out = tmp / "data", tmp / "results"
-    root = write_analytic_sequence(sequence_dir(data, suite.sequences[0]), "paper-plains", 4, (160, 120))
+    root = analytic_suite_sequence(data, suite.sequences[0])
     seq = read_sequence(root)
     for d in suite.detectors:
         run_on_sequence(seq, make_detector(d.detector), d.label)
@@ -102,7 +88,10 @@ def test_the_page_is_self_contained_and_structured(page):
     assert f"href='#{anchor(key)}'" in text and f"id='{anchor(key)}'" in text
     assert "href='#s-sweeps'" in text and "href='#s-headline'" in text
     assert "<li>The prior errors come from the <code>paper-like</code> tier" in text  # the notes as a list
-    assert text.count("<table class='sortable'>") == 3  # headline, the sequence, the sweep's grid
+    # Headline, the sequence, the public benchmark's metrics, the sweep's grid (every frame of the
+    # suite shows a horizon: no confusion table; no detector's score is a confidence: no reliability).
+    assert text.count("<table class='sortable'>") == 4
+    assert "href='#s-public'" in text and "frames without a horizon in view." in text and "ECE" not in text
     md = (page.parent / "LEADERBOARD.md").read_text()
     assert "The whole grid of `tiny-grid`:" in md and "| AHRS | deg_step | samples |" in md
 
@@ -141,13 +130,15 @@ def test_the_sort_script_runs_and_sorts(page, tmp_path):
     body = re.search(r"<body([^>]*)>", dom)
     assert body, res.stderr[-2000:]
     # Set at the script's end and by its self-test: an error anywhere in it leaves them unset.
-    assert 'data-sort-ready="3"' in body.group(1), f"the sort script did not finish (a JS error?): {body.group(0)}"
+    assert 'data-sort-ready="4"' in body.group(1), f"the sort script did not finish (a JS error?): {body.group(0)}"
     assert 'data-selftest="ok"' in body.group(1), f"the sort script's self-test: {body.group(0)}"
     # The self-test clicked each table's second header: check the order here, independently.
     tables = _tables(dom)
-    assert len(tables) == 3 and all(len(t) >= 2 for t in tables)
+    assert len(tables) == 4 and all(len(t) >= 2 for t in tables)
     for t in tables:
         col = [r[1] for r in t]
-        values = [float(v) for v in col if v not in ("", "-")]
+        values = [v for v in col if v not in ("", "-")]
+        if all(re.fullmatch(r"[-+.\deE]+", v) for v in values):  # numbers as numbers, else as text
+            values = [float(v) for v in values]
         assert values == sorted(values), col
         assert col[: len(values)] == [c for c in col if c not in ("", "-")]  # blanks last

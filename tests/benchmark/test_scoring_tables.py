@@ -92,3 +92,21 @@ def test_score_sequence_from_python_takes_the_lock_and_folds_in_the_journal(dete
     (detected / JOURNAL_NAME).write_bytes(b"")
     assert score_sequence(detected) == by_path
     assert not (detected / JOURNAL_NAME).exists()
+
+
+def test_score_prints_the_public_benchmark_and_writes_its_columns(detected, capsys):
+    capsys.readouterr()
+    assert run_cli(["score", str(detected)]) == 0
+    out = capsys.readouterr().out
+    summary = score_sequence(detected)["ahrs-only"]  # the same inputs: read back, not recomputed
+    assert "horizon benchmark" in out and "Hesse px" in out
+    row = next(line for line in out.splitlines() if "ahrs-only" in line and "%" in line and "TP" not in line)
+    cells = [c.strip() for c in row.strip("│ ").split("│")]
+    assert cells[1] == f"{100 * summary['public_pass_rate']:.1f}%"
+    assert cells[2] == f"{summary['public_angle_mean_deg']:.2f}"
+    assert cells[4] == f"{summary['public_hesse_mean_px']:.2f}"
+    # Every frame of the analytic sequence shows its horizon: no negatives; ahrs-only gives no confidence.
+    assert cells[5:] == [str(summary["horizon_tp"]), str(summary["horizon_fn"]), "0", "0", "-"]
+    scores = tables.read_scores(tables.scores_path(detected, "ahrs-only"))
+    assert {"angle_err_deg", "hesse_err_px", "hesse_err_share"} <= set(scores.columns)
+    assert scores.angle_err_deg.between(0.0, 90.0).all() and (scores.hesse_err_px >= 0).all()

@@ -16,11 +16,11 @@ from horizon_bench.render.blender import INSTALL_HINT, require_bpy
 from horizon_bench.render.dataset import chunks, pending
 from typer.testing import CliRunner
 
-from tests.conftest import made_once
+from tests.conftest import BLENDER_GENERATE
 
-# One chunk, so one Blender worker (its start costs more than the 8 tiny renders): items are still
-# journalled one by one as the worker finishes them, so a kill lands with some journalled, not all.
-GENERATE = ["generate", "sea", "--frames", "4", "--resolution", "64x48", "--samples", "1", "--chunk-frames", "4"]
+# One chunk, so one Blender worker: items are still journalled one by one as the worker finishes
+# them, so a kill lands with some journalled, not all. Every run here must equal ``whole``.
+GENERATE = BLENDER_GENERATE
 
 runner = CliRunner()
 
@@ -51,14 +51,10 @@ def _rendered(path) -> int:
 
 
 @pytest.fixture(scope="session")
-def whole(tmp_path_factory) -> Path:
+def whole(blender_whole) -> Path:
     """An uninterrupted ``GENERATE``: what every killed and rerun one must equal, byte for byte
-    (rendered once for all the test run's processes)."""
-
-    def make(folder: Path) -> None:
-        assert _cli(*GENERATE, "--out", str(folder / "whole")).wait(timeout=300) == 0
-
-    return made_once(tmp_path_factory, "dataset-whole", make) / "whole"
+    (``tests.conftest.blender_whole``: rendered once for all the test run's processes and files)."""
+    return blender_whole
 
 
 def _group(pgid: int) -> dict[int, str]:
@@ -239,15 +235,15 @@ def test_a_parent_killed_mid_render_leaves_no_worker_and_nothing_more_is_written
 
 
 @pytest.mark.slow
-def test_parallel_workers_render_the_same_images(tmp_path):
-    args = ["generate", "hills", "--frames", "2", "--resolution", "48x36", "--samples", "1"]
-    one, two = tmp_path / "one", tmp_path / "two"
-    # One chunk in one worker here; there a chunk a frame, so that the two workers share the work.
-    res = runner.invoke(app, [*args, "--out", str(one)])
-    assert res.exit_code == 0, res.output
-    assert _cli(*args, "--chunk-frames", "1", "--out", str(two), "--workers", "2").wait(timeout=300) == 0
-    a = pd.read_parquet(one / "frames.parquet")
+def test_parallel_workers_render_the_same_images(whole, tmp_path):
+    # One chunk in one worker there (``whole``); here two chunks of two frames, so that the two
+    # workers share the work (a chunk is a worker's start: two, not four).
+    two, args = tmp_path / "two", list(GENERATE)
+    args[args.index("--chunk-frames") + 1] = "2"
+    assert _cli(*args, "--out", str(two), "--workers", "2").wait(timeout=300) == 0
+    a = pd.read_parquet(whole / "frames.parquet")
     b = pd.read_parquet(two / "frames.parquet")
-    assert a.image_sha256.notna().all()
+    assert a.image_sha256.notna().all() and len(a) == 8
     pd.testing.assert_series_equal(a.image_sha256, b.image_sha256)
     pd.testing.assert_series_equal(a.mask_sha256, b.mask_sha256)
+    assert _tree_bytes(two) == _tree_bytes(whole)

@@ -12,6 +12,7 @@ from horizon_bench.core.images import LUMA
 from horizon_bench.render.field_texture import field_albedo
 from horizon_bench.render.land_texture import (
     FIELD_LUMINANCE,
+    SNOW_LUMINANCE,
     WOODS_LUMINANCE,
     WOODS_RGB,
     compose,
@@ -90,3 +91,53 @@ def test_ground_detail_is_checked_by_name():
 
 
 PLAIN_TILE_SHA256 = "d91322b64e6f605d73184974dc56912a66214863c9c096d03941f8ddb825f4bf"
+
+
+# The SHA-256 of the summer tiles (fields, detail, woods, hedges) of HILLS and seed 11 at SMALL texels,
+# as the module made them before the land cover could be chosen.
+SUMMER_TILES_SHA256 = "6b2d2438285a9f8eaf291164b90544c4a576a09bd4f902b79cec81230ce7ace6"
+
+
+def _tiles_digest(t) -> str:
+    return hashlib.sha256(
+        b"".join(getattr(t, n).tobytes() for n in ("fields", "detail", "woods", "hedges"))
+    ).hexdigest()
+
+
+def test_summer_keeps_todays_tiles_byte_for_byte(tiles):
+    assert _tiles_digest(tiles) == SUMMER_TILES_SHA256
+
+
+@pytest.fixture(scope="module")
+def snow():
+    return land_tiles(TerrainSpec(kind="hills", field_size_m=20.0, land_cover="snow"), 11, **SMALL)
+
+
+def test_snow_is_white_fields_with_dark_lines_under_the_same_woods(tiles, snow):
+    """Snow's fields lie in SNOW_LUMINANCE, most of them as bright as fresh or packed snow; hedges,
+    fences and roads stay dark (a few per cent of the texels), under half the summer's woods."""
+    field_lum = snow.fields @ LUMA
+    assert field_lum.max() <= SNOW_LUMINANCE[1] + 1e-6
+    assert np.median(field_lum) > 0.45 > 6 * np.median(tiles.fields @ LUMA)
+    dark = np.mean(field_lum < 0.2)
+    assert 0.01 < dark < 0.2, dark  # the field edges' lines, not a dark land
+    # The layout is the summer's (same seed, same fields): the hedgerows are where they were, and the
+    # woods, half of the summer's, lie inside the summer's woods.
+    assert np.array_equal(snow.hedges, tiles.hedges) and np.all(snow.woods <= tiles.woods)
+    assert 0.4 < snow.woods.mean() / tiles.woods.mean() < 0.6
+    assert np.all(field_lum[tiles.hedges > 0.99] < 0.05)  # a hedgerow is dark on snow too
+    # Snow's grain is weaker than crops': the detail tile's field channel spreads less.
+    assert np.ptp(snow.detail[..., 0]) < 0.5 * np.ptp(tiles.detail[..., 0])
+    assert np.array_equal(snow.detail[..., 1], tiles.detail[..., 1])  # the crowns are the same trees
+
+
+def test_land_cover_needs_the_rich_land_and_is_left_out_of_the_resolved_spec_by_default():
+    with pytest.raises(SpecError, match="land_cover"):
+        parse_spec({"name": "x", "terrain": {"land_cover": "snow", "ground_detail": "plain"}})
+    with pytest.raises(SpecError, match="land_cover"):
+        parse_spec({"name": "x", "terrain": {"land_cover": "ice"}})
+    # A spec written before land_cover existed resolves as it did: the same sequence, the same tiles' cache.
+    assert "land_cover" not in parse_spec({"name": "x"}).resolved()["terrain"]
+    snowy = parse_spec({"name": "x", "terrain": {"land_cover": "snow"}})
+    assert snowy.resolved()["terrain"]["land_cover"] == "snow"
+    assert parse_spec(snowy.resolved()).terrain.land_cover == "snow"

@@ -77,6 +77,7 @@ def test_the_default_camera_is_todays_sensor_bit_for_bit(sensor):
         ("h264_crf", 52, "rig.sensor.h264_crf"),
         ("glare", 0.6, "rig.sensor.glare"),
         ("glare_power", 2.0, "rig.sensor.glare_power"),
+        ("local_tone", 1.5, "rig.sensor.local_tone"),
     ],
 )
 def test_bad_camera_settings_name_the_field(field, value, needle):

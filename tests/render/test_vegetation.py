@@ -6,7 +6,6 @@ masks and nearer than the flat ground behind them."""
 
 from __future__ import annotations
 
-import io
 import math
 from dataclasses import fields
 
@@ -14,7 +13,7 @@ import numpy as np
 import pytest
 from horizon_bench.render.base import Pose
 from horizon_bench.render.ground_mesh import relief_mesh, relief_surface_m
-from horizon_bench.render.land_texture import LandTiles, hedge_cover, land_tiles, tiles_path, woods_cover
+from horizon_bench.render.land_texture import hedge_cover, woods_cover
 from horizon_bench.render.vegetation import (
     SINK_M,
     TREE_HEIGHT_M,
@@ -26,29 +25,29 @@ from horizon_bench.render.vegetation import (
     plant_trees,
     prototype,
 )
-from horizon_bench.render.warp import Overscan
 from horizon_bench.scenes.attitude import Mount, world_from_body
-from horizon_bench.scenes.camera import Camera
 from horizon_bench.scenes.horizon import Earth
 from horizon_bench.scenes.spec import SpecError, parse_spec
 
-SMALL = {"field_texels": 256, "detail_texels": 64, "woods_texels": 128}
+from tests.render.closeup import (
+    cache_small_tiles,
+    closeup_view,
+    pixel_rays,
+    render_depth_and_sky,
+    rich_land_spec,
+    small_tiles,
+)
 
 
 def _spec(earth: str = "spherical", altitude: float = 120.0, relief: float = 30.0, width: int = 48, **flight):
-    return parse_spec({
-        "name": "trees", "seed": 5, "frames": 9, "frame_rate_hz": 1.0, "world": {"earth": earth},
-        "terrain": {"kind": "hills", "relief_height_m": relief, "field_size_m": 40.0, "ground_detail": "rich",
-                    "trees": True},
-        "flight": {"altitude_m": altitude, **flight},
-        "rig": {"cameras": [{"name": "c", "hfov_deg": 40.0, "width": width, "height": width * 3 // 4}]},
-    })  # fmt: skip
+    return rich_land_spec("trees", "hills", relief, {"trees": True}, {"altitude_m": altitude, **flight}, earth=earth,
+                          width=width)  # fmt: skip
 
 
 @pytest.fixture(scope="module")
 def planted():
     spec = _spec()
-    tiles = land_tiles(spec.terrain, spec.seed, **SMALL)
+    tiles = small_tiles(spec)
     return spec, tiles, plant_trees(spec, tiles)
 
 
@@ -64,7 +63,7 @@ def test_the_same_seed_plants_the_same_trees_and_another_seed_others(planted):
     for f in fields(trees):
         assert np.array_equal(getattr(trees, f.name), getattr(again, f.name)), f.name
     other_spec = spec.model_copy(update={"seed": 6})
-    other = plant_trees(other_spec, land_tiles(other_spec.terrain, 6, **SMALL))
+    other = plant_trees(other_spec, small_tiles(other_spec))
     shared = {tuple(p) for p in np.round(trees.xyz[:, :2], 3)} & {tuple(p) for p in np.round(other.xyz[:, :2], 3)}
     assert not shared
 
@@ -102,7 +101,7 @@ def test_trees_stand_on_the_relief_as_drawn(planted):
 @pytest.mark.parametrize("altitude", [35.0, 120.0])
 def test_no_tree_top_reaches_the_horizon_from_any_frame(altitude):
     spec = _spec(altitude=altitude, relief=0.0, width=64)
-    trees = plant_trees(spec, land_tiles(spec.terrain, spec.seed, **SMALL))
+    trees = plant_trees(spec, small_tiles(spec))
     earth = spec.world.model()
     top = np.c_[trees.xyz[:, :2], _unstored(spec, trees) + trees.height_m]
     for cam in flight_path_m(spec, points=spec.frames):
@@ -176,25 +175,17 @@ def _closeup(root):
         "flight": {"altitude_m": 40.0, "trim_pitch_deg": -8.0},
         "rig": {"cameras": [{"name": "c", "hfov_deg": 40, "width": 96, "height": 72}]},
     })  # fmt: skip
-    tiles = land_tiles(spec.terrain, spec.seed, **SMALL)
-    buf = io.BytesIO()
-    np.savez(buf, **{f.name: getattr(tiles, f.name) for f in fields(LandTiles)})
-    path = tiles_path(root, spec)
-    path.parent.mkdir(parents=True)
-    path.write_bytes(buf.getvalue())
-    f = 48.0 / math.tan(math.radians(20.0))
-    over = Overscan(Camera(96, 72, f, f, 47.5, 35.5), 96, 72, f, 47.5, 35.5)
+    cache_small_tiles(root, spec)
+    over = closeup_view()
     pose = Pose(0, "c", np.array([0.0, 0.0, -40.0]), world_from_body(0.0, math.radians(-8.0), 0.0), Mount(0, 0, 0))
     return spec, over, pose
 
 
 def _tree_pixels(over, pose, depth, sky):
     """Pixels nearer than the flat ground along their ray (by a fifth: a tree in front of it)."""
-    cam = over.pinhole
-    u, v = np.meshgrid(np.arange(96.0), np.arange(72.0))
-    rays = np.stack([(u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, np.ones_like(u)], -1)
+    rays, down = pixel_rays(over, pose)
     length = np.linalg.norm(rays, axis=-1)
-    down = (rays @ (pose.world_from_body @ pose.mount.body_from_camera()).T)[..., 2] / length
+    down = down / length
     ground = down > 0
     flat = np.where(ground, 40.0 / np.where(ground, down, 1.0), np.inf)
     # Depth along the optical axis or along the ray: both below 0.8 of the ground's distance.
@@ -205,21 +196,7 @@ def _tree_pixels(over, pose, depth, sky):
 @pytest.mark.parametrize("renderer", ["mitsuba", "blender"])
 def test_rendered_trees_are_ground_in_the_mask_in_front_of_the_ground(tmp_path, renderer):
     spec, over, pose = _closeup(tmp_path)
-    if renderer == "mitsuba":
-        pytest.importorskip("mitsuba")
-        from horizon_bench.render.mitsuba.scene import MitsubaScene
-
-        sky = {"radiance": np.ones((32, 64, 3), np.float32), "path_radiance": np.ones((64, 3), np.float32)}
-        scene = MitsubaScene(spec, sky, root=tmp_path)
-        scene.set_pose(pose.position_ned, pose.world_from_body, pose.mount)
-        _, depth = scene.render(over, pose.seed_key)
-        sky_mask = depth <= 0.0
-    else:
-        pytest.importorskip("bpy")
-        from horizon_bench.render.blender.renderer import BlenderRenderer
-
-        out = BlenderRenderer.from_spec(spec, {"samples": 1}, root=tmp_path).render(pose, over)
-        depth, sky_mask = out.depth, out.sky
+    depth, sky_mask = render_depth_and_sky(renderer, spec, over, pose, tmp_path)
     trees, ground = _tree_pixels(over, pose, depth, sky_mask)
     assert trees.sum() > 0.2 * ground.sum()
     assert not sky_mask[ground].any()  # every ray below the horizon hits the ground or a tree
