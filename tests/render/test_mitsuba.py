@@ -123,14 +123,11 @@ def test_mitsuba_shows_the_horizon_at_the_label_in_the_default_look(tmp_path, sk
 
 
 @pytest.mark.slow
-def test_mitsuba_images_are_reproducible(tmp_path, sky_bake, render_once):
-    # A fresh render against the one the mask test above shares (render_once): one render less.
-    # Independent samples, as at any count that is not a power of 4 (render.mitsuba.scene.pixel_sampler).
-    case = "sphere-1000m-distorted"
-    spec = parse_spec(truth_spec(*TRUTH_CASES[case]))
-    a = render_once(f"mitsuba-{case}", spec, "mitsuba", 1).frames
-    b = _sequence(tmp_path / "b", spec, "mitsuba", 1, sky_bake).frames
-    assert a.image_sha256.notna().all() and len(a) == 4
+def test_mitsuba_images_are_reproducible(tmp_path, sky_bake):
+    spec = parse_spec({**truth_spec("spherical", -0.3, 0.08, 300.0), "frames": 1})
+    a = _sequence(tmp_path / "a", spec, "mitsuba", 2, sky_bake).frames
+    b = _sequence(tmp_path / "b", spec, "mitsuba", 2, sky_bake).frames
+    assert a.image_sha256.notna().all() and len(a) == 2
     assert list(a.image_sha256) == list(b.image_sha256)
     assert list(a.mask_sha256) == list(b.mask_sha256)
 
