@@ -22,10 +22,12 @@
    (robust to the points that met a field edge or a tree) replaces the coarse line when it moves
    less than the window and turns less than ``max_turn_deg``. Where fewer than ``min_agree`` of
    the edge points agree with it, the image contradicts itself and the answer is the prior's line.
-3. **Answer.** ``valid = False`` when no candidate within reach crosses the image, or when the
-   prior's odds that the horizon is in view, times ``exp(evidence_slope (gain - evidence_gain))``
-   (``gain``: the best split's log-likelihood gain per cell over one region), are below even
-   (``score`` 0 then). Otherwise the line, and ``score``: the confidence that it is right (within
+3. **Answer.** "No horizon" when the prior's odds that the horizon is in view, times
+   ``exp(evidence_slope (gain - evidence_gain))`` (``gain``: the best split's log-likelihood gain per
+   cell over one region), are below even, or when no candidate within reach crosses the image. If
+   the prior's own line is in the frame all the same, the image cannot deny it (a horizon clipping
+   a corner gains little): the answer is the prior's line, flagged ``fallback``, with a low
+   confidence; otherwise ``valid = False`` (``score`` 0). Otherwise the line, and ``score``: the confidence that it is right (within
    ``base.RIGHT_DEG`` and ``base.RIGHT_HEIGHT_SHARE`` of the image height), a logistic function of the posterior
    share near the answer (``mass``), the share of edge points that agree with the fitted line
    (``agree``) and ``gain``; its coefficients (``confidence_*``) were fitted on the presets suite
@@ -211,6 +213,8 @@ class Robust(Detector):
         if math.isfinite(sig_d):  # the search's reach in d, as in roll
             split &= np.abs(d - d0)[None, :] <= p.search_sigmas * sig_d
         if not split.any():
+            if prior is not None and line_prior(cam, prior).valid:  # too little of a side to split
+                return self._answer(cam, prior, math.nan, p_view, 0.0, 0.0, 0.0, True, sign=None)
             return Detection(valid=False, score=0.0, extra={"reason": "no split", "columns": _columns(p_view=p_view)})
         masked = np.where(split, post, -np.inf)
         r, b = np.unravel_index(int(np.argmax(masked)), masked.shape)
@@ -221,6 +225,10 @@ class Robust(Detector):
         gain = float((ll[r, b] - ll_one) / len(feats))
         z = _logit(p_view) + p.evidence_slope * (gain - p.evidence_gain)
         p_horizon = 1.0 / (1.0 + math.exp(-min(max(z, -700.0), 700.0)))
+        if p_horizon < 0.5 and prior is not None and line_prior(cam, prior).valid:
+            # The prior's own line is in view and the image cannot tell (a horizon clipping a
+            # corner gains little): the prior's line, with the confidence of weak evidence.
+            return self._answer(cam, prior, p_horizon, p_view, 0.0, 0.0, gain, True, sign=None)
         if p_horizon < 0.5:
             return Detection(
                 valid=False, score=0.0,
@@ -236,17 +244,24 @@ class Robust(Detector):
             # The edge does not follow the split: the image contradicts itself, and the prior is
             # the better answer (the confidence says how little the image supports either).
             line = prior
+        return self._answer(cam, line, p_horizon, p_view, mass, agree, gain, fallback, sign)
+
+    def _answer(
+        self, cam: Camera, line: HorizonLine, p_horizon: float, p_view: float, mass: float, agree: float,
+        gain: float, fallback: bool, sign: float | None,
+    ) -> Detection:  # fmt: skip
+        """The valid detection of ``line`` with its confidence from the evidence."""
+        p = self.params
         z = p.confidence_bias + p.confidence_mass * mass + p.confidence_agree * agree + p.confidence_gain * gain
-        conf = 1.0 / (1.0 + math.exp(-z))
         px = line_prior(cam, line).pixel_line
         return Detection(
             valid=True,
             line=line,
             point_px=px.point,
             normal_px=px.normal,
-            score=conf,
+            score=1.0 / (1.0 + math.exp(-z)),
             extra={
-                "sky_brighter": sign > 0,
+                "sky_brighter": None if sign is None else sign > 0,
                 # The confidence's inputs, kept in the detection table so that it can be refitted.
                 "columns": _columns(p_horizon, p_view, mass, agree, gain, fallback),
             },

@@ -433,3 +433,14 @@ def test_an_image_that_contradicts_itself_falls_back_on_the_prior():
     clear = make_detector("robust", {"min_agree": 0.5}).run(horizon_image(CAMERA, Attitude(0, 2.0, 6.0), seed=6), frame)
     assert clear.valid and not clear.extra["columns"]["fallback"]
     assert abs(clear.pitch_deg - prior.pitch_deg) > 1.0
+
+
+def test_a_featureless_frame_keeps_the_prior_in_view_and_says_no_horizon_out_of_view():
+    # A blank frame cannot deny a horizon the AHRS puts in view: the prior's line, flagged, with
+    # a low confidence; with the prior's line out of the frame the answer is "no horizon".
+    img = np.full((CAMERA.height, CAMERA.width), 30000, np.uint16)
+    inside = make_detector("robust").run(img, FrameInput(CAL, 0.0, 2.0, 3.0))
+    prior = flat_horizon_line(camera_down(Attitude(0.0, 2.0, 3.0), CAL.mount))
+    assert inside.valid and inside.extra["columns"]["fallback"] and inside.score < 0.5
+    assert (inside.line.nx, inside.line.ny, inside.line.d) == pytest.approx((prior.nx, prior.ny, prior.d), abs=1e-12)
+    assert not make_detector("robust").run(img, FrameInput(CAL, 0.0, 60.0, 3.0)).valid
