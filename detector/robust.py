@@ -27,10 +27,11 @@
    cell over one region), are below even, or when no candidate within reach crosses the image. If
    the prior's own line is in the frame all the same, the image cannot deny it (a horizon clipping
    a corner gains little): the answer is the prior's line, flagged ``fallback``, with a low
-   confidence; otherwise ``valid = False`` (``score`` 0). Otherwise the line, and ``score``: the confidence that it is right (within
-   ``base.RIGHT_DEG`` and ``base.RIGHT_HEIGHT_SHARE`` of the image height), a logistic function of the posterior
-   share near the answer (``mass``), the share of edge points that agree with the fitted line
-   (``agree``) and ``gain``; its coefficients (``confidence_*``) were fitted on the presets suite
+   confidence; otherwise ``valid = False`` (``score`` 0). Otherwise the line, and ``score``: the
+   confidence that it is right (within ``base.RIGHT_DEG`` and ``base.RIGHT_HEIGHT_SHARE`` of the
+   image height), a logistic function of the posterior share near the answer (``mass``), the share
+   of edge points that agree with the fitted line (``agree``) and ``gain``; its coefficients
+   (``confidence_*``) were fitted on the presets suite
    (``benchmark.confidence_fit`` refits them). Where the image contradicts itself the posterior
    stays near the prior, and the confidence says so.
 """
