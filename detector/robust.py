@@ -199,18 +199,18 @@ class Robust(Detector):
             p.ridge,
         )
         d = grid.d_lo + np.arange(grid.n_bins + 1) * grid.d_step
-        post = ll / p.temper
-        split = two.copy()
-        tail = 0.0
+        split = two
+        prior_log, tail = 0.0, 0.0
         if math.isfinite(sig_t):
             # The prior as a probability per candidate cell of (angle, d), and its mass beyond the
             # grid's d range: lines outside the image.
             root = math.sqrt(2 * math.pi)
-            post = post - 0.5 * ((thetas[:, None] - theta0) / sig_t) ** 2 - 0.5 * ((d[None, :] - d0) / sig_d) ** 2
-            post += math.log(step / (root * sig_t)) + math.log(grid.d_step / (root * sig_d))
+            prior_log = -0.5 * ((thetas[:, None] - theta0) / sig_t) ** 2 - 0.5 * ((d[None, :] - d0) / sig_d) ** 2
+            prior_log += math.log(step / (root * sig_t)) + math.log(grid.d_step / (root * sig_d))
             tail = _tail(d[0], d0, sig_d) + _tail(-d[-1], -d0, sig_d)
+        post = ll / p.temper + prior_log
         # The prior's probability that its line crosses the image (over every two-region line).
-        p_view = _p_view(post - ll / p.temper, split, tail) if math.isfinite(sig_t) else 1.0
+        p_view = _p_view(prior_log, split, tail) if math.isfinite(sig_t) else 1.0
         if math.isfinite(sig_d):  # the search's reach in d, as in roll
             split &= np.abs(d - d0)[None, :] <= p.search_sigmas * sig_d
         if not split.any():
