@@ -54,10 +54,13 @@ $(CHROMIUM):
 	  echo "       apt-get update && apt-get install -y chromium"; \
 	  exit 1; }
 
+# The tests start about 250 Python processes (render workers, command lines, cluster workers): with
+# PYTHONDONTWRITEBYTECODE set in the environment each of them would compile the project's modules
+# from source again, and each pytest worker would rewrite every test module's asserts again.
 test: $(STAMP) | $(CHROMIUM)
 	$(BIN)/ruff check .
 	$(BIN)/lint-imports
-	$(BIN)/python -m pytest
+	env -u PYTHONDONTWRITEBYTECODE $(BIN)/python -m pytest
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

@@ -40,6 +40,12 @@ side; its levels are the means of the three outermost bins of each side, and the
 distance between the profile's first crossings of 10 % and 90 % of the step, interpolated
 linearly (NaN when the step is below 1 % of full scale). A sharp, pixel-sampled edge is 0.8 px.
 A statistic whose region is empty is NaN.
+
+Summaries (``summarize``) are over the frames that show a horizon (``shows_horizon``: both regions
+keep pixels after the erosion), as every frame of the real footage does: a frame looking straight
+down shows ground nearer and in more detail than any forward-looking frame, and would move the
+ground's figures away from what the band describes. A sequence without such a frame is summarized
+over all its frames.
 """
 
 from __future__ import annotations
@@ -215,6 +221,12 @@ def measure_image(image: np.ndarray, sky: np.ndarray, scale: float) -> dict[str,
     }
 
 
+def shows_horizon(sky: np.ndarray) -> bool:
+    """Whether the sky mask ``sky`` (bool, True = sky) keeps both sky and ground after the erosion."""
+    sky = np.asarray(sky, bool)
+    return bool(_erode(sky).any() and _erode(~sky).any())
+
+
 def bit_depth(seq: Sequence) -> int | None:
     """The rig's sensor bit depth sequence.json records (None: not named, as in imported footage)."""
     sensor = seq.meta.get("spec", {}).get("rig", {}).get("sensor", {})
@@ -245,9 +257,9 @@ def _open(root_or_sequence: str | Path | Sequence) -> Sequence:
 def measure_sequence(
     root_or_sequence: str | Path | Sequence, frames: int | None = None, progress: Progress | None = None
 ) -> pd.DataFrame:
-    """One row per frame and camera that has an image and a sky mask: ``frame``, ``camera`` and
-    :data:`STATISTICS`; ``frames``: a sample of at most that many frames, evenly spaced (None:
-    all). Reads only (no lock): images and masks through ``core.images``."""
+    """One row per frame and camera that has an image and a sky mask: ``frame``, ``camera``,
+    ``horizon`` (:func:`shows_horizon`) and :data:`STATISTICS`; ``frames``: a sample of at most
+    that many frames, evenly spaced (None: all). Reads only (no lock): images and masks through ``core.images``."""
     seq = _open(root_or_sequence)
     rows = seq.frames[seq.frames["image"].notna() & seq.frames["mask"].notna()]
     chosen = set(sample_frames(sorted(set(rows["frame"].astype(int))), frames))
@@ -261,14 +273,18 @@ def measure_sequence(
         image = read_image(seq.root / str(row.image), size)
         sky = read_mask(seq.root / str(row.mask), size)
         stats = measure_image(image, sky, full_scale(image.dtype, depth))
-        out.append({"frame": int(row.frame), "camera": cam, **stats})
+        out.append({"frame": int(row.frame), "camera": cam, "horizon": shows_horizon(sky), **stats})
         if progress:
             progress(f"appearance {seq.root.name}", done, len(rows))
-    return pd.DataFrame(out, columns=["frame", "camera", *STATISTICS])
+    return pd.DataFrame(out, columns=["frame", "camera", "horizon", *STATISTICS])
 
 
 def _summary_row(camera: str, df: pd.DataFrame) -> dict[str, Any]:
-    row: dict[str, Any] = {"camera": camera, "frames": int(df["frame"].nunique())}
+    with_horizon = df["horizon"].astype(bool) if "horizon" in df else pd.Series(True, index=df.index)
+    without = int((~with_horizon).sum())
+    if with_horizon.any():
+        df = df[with_horizon]
+    row: dict[str, Any] = {"camera": camera, "frames": int(df["frame"].nunique()), "no_horizon_images": without}
     for stat in STATISTICS:
         values = df[stat].to_numpy(float)
         values = values[np.isfinite(values)]
@@ -279,9 +295,10 @@ def _summary_row(camera: str, df: pd.DataFrame) -> dict[str, Any]:
 
 def summarize(df: pd.DataFrame) -> pd.DataFrame:
     """Medians over frames (column named as the statistic) and the 10 % and 90 % points
-    (``STAT_p10``, ``STAT_p90``) of :func:`measure_sequence`'s rows: one row ``all`` (every
-    frame and camera) and, when there are several cameras, one per camera; missing values are
-    left out of each."""
+    (``STAT_p10``, ``STAT_p90``) of :func:`measure_sequence`'s rows that show a horizon (all of
+    them where none does): one row ``all`` (every camera) and, when there are several cameras, one
+    per camera; missing values are left out of each. ``frames``: the frames summarized;
+    ``no_horizon_images``: the frame-camera images left out because they show no horizon."""
     cams = sorted(df["camera"].astype(str).unique())
     rows = [_summary_row("all", df)]
     if len(cams) > 1:
@@ -290,8 +307,9 @@ def summarize(df: pd.DataFrame) -> pd.DataFrame:
 
 
 def sequence_appearance(root_or_sequence: str | Path | Sequence, frames: int | None = None) -> dict[str, Any]:
-    """A sequence's appearance in brief: ``open_water``, ``frames`` measured, ``medians`` over
-    every frame and camera (:data:`STATISTICS`), ``band`` (the real-footage band of each of the
+    """A sequence's appearance in brief: ``open_water``, ``frames`` measured, ``no_horizon_images``
+    left out, ``medians`` over its images that show a horizon (:func:`summarize`;
+    :data:`STATISTICS`), ``band`` (the real-footage band of each of the
     issue's five, as text) and ``in_band`` (each of their medians inside it, or None without a
     value); empty medians and marks when the sequence has no pictures with masks."""
     seq = _open(root_or_sequence)
@@ -299,12 +317,13 @@ def sequence_appearance(root_or_sequence: str | Path | Sequence, frames: int | N
     bands = {s: band_for(s, water).text() for s in ISSUE_STATISTICS}
     df = measure_sequence(seq, frames)
     if df.empty:
-        return {"open_water": water, "frames": 0, "medians": {}, "band": bands, "in_band": {}}
+        return {"open_water": water, "frames": 0, "no_horizon_images": 0, "medians": {}, "band": bands, "in_band": {}}
     all_row = summarize(df).iloc[0]
     medians = {s: float(all_row[s]) for s in STATISTICS}
     return {
         "open_water": water,
         "frames": int(all_row["frames"]),
+        "no_horizon_images": int(all_row["no_horizon_images"]),
         "medians": medians,
         "band": bands,
         "in_band": {s: in_band(s, medians[s], water) for s in ISSUE_STATISTICS},

@@ -18,7 +18,6 @@ from horizon_bench.core.seeding import rng
 from horizon_bench.scenes.attitude import world_from_body
 from horizon_bench.scenes.lines import wrap_rad
 from horizon_bench.scenes.spec import FlightSpec, SegmentSpec
-from scipy import signal
 
 GRAVITY_MPS2 = 9.80665
 ALTITUDE_RANGE_M = (30.0, 3000.0)
@@ -123,6 +122,11 @@ def _cumtrapz(y: np.ndarray, dt: float) -> np.ndarray:
 
 def _turbulence(spec: FlightSpec, n: int, dt: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
     """Angle perturbations (n, 3: yaw, pitch, roll, rad) and their exact time derivatives."""
+    # Imported here, not with the module: scipy.signal brings scipy.stats and more (0.6 s of CPU),
+    # and most processes that import this module (detectors, scoring, render workers of the
+    # analytic renderer) never fly.
+    from scipy import signal
+
     tb = spec.turbulence
     sigmas = np.radians([tb.yaw_rate_dps, tb.pitch_rate_dps, tb.roll_rate_dps])
     nyquist = 0.5 / dt

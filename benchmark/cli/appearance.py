@@ -26,6 +26,10 @@ def appearance(
         None, "--frames", min=1, help="Measure a sample of at most N frames, evenly spaced (default: all)."
     ),
     as_json: bool = json_option(" with every sequence's statistics"),
+    montage_png: Path | None = typer.Option(
+        None, "--montage", metavar="PNG", help="Also write a picture of the SEQs, one row each in the order given."
+    ),
+    tiles: int = typer.Option(4, "--tiles", help="Frames in each row of --montage, evenly spaced (1 to 16)."),
 ) -> None:
     """Measure the appearance statistics of issue #21 on every frame with an image and a sky mask.
 
@@ -36,8 +40,17 @@ def appearance(
     the sky's and ground's levels and the horizon's edge width. Prints medians over frames and
     their 10-90 % range, per camera when there are several, and marks each of the five medians
     inside or outside the 10-90 % range of real footage (benchmark/appearance.py). Never fails on it.
+
+    --montage PNG first writes a picture of the sequences (benchmark/montage.py): per SEQ a row of
+    --tiles frames, evenly spaced, from the first camera; each tile the frame's luminance at full
+    scale (not stretched), centre-cropped to 4:3 and resized to 320 x 240; the directory's name above.
     """
     from horizon_bench.benchmark.appearance import report
+    from horizon_bench.benchmark.montage import montage
+
+    if montage_png is not None:
+        # to stderr, so that --json's output stays one JSON document; echo: a long path is not wrapped
+        typer.echo(f"montage written to {montage(seqs, tiles, montage_png)}", err=True)
 
     with progress_updates("images") as progress:
         result = report(seqs, frames, progress)
@@ -59,8 +72,8 @@ def _table(seq: dict, result: dict) -> Table:
     t = Table(title=f"{seq['sequence']}: appearance{' (open water)' if seq['open_water'] else ''}")
     n = seq["cameras"][0]["frames"]
     t.caption = (
-        f"medians over {n} frame(s) and their 10-90 % range; in/out: the median against real footage's 10-90 %"
-        " range; levels in full scale; horizon width: 10-90 % of its edge"
+        f"medians over {n} frame(s) that show a horizon and their 10-90 % range; in/out: the median against"
+        " real footage's 10-90 % range; levels in full scale; horizon width: 10-90 % of its edge"
     )
     t.add_column("statistic", no_wrap=True)
     t.add_column("real footage", justify="right", no_wrap=True)

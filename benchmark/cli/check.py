@@ -106,7 +106,7 @@ def _print_appearance(con: Console, looks: dict | None) -> None:
         for stat, ok in looks["in_band"].items()
     ]
     con.print(
-        f"appearance, medians over {looks['frames']} frame(s) against real footage's 10-90 % range"
+        f"appearance, medians over {looks['frames']} frame(s) with a horizon against real footage's 10-90 % range"
         f" (horizon-bench appearance): {', '.join(parts)}",
         soft_wrap=True, markup=False, highlight=False,
     )  # fmt: skip

@@ -50,7 +50,7 @@ def bake_sky(spec: SequenceSpec, width: int | None = None, samples: int = SAMPLE
     width = width_for(spec) if width is None else width
     from horizon_bench.render.blender.scene import BlenderScene, Quality
 
-    scene = BlenderScene(spec, Quality(samples=samples))
+    scene = BlenderScene(spec, Quality(samples=samples), world_only=True)
     bpy, sc = scene.bpy, scene.scene
     for ob in sc.collection.objects:
         ob.hide_render = True

@@ -44,23 +44,28 @@ class BlenderScene:
     """Builds the scene for a spec once; then renders poses."""
 
     def __init__(self, spec: SequenceSpec, quality: Quality = Quality(), threads: int = 0,
-                 root: Path | None = None) -> None:  # fmt: skip
+                 root: Path | None = None, world_only: bool = False) -> None:  # fmt: skip
+        """``world_only``: the sky alone, without the earth or anything on it (an environment
+        map's bake hides them all: building them would only cost time)."""
         self.bpy = bpy = require_bpy()
         self.spec = spec
         # The rich land's tiles, from the sequence's cache when it has one (render.land_texture).
-        self._tiles = cached_land_tiles(root, spec) if spec.terrain.ground_detail == "rich" else None
+        rich = spec.terrain.ground_detail == "rich" and not world_only
+        self._tiles = cached_land_tiles(root, spec) if rich else None
         bpy.ops.wm.read_factory_settings(use_empty=True)
         self.scene = sc = bpy.context.scene
         apply(sc, quality, threads)
         self._tmp = tempfile.TemporaryDirectory(prefix="hb-blender-")
         self.sky_band, self._path_image = build_world(bpy, sc, spec, Path(self._tmp.name))
+        self.ground = self.relief = self.buildings = self.trees = self.farmsteads = self.clouds = None
+        if world_only:
+            self.camera = new_camera(bpy, sc)
+            return
         self.ground = self._build_ground()
         self.relief = self._build_relief()
         self.buildings = self._build_buildings()
-        self.trees = None
         if spec.terrain.trees and spec.terrain.kind != "sea":
             self.trees = build_trees(bpy, sc, spec, cached_trees(root, spec, self._tiles), self._path_image)
-        self.farmsteads = None
         if spec.terrain.farmsteads and spec.terrain.kind != "sea":
             self.farmsteads = build_farmsteads(bpy, sc, spec, place_buildings(spec, self._tiles),
                                                self._path_image)  # fmt: skip

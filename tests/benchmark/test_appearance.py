@@ -145,6 +145,30 @@ def test_summary_medians_and_percentiles_per_camera():
     assert list(one.camera) == ["all"]
 
 
+def test_summaries_leave_out_images_without_a_horizon_unless_none_has_one():
+    df = pd.DataFrame({"frame": [0, 0, 1, 1, 2, 2], "camera": ["a", "b"] * 3,
+                       "horizon": [True, False, True, True, False, False]})  # fmt: skip
+    for s in ap.STATISTICS:
+        df[s] = [0.1, 9.0, 0.3, 0.2, 9.0, 9.0]  # the images without a horizon stand far off
+    out = ap.summarize(df).set_index("camera")
+    # all: frames 0 and 1 (images a0, a1, b1); a: frames 0 and 1; b: frame 1 only
+    assert out.loc["all", "ground_edges"] == pytest.approx(0.2) and out.loc["all", "frames"] == 2
+    assert out.loc["all", "no_horizon_images"] == 3
+    assert out.loc["a", "ground_edges"] == pytest.approx(0.2) and out.loc["a", "no_horizon_images"] == 1
+    assert out.loc["b", "ground_edges"] == pytest.approx(0.2) and out.loc["b", "frames"] == 1
+    none = ap.summarize(df[df.frame == 2]).set_index("camera")  # no image shows one: all of them
+    assert none.loc["all", "ground_edges"] == pytest.approx(9.0) and none.loc["all", "frames"] == 1
+
+
+def test_a_horizon_is_shown_only_where_both_regions_outlast_the_erosion():
+    sky = np.zeros((H, W), bool)
+    assert not ap.shows_horizon(sky) and not ap.shows_horizon(~sky)
+    sky[: ap.EROSION_PX] = True  # a strip of sky the erosion removes
+    assert not ap.shows_horizon(sky)
+    sky[: ap.EROSION_PX + 1] = True  # one row more survives it (the image border is no boundary)
+    assert ap.shows_horizon(sky)
+
+
 def test_the_real_footage_band():
     assert ap.in_band("sky_cov", 0.19) and ap.in_band("sky_cov", 0.191) is False
     assert ap.in_band("michelson", 0.2) and ap.in_band("michelson", 0.71) is False

@@ -16,8 +16,9 @@ runner = CliRunner()
 def test_bench_quality_measures_each_renderer_against_its_own_reference(tmp_path):
     pytest.importorskip("mitsuba")
     out = tmp_path / "quality.png"
-    res = runner.invoke(app, ["bench", "quality", "--renderer", "blender,mitsuba", "--samples", "1,4",
-                              "--resolution", "64x48", "--out", str(out), "--json"])  # fmt: skip
+    # The sea: the quickest scene to build (no trees or buildings), and a ground with texture to be noisy.
+    res = runner.invoke(app, ["bench", "quality", "--renderer", "blender,mitsuba", "--samples", "1,4", "--preset",
+                              "sea", "--resolution", "64x48", "--out", str(out), "--json"])  # fmt: skip
     assert res.exit_code == 0, res.output
     got = json.loads(res.stdout)
     assert list(got["renderers"]) == ["blender", "mitsuba"] and got["samples"] == [1, 4]
