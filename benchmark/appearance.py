@@ -41,11 +41,11 @@ distance between the profile's first crossings of 10 % and 90 % of the step, int
 linearly (NaN when the step is below 1 % of full scale). A sharp, pixel-sampled edge is 0.8 px.
 A statistic whose region is empty is NaN.
 
-Summaries (``summarize``) are over the frames that show a horizon (``shows_horizon``: both regions
-keep pixels after the erosion), as every frame of the real footage does: a frame looking straight
+Summaries (``summarize``) are over the images that show a horizon (``shows_horizon``: both regions
+keep pixels after the erosion), as every frame of the real footage does: a camera pitched steeply
 down shows ground nearer and in more detail than any forward-looking frame, and would move the
-ground's figures away from what the band describes. A sequence without such a frame is summarized
-over all its frames.
+ground's figures away from what the band describes. A sequence none of whose images shows one is
+summarized over all of them.
 """
 
 from __future__ import annotations
@@ -279,14 +279,12 @@ def measure_sequence(
     return pd.DataFrame(out, columns=["frame", "camera", "horizon", *STATISTICS])
 
 
-def _summary_row(camera: str, df: pd.DataFrame) -> dict[str, Any]:
-    with_horizon = df["horizon"].astype(bool) if "horizon" in df else pd.Series(True, index=df.index)
-    without = int((~with_horizon).sum())
-    if with_horizon.any():
-        df = df[with_horizon]
-    row: dict[str, Any] = {"camera": camera, "frames": int(df["frame"].nunique()), "no_horizon_images": without}
+def _summary_row(camera: str, df: pd.DataFrame, kept: pd.Series) -> dict[str, Any]:
+    used = df[kept]
+    row: dict[str, Any] = {"camera": camera, "frames": int(used["frame"].nunique()),
+                           "no_horizon_images": int((~kept).sum())}  # fmt: skip
     for stat in STATISTICS:
-        values = df[stat].to_numpy(float)
+        values = used[stat].to_numpy(float)
         values = values[np.isfinite(values)]
         q = np.percentile(values, [50.0, 10.0, 90.0]) if values.size else [math.nan] * 3
         row[stat], row[f"{stat}_p10"], row[f"{stat}_p90"] = (float(v) for v in q)
@@ -296,19 +294,30 @@ def _summary_row(camera: str, df: pd.DataFrame) -> dict[str, Any]:
 def summarize(df: pd.DataFrame) -> pd.DataFrame:
     """Medians over frames (column named as the statistic) and the 10 % and 90 % points
     (``STAT_p10``, ``STAT_p90``) of :func:`measure_sequence`'s rows that show a horizon (all of
-    them where none does): one row ``all`` (every camera) and, when there are several cameras, one
-    per camera; missing values are left out of each. ``frames``: the frames summarized;
-    ``no_horizon_images``: the frame-camera images left out because they show no horizon."""
+    them where none of the sequence's does: decided once for the sequence): one row ``all`` (every
+    camera) and, when there are several cameras, one per camera (NaN where a camera has none of the
+    images kept); missing values are left out of each. ``frames``: the frames summarized;
+    ``no_horizon_images``: the frame-camera images left out because they show no horizon. A table
+    without a ``horizon`` column counts every image as showing one."""
+    if "horizon" in df:
+        if df["horizon"].isna().any():
+            raise HorizonBenchError("the appearance table's horizon column must be bool, without missing values")
+        shown = df["horizon"].astype(bool)
+    else:
+        shown = pd.Series(True, index=df.index)
+    kept = shown if shown.any() else pd.Series(True, index=df.index)
     cams = sorted(df["camera"].astype(str).unique())
-    rows = [_summary_row("all", df)]
+    rows = [_summary_row("all", df, kept)]
     if len(cams) > 1:
-        rows += [_summary_row(c, df[df["camera"].astype(str) == c]) for c in cams]
+        for c in cams:
+            sel = df["camera"].astype(str) == c
+            rows.append(_summary_row(c, df[sel], kept[sel]))
     return pd.DataFrame(rows)
 
 
 def sequence_appearance(root_or_sequence: str | Path | Sequence, frames: int | None = None) -> dict[str, Any]:
-    """A sequence's appearance in brief: ``open_water``, ``frames`` measured, ``no_horizon_images``
-    left out, ``medians`` over its images that show a horizon (:func:`summarize`;
+    """A sequence's appearance in brief: ``open_water``, ``frames`` (those whose images the medians
+    are over), ``no_horizon_images`` left out, ``medians`` over its images that show a horizon (:func:`summarize`;
     :data:`STATISTICS`), ``band`` (the real-footage band of each of the
     issue's five, as text) and ``in_band`` (each of their medians inside it, or None without a
     value); empty medians and marks when the sequence has no pictures with masks."""
@@ -330,9 +339,7 @@ def sequence_appearance(root_or_sequence: str | Path | Sequence, frames: int | N
     }
 
 
-def report(
-    roots: list[str | Path], frames: int | None = None, progress: Progress | None = None
-) -> dict[str, Any]:
+def report(roots: list[str | Path], frames: int | None = None, progress: Progress | None = None) -> dict[str, Any]:
     """``horizon-bench appearance``: the real-footage ``band`` of each of the issue's statistics
     (as text) and, per sequence, its ``summarize`` rows (``cameras``: ``all`` first), each with
     ``in_band`` marks of its medians; ``frames`` as :func:`measure_sequence` takes it."""

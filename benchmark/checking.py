@@ -3,8 +3,8 @@
 First every image and mask is verified against the SHA-256 frames.parquet records; then the
 picture columns (``render.visibility``) are read from frames.parquet, where rendering stores
 them, or measured anew from the images (and stored) when asked or when the table lacks them.
-Beside it, the pictures' appearance (``benchmark.appearance``: medians over frames against real
-footage's range), which is reported, never failed on.
+Beside it, the pictures' appearance (``benchmark.appearance``: medians over the images that show a
+horizon against real footage's range), which is reported, never failed on.
 """
 
 from __future__ import annotations

@@ -336,7 +336,7 @@ def appearance_table(looks: dict) -> str | None:
     median = " | ".join(f"{looks['medians'][s]:.3g} {mark[looks['in_band'][s]]}" for s in ISSUE_STATISTICS)
     band = " | ".join(looks["band"][s] for s in ISSUE_STATISTICS)
     return "\n".join([
-        head, "|---|" + "---|" * len(ISSUE_STATISTICS), f"| median over {_frames_shown(looks)} | {median} |",
+        head, "|---|" + "---|" * len(ISSUE_STATISTICS), f"| median over {frames_shown(looks)} | {median} |",
         f"| real footage, 10-90 % | {band} |",
     ])  # fmt: skip
 
@@ -348,18 +348,19 @@ APPEARANCE_NOTE = (
 )
 
 
-def _frames_shown(looks: dict) -> str:
+def frames_shown(looks: dict) -> str:
     """How many frames the appearance medians are over, and how many images showed no horizon."""
     left = looks.get("no_horizon_images", 0)
-    return f"{looks['frames']} frames" + (f" ({left} images without a horizon left out)" if left else "")
+    return f"{looks['frames']} frames" + (f"; {left} images without a horizon left out" if left else "")
 
 
 def appearance_row(key: str, preset: str, looks: dict) -> dict:
-    """A sequence's row of appearance.csv: its medians and whether each of the five is in the band."""
-    row = {"sequence": key, "preset": preset, "frames": looks["frames"],
-           "no_horizon_images": looks.get("no_horizon_images", 0), "open_water": looks["open_water"]}  # fmt: skip
+    """A sequence's row of appearance.csv: its medians (over ``frames``), whether each of the five
+    is in the band, and the images left out for showing no horizon."""
+    row = {"sequence": key, "preset": preset, "frames": looks["frames"], "open_water": looks["open_water"]}
     row.update({s: looks["medians"].get(s, math.nan) for s in STATISTICS})
     row.update({f"{s}_in_band": looks["in_band"].get(s) for s in ISSUE_STATISTICS})
+    row["no_horizon_images"] = looks.get("no_horizon_images", 0)
     return row
 
 

@@ -8,6 +8,7 @@ from pathlib import Path
 import typer
 from horizon_bench.benchmark.cli.options import json_option
 from horizon_bench.benchmark.cli.progress import progress_updates
+from horizon_bench.core.errors import InvalidParameterError
 from horizon_bench.core.jsontext import json_text
 from rich.console import Console
 from rich.table import Table
@@ -29,7 +30,9 @@ def appearance(
     montage_png: Path | None = typer.Option(
         None, "--montage", metavar="PNG", help="Also write a picture of the SEQs, one row each in the order given."
     ),
-    tiles: int = typer.Option(4, "--tiles", help="Frames in each row of --montage, evenly spaced (1 to 16)."),
+    tiles: int | None = typer.Option(
+        None, "--tiles", help="Frames in each row of --montage, evenly spaced (1 to 16; default 4)."
+    ),
 ) -> None:
     """Measure the appearance statistics of issue #21 on every frame with an image and a sky mask.
 
@@ -37,9 +40,10 @@ def appearance(
     against ground contrast), sky_cov (sky std / mean), sky_grad (sky brightness from its top
     third to its lowest tenth of rows, over its mean), sky_clipped (share of sky at 98 % of full
     scale or more), ground_edges (Canny edges per ground pixel after a 1 px blur); and ground_cov,
-    the sky's and ground's levels and the horizon's edge width. Prints medians over frames and
-    their 10-90 % range, per camera when there are several, and marks each of the five medians
-    inside or outside the 10-90 % range of real footage (benchmark/appearance.py). Never fails on it.
+    the sky's and ground's levels and the horizon's edge width. Prints medians over the images that
+    show a horizon (all of them where none does) and their 10-90 % range, per camera when there
+    are several, and marks each of the five medians inside or outside the 10-90 % range of real
+    footage (benchmark/appearance.py). Never fails on it.
 
     --montage PNG first writes a picture of the sequences (benchmark/montage.py): per SEQ a row of
     --tiles frames, evenly spaced, from the first camera; each tile the frame's luminance at full
@@ -48,9 +52,11 @@ def appearance(
     from horizon_bench.benchmark.appearance import report
     from horizon_bench.benchmark.montage import montage
 
+    if montage_png is None and tiles is not None:
+        raise InvalidParameterError("--tiles", tiles, "needs --montage PNG (the picture it lays out)")
     if montage_png is not None:
         # to stderr, so that --json's output stays one JSON document; echo: a long path is not wrapped
-        typer.echo(f"montage written to {montage(seqs, tiles, montage_png)}", err=True)
+        typer.echo(f"montage written to {montage(seqs, 4 if tiles is None else tiles, montage_png)}", err=True)
 
     with progress_updates("images") as progress:
         result = report(seqs, frames, progress)

@@ -2,8 +2,9 @@
 
 ``python -m horizon_bench.render.blender.envmap SPEC.json OUT.npz`` renders the world of
 :class:`render.blender.scene.BlenderScene` (the physical sky times ``render.sky_band``'s gain)
-through an equirectangular camera with every object hidden (the clouds too: Mitsuba draws them as
-geometry, ``render.mitsuba.clouds``), and saves
+through an equirectangular camera, with only the world built (``world_only``: no earth, hills,
+buildings, trees or clouds; Mitsuba draws its clouds as geometry, ``render.mitsuba.clouds``), and
+saves
 
 - ``radiance``: (H, W, 3) linear RGB, top row the zenith, in ``sky_band``'s layout (column centre
   ``j`` at azimuth ``atan2(y, x) = 2 pi (0.5 - (j + 0.5) / W)`` in the z-up world, x east);
@@ -52,7 +53,7 @@ def bake_sky(spec: SequenceSpec, width: int | None = None, samples: int = SAMPLE
 
     scene = BlenderScene(spec, Quality(samples=samples), world_only=True)
     bpy, sc = scene.bpy, scene.scene
-    for ob in sc.collection.objects:
+    for ob in sc.collection.objects:  # the scene's own camera: nothing but the world may be seen
         ob.hide_render = True
     data = bpy.data.cameras.new("envmap")
     data.type = "PANO"

@@ -16,6 +16,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+from horizon_bench.core.errors import HorizonBenchError
 from horizon_bench.core.seeding import sub_seed
 from horizon_bench.render.blender import require_bpy
 from horizon_bench.render.blender.camera import BLENDER_FROM_NED, camera_matrix, new_camera, set_intrinsics, set_matrix
@@ -57,7 +58,9 @@ class BlenderScene:
         apply(sc, quality, threads)
         self._tmp = tempfile.TemporaryDirectory(prefix="hb-blender-")
         self.sky_band, self._path_image = build_world(bpy, sc, spec, Path(self._tmp.name))
-        self.ground = self.relief = self.buildings = self.trees = self.farmsteads = self.clouds = None
+        self.world_only = world_only
+        self.ground = self.relief = self.buildings = self.trees = self.farmsteads = None
+        self.clouds = []
         if world_only:
             self.camera = new_camera(bpy, sc)
             return
@@ -100,6 +103,8 @@ class BlenderScene:
     # -- per frame -------------------------------------------------------------------------------
     def set_pose(self, position_ned: np.ndarray, world_from_body: np.ndarray, mount: Mount) -> None:
         """Place the camera, and the earth under it (so the horizon is exact for this position)."""
+        if self.world_only:
+            raise HorizonBenchError("a world-only BlenderScene (a sky bake's) has no earth to pose over")
         pos_b = BLENDER_FROM_NED @ np.asarray(position_ned, float)
         set_matrix(self.camera, camera_matrix(position_ned, world_from_body, mount))
         self.ground.location.x = float(pos_b[0])

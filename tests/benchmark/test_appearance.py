@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import shutil
 from pathlib import Path
 
 import cv2
@@ -14,6 +15,7 @@ import pytest
 from horizon_bench.benchmark import appearance as ap
 from horizon_bench.benchmark.cli import app
 from horizon_bench.benchmark.suite import make_sequence
+from horizon_bench.core.errors import HorizonBenchError
 from horizon_bench.core.images import read_image, read_mask
 from horizon_bench.render.dataset import RenderJob
 from horizon_bench.scenes.spec import load_spec, with_overrides
@@ -158,6 +160,14 @@ def test_summaries_leave_out_images_without_a_horizon_unless_none_has_one():
     assert out.loc["b", "ground_edges"] == pytest.approx(0.2) and out.loc["b", "frames"] == 1
     none = ap.summarize(df[df.frame == 2]).set_index("camera")  # no image shows one: all of them
     assert none.loc["all", "ground_edges"] == pytest.approx(9.0) and none.loc["all", "frames"] == 1
+    assert none.loc["all", "no_horizon_images"] == 0 and none.loc["b", "no_horizon_images"] == 0
+    # Decided once for the sequence: a camera none of whose images shows one has nothing kept.
+    down = df[df.frame != 1].reset_index(drop=True)  # b shows a horizon in neither frame 0 nor 2
+    per = ap.summarize(down).set_index("camera")
+    assert per.loc["all", "ground_edges"] == pytest.approx(0.1) and per.loc["all", "no_horizon_images"] == 3
+    assert per.loc["b", "frames"] == 0 and math.isnan(per.loc["b", "ground_edges"])
+    with pytest.raises(HorizonBenchError, match="horizon column"):
+        ap.summarize(df.assign(horizon=df["horizon"].astype(object).where(df.frame != 0, None)))
 
 
 def test_a_horizon_is_shown_only_where_both_regions_outlast_the_erosion():
@@ -231,3 +241,19 @@ def test_check_reports_the_appearance_beside_the_picture_check(rendered):
     assert looks["in_band"] == direct["in_band"] and looks["band"]["ground_edges"] == "0.02-0.13"
     text = runner.invoke(app, ["check", str(rendered)]).stdout
     assert "appearance, medians over 3 frame(s)" in text and "ground_edges 0.000 out (0.02-0.13)" in text
+
+
+def test_an_image_without_a_horizon_is_measured_then_left_out_of_the_summary(rendered, tmp_path):
+    seq = tmp_path / "seq"
+    shutil.copytree(rendered, seq)
+    frames = pd.read_parquet(seq / "frames.parquet")
+    row = frames[(frames.frame == 1) & (frames.camera == "cam1")].iloc[0]
+    cv2.imwrite(str(seq / row["mask"]), np.zeros(read_mask(seq / row["mask"]).shape, np.uint8))  # all ground
+    table = ap.measure_sequence(seq)
+    flags = {(int(r.frame), str(r.camera)): bool(r.horizon) for r in table.itertuples()}
+    assert [k for k, shown in flags.items() if not shown] == [(1, "cam1")] and len(flags) == 6
+    looks = ap.sequence_appearance(seq)
+    assert looks["no_horizon_images"] == 1 and looks["frames"] == 3  # frame 1 stays through cam0
+    kept = table[table.horizon]
+    assert looks["medians"]["ground_edges"] == pytest.approx(float(np.median(kept.ground_edges)))
+    assert looks["medians"]["sky_cov"] == pytest.approx(float(np.median(kept.sky_cov)))

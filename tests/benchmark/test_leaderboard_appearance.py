@@ -8,7 +8,7 @@ import shutil
 import pandas as pd
 import pytest
 from horizon_bench.benchmark.appearance import ISSUE_STATISTICS, STATISTICS, sequence_appearance
-from horizon_bench.benchmark.leaderboard import write_leaderboard
+from horizon_bench.benchmark.leaderboard import frames_shown, write_leaderboard
 from horizon_bench.benchmark.scoring import score_one
 from horizon_bench.benchmark.suite import sequence_dir
 from horizon_bench.detector.base import make_detector
@@ -64,3 +64,10 @@ def test_appearance_csv_beside_an_unchanged_leaderboard_csv(board):
     for s in STATISTICS:
         assert table[s][0] == pytest.approx(looks["medians"][s], rel=1e-5, abs=1e-9)
     assert [bool(table[f"{s}_in_band"][0]) for s in ISSUE_STATISTICS] == [looks["in_band"][s] for s in ISSUE_STATISTICS]
+    # The newest column last: the images left out for showing no horizon (none here).
+    assert list(table.columns)[-1] == "no_horizon_images" and table.no_horizon_images[0] == 0
+
+
+def test_the_medians_say_how_many_images_they_leave_out():
+    assert frames_shown({"frames": 13, "no_horizon_images": 35}) == "13 frames; 35 images without a horizon left out"
+    assert frames_shown({"frames": 3, "no_horizon_images": 0}) == "3 frames"

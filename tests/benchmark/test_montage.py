@@ -17,6 +17,7 @@ from horizon_bench.benchmark.cli import run_cli
 from horizon_bench.core.errors import InvalidParameterError
 from horizon_bench.core.images import write_png
 from horizon_bench.core.tables import write_frames
+from horizon_bench.scenes.sequence import read_sequence
 
 from tests.conftest import write_analytic_sequence
 
@@ -168,3 +169,10 @@ def test_command_writes_the_picture_and_still_prints_the_table(seqs, tmp_path, c
     assert _read(out).shape == (mt.GAP_PX + mt.LABEL_PX + 240 + mt.GAP_PX, mt.GAP_PX + 320 + mt.GAP_PX)
     assert run_cli(["appearance", str(seqs["plains"]), "--montage", str(out), "--tiles", "17"]) == 2
     assert "--tiles = 17 is not allowed" in capsys.readouterr().err
+    assert run_cli(["appearance", str(seqs["plains"]), "--tiles", "3"]) == 2  # no picture to lay out
+    assert "--tiles = 3 is not allowed" in capsys.readouterr().err
+
+
+def test_each_row_is_labelled_with_its_sequence_camera_and_frames(seqs):
+    assert mt.choose_row(read_sequence(seqs["plains"]), 3).label() == "plains-96x72: cam0, frames 0, 3, 6"
+    assert mt.choose_row(read_sequence(seqs["wide"]), 1).label() == "wide-128x72: cam0, frame 0"
