@@ -33,8 +33,12 @@ def generate(
     resolution: str | None = typer.Option(None, "--resolution", help="Resample every camera to WxH pixels, same lens."),
     ahrs: Tier | None = typer.Option(None, "--ahrs", help="Override the spec's AHRS tier."),
     seed: int | None = typer.Option(None, "--seed", min=0, help="Override the spec's seed."),
-    look: Look | None = typer.Option(None, "--look", help="Give the spec a named look's camera, sky and land: "
-                                     "'clean' (raw linear mono sensor, flat fields) or 'realistic' (the defaults)."),
+    look: Look | None = typer.Option(
+        None,
+        "--look",
+        help="Give the spec a named look's camera, sky and land: "
+        "'clean' (raw linear mono sensor, flat fields) or 'realistic' (the defaults).",
+    ),
     labels_only: bool = typer.Option(False, "--labels-only", help="Write sequence.json and frames.parquet, no images."),
     renderer: Renderer = typer.Option(Renderer("blender"), "--renderer", help="Which renderer draws the images."),
     workers: int = workers_option("Render processes"),

@@ -37,7 +37,10 @@ def workers_option(what: str = "Processes") -> Any:
 def scheduler_option(what: str) -> Any:
     """``--scheduler ADDRESS`` (or the environment variable): do ``what`` on that Dask cluster."""
     return typer.Option(
-        None, "--scheduler", envvar=SCHEDULER_ENV, help=f"{what} on the Dask cluster of this scheduler (tcp://HOST:PORT)."
+        None,
+        "--scheduler",
+        envvar=SCHEDULER_ENV,
+        help=f"{what} on the Dask cluster of this scheduler (tcp://HOST:PORT).",
     )
 
 

@@ -219,8 +219,11 @@ def sequence_meta(
         # No scene spec made these images; the spec says where they came from. "ahrs.tier" is read
         # by the leaderboard: "recorded" for a flight log, "none" where the source has no AHRS, a
         # named tier with "simulated": true for a prior drawn over the labels.
-        "spec": {"imported": kind, "ahrs": simulated_ahrs or {"tier": "recorded" if has_ahrs else "none"},
-                 "source": source},
+        "spec": {
+            "imported": kind,
+            "ahrs": simulated_ahrs or {"tier": "recorded" if has_ahrs else "none"},
+            "source": source,
+        },
         "renderer": {"name": f"import-{kind}", "version": ours},
         "cameras": {name: camera_entry(cal) for name, cal in cameras.items()},
         "world": {"earth": "flat", "radius_m": EARTH_RADIUS_M, "refraction": 0.0},

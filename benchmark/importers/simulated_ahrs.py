@@ -125,7 +125,6 @@ def clip_of_name(stem: str) -> str:
     return head if sep and head and tail.isdigit() else stem
 
 
-
 def with_simulated_prior(
     frames: pd.DataFrame, cals: dict[str, Calibration], sim: SimulatedAhrs | None, clips: pd.Series | list[str]
 ) -> tuple[pd.DataFrame, dict[str, Any] | None]:

@@ -95,4 +95,3 @@ def bake_band(bpy, sc, tmp: Path) -> np.ndarray:
         bpy.data.objects.remove(cam)
         bpy.data.cameras.remove(data)
     return rgb[::-1].astype(np.float64)
-

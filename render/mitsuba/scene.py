@@ -121,8 +121,12 @@ class MitsubaScene:
         clouds, deck = cloud_shapes(mi, spec)
         self.scene = mi.load_dict({"type": "scene", "sky": env, **shapes, **clouds})
         self.params = mi.traverse(self.scene)
-        self.haze = HazeIntegrator(sky["path_radiance"], 1000.0 * spec.sky.haze_visibility_km, quality.max_bounces + 1,
-                                   CloudHits(mi, deck) if deck is not None else None)
+        self.haze = HazeIntegrator(
+            sky["path_radiance"],
+            1000.0 * spec.sky.haze_visibility_km,
+            quality.max_bounces + 1,
+            CloudHits(mi, deck) if deck is not None else None,
+        )
         self.labels = cloud_labels(mi, deck, mi.load_dict({"type": "aov", "aovs": "dd.y:depth"}))
         self._sensors: dict[Overscan, tuple] = {}
         self._to_world = np.eye(4)

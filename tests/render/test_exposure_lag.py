@@ -95,8 +95,14 @@ def test_a_step_is_followed_as_one_minus_exp_of_t_over_tau():
     limited = clean_sensor(exposure="auto", exposure_lag_s=0.5, auto_min_ev=-1.0, auto_max_ev=1.0)
     assert lagged_ev(None, 5.0, 0.0, limited) == 1.0
     with pytest.raises(SpecError, match="exposure_lag_s"):
-        parse_spec({"rig": {"cameras": [{"name": "c", "hfov_deg": 60.0}],
-                            "sensor": {"exposure": "fixed", "exposure_lag_s": 1.0}}})
+        parse_spec(
+            {
+                "rig": {
+                    "cameras": [{"name": "c", "hfov_deg": 60.0}],
+                    "sensor": {"exposure": "fixed", "exposure_lag_s": 1.0},
+                }
+            }
+        )
 
 
 def _meters(seq_root: Path) -> dict[tuple[int, str], float]:

@@ -93,8 +93,9 @@ def test_auto_exposure_limits_must_be_ordered():
 
 
 def test_an_rgb_sensor_has_independent_shot_noise_per_channel():
-    s = clean_sensor(colour="rgb", bit_depth=16, exposure_ev=0.0, full_well_e=10_000.0, read_noise_e=0.0,
-                     vignetting=0.0)
+    s = clean_sensor(
+        colour="rgb", bit_depth=16, exposure_ev=0.0, full_well_e=10_000.0, read_noise_e=0.0, vignetting=0.0
+    )
     rad = np.broadcast_to(np.array([0.2, 0.5, 0.8]), (100, 100, 3))
     img = expose(rad, Camera.from_fov(100, 100, 60.0), s, seed=3, frame=0, camera_name="c")
     electrons = img.reshape(-1, 3).astype(float) / 65535.0 * 10_000.0

@@ -125,12 +125,18 @@ def test_a_named_look_sets_its_fields_and_nothing_else():
     assert (real.rig.sensor.response, real.rig.sensor.exposure, real.rig.sensor.colour) == ("film", "auto", "rgb")
     assert real.terrain.ground_detail == "rich" and real.sky.aerosol_density == 10.0
     # What no look names stays the spec's: the flight, the lens, the sun, the sensor's bit depth.
-    assert (real.flight, real.rig.cameras, real.sky.sun_elevation_deg) == (base.flight, base.rig.cameras,
-                                                                           base.sky.sun_elevation_deg)
+    assert (real.flight, real.rig.cameras, real.sky.sun_elevation_deg) == (
+        base.flight,
+        base.rig.cameras,
+        base.sky.sun_elevation_deg,
+    )
     assert real.rig.sensor.bit_depth == base.rig.sensor.bit_depth and real.terrain.kind == base.terrain.kind
     clean = with_overrides(real, look="clean")
-    assert (clean.rig.sensor.response, clean.rig.sensor.exposure, clean.terrain.ground_detail) == ("linear", "fixed",
-                                                                                                   "plain")
+    assert (clean.rig.sensor.response, clean.rig.sensor.exposure, clean.terrain.ground_detail) == (
+        "linear",
+        "fixed",
+        "plain",
+    )
     assert clean.rig.sensor == base.rig.sensor.model_copy(update=CLEAN_LOOK["sensor"])
     # The realistic look is the defaults: a preset that sets none of its fields is already in it.
     assert real == base and SensorSpec().response == "film" and real.rig.sensor == SensorSpec()
