@@ -306,11 +306,12 @@ def summarize(df: pd.DataFrame) -> pd.DataFrame:
     else:
         shown = pd.Series(True, index=df.index)
     kept = shown if shown.any() else pd.Series(True, index=df.index)
-    cams = sorted(df["camera"].astype(str).unique())
+    camera = df["camera"].astype(str)
+    cams = sorted(camera.unique())
     rows = [_summary_row("all", df, kept)]
     if len(cams) > 1:
         for c in cams:
-            sel = df["camera"].astype(str) == c
+            sel = camera == c
             rows.append(_summary_row(c, df[sel], kept[sel]))
     return pd.DataFrame(rows)
 

@@ -350,7 +350,7 @@ APPEARANCE_NOTE = (
 
 def frames_shown(looks: dict) -> str:
     """How many frames the appearance medians are over, and how many images showed no horizon."""
-    left = looks.get("no_horizon_images", 0)
+    left = looks["no_horizon_images"]
     return f"{looks['frames']} frames" + (f"; {left} images without a horizon left out" if left else "")
 
 
@@ -360,7 +360,7 @@ def appearance_row(key: str, preset: str, looks: dict) -> dict:
     row = {"sequence": key, "preset": preset, "frames": looks["frames"], "open_water": looks["open_water"]}
     row.update({s: looks["medians"].get(s, math.nan) for s in STATISTICS})
     row.update({f"{s}_in_band": looks["in_band"].get(s) for s in ISSUE_STATISTICS})
-    row["no_horizon_images"] = looks.get("no_horizon_images", 0)
+    row["no_horizon_images"] = looks["no_horizon_images"]
     return row
 
 
