@@ -26,7 +26,8 @@ def write_png(path: str | Path, image: np.ndarray, rgb: bool = False) -> Path:
             f"{path}: PNG images must be uint8 or uint16, H x W or H x W x 3; got {img.dtype} {img.shape}"
         )
     if rgb and img.ndim == 3:
-        img = np.ascontiguousarray(img[..., ::-1])  # OpenCV writes B, G, R: the file then holds R, G, B
+        # OpenCV writes B, G, R: the file then holds R, G, B (cvtColor: a reversed copy, faster)
+        img = cv2.cvtColor(np.ascontiguousarray(img), cv2.COLOR_RGB2BGR)
     ok, buf = cv2.imencode(".png", img)
     if not ok:
         raise HorizonBenchError(f"{path}: PNG encoding failed")

@@ -120,10 +120,14 @@ def normalize_image(image: np.ndarray) -> np.ndarray:
     return np.nan_to_num(img.astype(np.float32), nan=0.0, posinf=1.0, neginf=0.0)
 
 
-def checked_image(image: np.ndarray, camera) -> np.ndarray | None:
-    """The image as float32 in [0, 1], or None when its size does not match the camera."""
-    img = normalize_image(image)
-    return img if img.shape == (camera.height, camera.width) else None
+def size_mismatch(img: np.ndarray, camera) -> Detection | None:
+    """The invalid detection a detector answers for a 2-D image whose size is not the camera's
+    (naming both), or None when it fits."""
+    if img.shape == (camera.height, camera.width):
+        return None
+    size = "x".join(str(n) for n in img.shape[1::-1])
+    reason = f"image {size} does not match the camera ({camera.width}x{camera.height})"
+    return Detection(valid=False, extra={"reason": reason})
 
 
 def raw_image(image: np.ndarray) -> tuple[np.ndarray, float]:

@@ -16,7 +16,7 @@ from typing import Annotated
 
 import cv2
 import numpy as np
-from horizon_bench.detector.base import Detection, Detector, FrameInput, Params, checked_image
+from horizon_bench.detector.base import Detection, Detector, FrameInput, Params, normalize_image, size_mismatch
 from horizon_bench.detector.prior import to_pixels
 from horizon_bench.scenes.camera import Camera
 from horizon_bench.scenes.lines import HorizonLine
@@ -92,9 +92,9 @@ class Ettinger(Detector):
     def detect(self, image: np.ndarray, frame: FrameInput) -> Detection:
         p = self.params
         cam = frame.calibration.camera
-        img = checked_image(image, cam)
-        if img is None:
-            return Detection(valid=False, extra={"reason": "image does not match the camera"})
+        img = normalize_image(image)
+        if (mismatch := size_mismatch(img, cam)) is not None:
+            return mismatch
         xy, w, h = _grid(cam, p.width)
         vals = cv2.resize(img, (w, h), interpolation=cv2.INTER_AREA).ravel().astype(np.float64)
         min_n = max(1, int(p.min_fraction * len(vals)))

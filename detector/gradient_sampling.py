@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from typing import Annotated
 
 import numpy as np
-from horizon_bench.detector.base import Detection, Detector, FrameInput, Params, raw_image
+from horizon_bench.detector.base import Detection, Detector, FrameInput, Params, raw_image, size_mismatch
 from horizon_bench.detector.kernels import search_kernel
 from horizon_bench.detector.prior import PixelLine, Prior, ahrs_prior, from_pixels
 from horizon_bench.scenes.camera import Camera
@@ -184,8 +184,8 @@ class GradientSampling(Detector):
         if not prior.valid:
             return Detection(valid=False, extra={"reason": "prior off the image"})
         img, full_scale = raw_image(image)
-        if img.shape != (camera.height, camera.width):
-            return Detection(valid=False, extra={"reason": f"image {img.shape} does not match the camera"})
+        if (mismatch := size_mismatch(img, camera)) is not None:
+            return mismatch
         grid = search_grid(prior, camera, self.params)
         r, k, score = search_fast(img, camera, grid, distort, self.params.min_pairs)
         score /= full_scale

@@ -14,7 +14,7 @@ from typing import Annotated
 
 import cv2
 import numpy as np
-from horizon_bench.detector.base import Detection, Detector, FrameInput, Params, checked_image
+from horizon_bench.detector.base import Detection, Detector, FrameInput, Params, normalize_image, size_mismatch
 from horizon_bench.detector.prior import to_pixels
 from horizon_bench.scenes.lines import fit_line_tls
 from pydantic import Field
@@ -40,9 +40,9 @@ class Hough(Detector):
     def detect(self, image: np.ndarray, frame: FrameInput) -> Detection:
         p = self.params
         cam = frame.calibration.camera
-        img = checked_image(image, cam)
-        if img is None:
-            return Detection(valid=False, extra={"reason": "image does not match the camera"})
+        img = normalize_image(image)
+        if (mismatch := size_mismatch(img, cam)) is not None:
+            return mismatch
         scale = min(1.0, p.max_width / cam.width)
         small = cv2.resize(img, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA) if scale < 1 else img
         if p.blur_sigma > 0:

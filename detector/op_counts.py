@@ -208,6 +208,8 @@ def robust_ops(params: RobustParams, camera: Camera) -> DatapathCount:
     tukey_point = Ops(mults=2 + 6 + 2 + 3, adds=3 + 5 + 3 + 1, divs=1, comps=1 + lg + 1)
     tukey_iter = Ops(divs=2, comps=1 + 1 + 1, trig=3, mults=1 + 1 + 2 + 1 + 1, adds=1 + 1 + 1 + 2)
     it = z["tukey_iterations"]
+    # The weights' cap: the steps' median (log2 m comparisons a point), a product, a minimum.
+    cap = Ops(mults=1, comps=lg + 1) if params.weight_cap > 0.0 else Ops()
     stages = {
         "cells": dataclasses.replace(cell.times(c), memory_words=2 * c),
         "binning": dataclasses.replace(whole + angle.times(t) + binning.times(c * t), memory_words=12 * (b + 1 + c)),
@@ -221,7 +223,7 @@ def robust_ops(params: RobustParams, camera: Camera) -> DatapathCount:
             + per_edge.times(e),
             memory_words=2 * n_s + 2 * e,
         ),
-        "tukey": dataclasses.replace(tukey_point.times(e * it) + tukey_iter.times(it), memory_words=e),
+        "tukey": dataclasses.replace(tukey_point.times(e * it) + tukey_iter.times(it) + cap.times(e), memory_words=e),
     }
     trips = {"cells": c, "cell_reads": c * m, "cell_sums": c, "angles": t, "binned": c * t,
              "splits": splits, "region_solves": 2 * splits + 1, "profile_samples": e * n_s, "steps": e * steps,

@@ -19,7 +19,8 @@
    ``window`` cells either way) gives the position of the step of the coarse split's sign; of the
    steps at least ``first_share`` of the strongest, the one nearest the sky (a hazy distant band
    lies between the sky and the near ground). A line fitted to those positions with Tukey weights
-   (robust to the points that met a field edge or a tree) replaces the coarse line when it moves
+   (robust to the points that met a field edge or a tree), each point first weighted by its step
+   (capped at ``weight_cap`` times the median step where that is set), replaces the coarse line when it moves
    less than the window and turns less than ``max_turn_deg``. Where fewer than ``min_agree`` of
    the edge points agree with it, the image contradicts itself and the answer is the prior's line.
 3. **Answer.** "No horizon" when the prior's odds that the horizon is in view, times
@@ -44,7 +45,7 @@ from dataclasses import dataclass
 from typing import Annotated
 
 import numpy as np
-from horizon_bench.detector.base import Detection, Detector, FrameInput, Params, raw_image
+from horizon_bench.detector.base import Detection, Detector, FrameInput, Params, raw_image, size_mismatch
 from horizon_bench.detector.prior import PixelLine, from_pixels, line_prior
 from horizon_bench.detector.region_kernels import cell_features, edge_profiles, fit_line_tukey, split_scores
 from horizon_bench.scenes.attitude import Attitude, camera_down
@@ -74,6 +75,11 @@ class RobustParams(Params):
     side_px: Annotated[int, Field(ge=1, le=32)] = 3
     first_share: Annotated[float, Field(gt=0.0, le=1.0)] = 0.15
     max_turn_deg: Annotated[float, Field(gt=0.0, le=45.0)] = 5.0
+    # An edge point's weight in the fit is its step, capped at this multiple of the median step
+    # (0: uncapped), so that the most contrasted stretch of a skyline does not tilt the line.
+    # Uncapped by default: a cap of 0.5-1 helps the synthetic ridges and snowfields and costs the
+    # real footage (docs/design.md, "The robust detector").
+    weight_cap: Annotated[float, Field(ge=0.0, le=100.0)] = 0.0
     # Below this share of edge points on the fitted line the answer is the prior itself.
     min_agree: Annotated[float, Field(ge=0.0, le=1.0)] = 0.1
     # The evidence for a horizon in view: its log-odds grow by evidence_slope per unit of the
@@ -170,8 +176,8 @@ class Robust(Detector):
         p = self.params
         cam = frame.calibration.camera
         img, full_scale = raw_image(image)
-        if img.shape != (cam.height, cam.width):
-            return Detection(valid=False, extra={"reason": f"image {img.shape} does not match the camera"})
+        if (mismatch := size_mismatch(img, cam)) is not None:
+            return mismatch
         grid = cell_grid(cam, p.cells)
         feats = cell_features(img, grid.us, grid.vs, grid.half, grid.stride, full_scale)
         prior = _prior_line(frame)
@@ -288,7 +294,10 @@ class Robust(Detector):
         if ok.sum() < 4:
             return line, 0.0
         pts = base[ok] + pos[ok][:, None] * n[None, :]
-        cu, cv, nu, nv = fit_line_tukey(pts[:, 0], pts[:, 1], strength[ok], n[0], n[1], 1.0, 4)
+        weight = strength[ok]
+        if p.weight_cap > 0.0:
+            weight = np.minimum(weight, p.weight_cap * float(np.median(weight)))
+        cu, cv, nu, nv = fit_line_tukey(pts[:, 0], pts[:, 1], weight, n[0], n[1], 1.0, 4)
         c, nn = np.array([cu, cv]), np.array([nu, nv])
         res = (pts - c) @ nn
         tol = 0.01 * cam.height

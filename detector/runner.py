@@ -2,7 +2,8 @@
 
 Results go to ``SEQ/detections/NAME.parquet`` (the columns of docs/design.md, "The sequence
 directory", plus the distorted polyline as JSON), with ``NAME.json`` beside it recording the
-detector, its parameters, the project version and the SHA-256 of every image read (each row
+detector, its parameters, the project version, a digest of the detectors' source (and of the
+scenes' conventions they use: a code change recomputes the table) and the SHA-256 of every image read (each row
 also carries its image's checksum). The table is written first and its JSON last, once, so a
 ``NAME.json`` always describes the ``NAME.parquet`` beside it (its ``table_sha256``), and a run that
 fails leaves the earlier pair, if any, as it was. While running, finished rows are flushed to
@@ -20,6 +21,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+import horizon_bench.scenes as scenes_package
 import numpy as np
 import pandas as pd
 from horizon_bench.core import images
@@ -28,11 +30,14 @@ from horizon_bench.core.files import sha256_bytes, sha256_file
 from horizon_bench.core.locking import Wait
 from horizon_bench.core.names import check_name
 from horizon_bench.core.tables import detections_path, read_detections, write_detections
-from horizon_bench.core.version import project_version
+from horizon_bench.core.version import project_version, source_sha256
 from horizon_bench.detector.base import Detector
 from horizon_bench.detector.frames import detection_rows
 from horizon_bench.detector.remote import ROW_COLUMNS, detect_chunk_task
 from horizon_bench.scenes.sequence import Sequence, open_sequence, verify_files, write_json
+
+# What a detection depends on besides its inputs: the detectors' code and the conventions they use.
+CODE_DIRS = (Path(__file__).resolve().parent, Path(scenes_package.__file__).resolve().parent)
 
 
 @dataclass(frozen=True)
@@ -67,6 +72,7 @@ def _identity(detector: Detector, seq: Sequence) -> dict:
         "detector": detector.name,
         "params": detector.params.model_dump(mode="json"),
         "version": project_version(),
+        "code_sha256": source_sha256(*CODE_DIRS),
         "sequence_seed": seq.meta.get("seed"),
         "rows": len(seq.frames),
         "frame_inputs_sha256": _frame_inputs_sha256(seq),

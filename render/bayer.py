@@ -25,8 +25,11 @@ def channel_map(pattern: str, height: int, width: int) -> np.ndarray:
 
 def mosaic(rgb: np.ndarray, pattern: str) -> np.ndarray:
     """The raw mosaic (H, W) of an R, G, B image (H, W, 3): each photosite keeps its filter's colour."""
-    ch = channel_map(pattern, rgb.shape[0], rgb.shape[1])
-    return np.take_along_axis(rgb, ch[..., None], axis=2)[..., 0]
+    out = np.empty(rgb.shape[:2], dtype=rgb.dtype)
+    for dy in (0, 1):  # one strided copy per site of the 2 x 2 block: the same values as channel_map's pick
+        for dx in (0, 1):
+            out[dy::2, dx::2] = rgb[dy::2, dx::2, CHANNEL[pattern[2 * dy + dx]]]
+    return out
 
 
 def demosaic(raw: np.ndarray, pattern: str, method: str = "bilinear") -> np.ndarray:

@@ -19,6 +19,7 @@ monochrome, within a few hundredths of a pixel at a sky-ground edge for colour.)
 
 from __future__ import annotations
 
+import functools
 from typing import get_args
 
 import numpy as np
@@ -43,6 +44,18 @@ def tone_curve(x: np.ndarray, response: str, gamma: float = 2.2) -> np.ndarray:
         xc, kc = x**FILM_CONTRAST, FILM_MID**FILM_CONTRAST
         return (1.0 + kc) * xc / (xc + kc)
     raise ValueError(f"response = {response!r} is not allowed: one of {', '.join(RESPONSES)}")
+
+
+@functools.lru_cache(maxsize=16)
+def tone_table(response: str, gamma: float, size: int, full_scale: int) -> np.ndarray:
+    """:func:`tone_curve` of every integer signal ``n / full_scale``, ``n`` = 0 .. ``size`` - 1 (float64,
+    read-only, kept per curve): an integer code ``n`` (an ADC's, or a demosaiced uint16 value) indexes
+    it for the very value ``tone_curve(n / full_scale)`` gives, at a small share of its cost per pixel."""
+    if size < 1 or full_scale < 1:
+        raise ValueError(f"size = {size} and full_scale = {full_scale} are not allowed: both must be at least 1")
+    out = tone_curve(np.arange(size) / float(full_scale), response, gamma)
+    out.flags.writeable = False
+    return out
 
 
 def linear_signal(y: np.ndarray, response: str, gamma: float = 2.2) -> np.ndarray:

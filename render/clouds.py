@@ -8,8 +8,15 @@ stands along the horizon. Both sheets share one seeded, periodic opacity tile (a
 spectrum and edge softness depend on ``sky.cloud_kind``): the share of the area with opacity above
 :data:`SKY_OPACITY` is ``sky.cloud_cover``. A camera ray whose first such hit is a cloud labels its
 pixel as sky; through a thinner edge it labels what lies behind. The sheets are white and diffuse;
-the base's albedo greys where the cloud is thick (little light diffuses through to a real base).
-Tile row 0 lies at v = 0; u runs east (x), v north (y), one unit per :attr:`CloudDeck.period_m`.
+the base's albedo greys where the cloud is thick. A real cloud's base is lit mostly from above,
+by the sunlight and skylight that diffuse through the cloud: seen from below, the base sheet emits
+that light (:func:`underside_radiance`), ``T E / pi`` for the irradiance ``E`` on the cloud's top
+and the two-stream diffuse transmission ``T = 1 / (1 + 3/4 (1 - g) tau)`` of a conservatively
+scattering layer of optical depth ``tau`` (:data:`TAU_EDGE` at the cloud's edge to :data:`TAU_THICK`
+where it is thickest) and asymmetry ``g`` (:data:`ASYMMETRY`, water droplets in visible light).
+Without it the bases, lit only by the ground, came out at a third of the sky's brightness: dark grey
+blobs that no real footage shows. Tile row 0 lies at v = 0; u runs east (x), v north (y), one
+unit per :attr:`CloudDeck.period_m`.
 """
 
 from __future__ import annotations
@@ -28,6 +35,8 @@ TILE_TEXELS = 1024
 TILE_M = 24_000.0  # the opacity tile's period: many cells per tile, no repeat within a view's near field
 CLOUD_ALBEDO = 0.85  # a cloud top reflects most visible light, about white
 BASE_SHADE = 0.3  # the share of the base's albedo a fully thick cloud loses (the tone varies across a base)
+ASYMMETRY = 0.85  # the mean cosine of scattering by cloud droplets in visible light
+TAU_EDGE, TAU_THICK = 10.0, 60.0  # optical depth at a cloud's edge and where the deck's field peaks
 REACH_VISIBILITIES = 10.0  # beyond this many haze visibilities a cloud shows exp(-10) of itself
 MAX_ALTITUDE_M = 3000.0  # the highest flight (scenes.spec.FlightSpec), which sees the farthest clouds
 FLIGHT_MARGIN_M = 20_000.0  # the sheets are centred on the start; the flight wanders this far
@@ -56,11 +65,13 @@ KINDS = {
 
 @dataclass(frozen=True)
 class CloudDeck:
-    """One deck's textures: ``opacity`` (N, N) in [0, 1] and the sheets' albedo (N, N, 3), float32."""
+    """One deck's textures, float32: ``opacity`` (N, N) in [0, 1], the sheets' albedo (N, N, 3) and
+    ``transmission`` (N, N), the share of the irradiance on the cloud's top that diffuses out of its base."""
 
     opacity: np.ndarray
     base_albedo: np.ndarray
     top_albedo: np.ndarray
+    transmission: np.ndarray
     period_m: float
     base_m: float
     top_m: float
@@ -74,7 +85,24 @@ def cloud_deck(sky: SkySpec, seed: int, texels: int = TILE_TEXELS) -> CloudDeck 
     opacity, thickness = opacity_and_thickness(field, sky.cloud_cover, KINDS[sky.cloud_kind].edge)
     top = np.full((texels, texels, 3), CLOUD_ALBEDO, np.float32)
     base = (CLOUD_ALBEDO * (1.0 - BASE_SHADE * thickness))[..., None].repeat(3, -1).astype(np.float32)
-    return CloudDeck(opacity.astype(np.float32), base, top, TILE_M, sky.cloud_base_m, sky.cloud_top_m)
+    tau = TAU_EDGE + (TAU_THICK - TAU_EDGE) * thickness
+    transmission = diffuse_transmission(tau).astype(np.float32)
+    return CloudDeck(opacity.astype(np.float32), base, top, transmission, TILE_M, sky.cloud_base_m, sky.cloud_top_m)
+
+
+def diffuse_transmission(tau: np.ndarray | float, g: float = ASYMMETRY) -> np.ndarray:
+    """The share of diffuse light a non-absorbing layer of optical depth ``tau`` lets through (the
+    two-stream approximation): ``1 / (1 + 3/4 (1 - g) tau)``."""
+    return 1.0 / (1.0 + 0.75 * (1.0 - g) * np.asarray(tau, np.float64))
+
+
+def underside_radiance(deck: CloudDeck, irradiance_rgb: np.ndarray) -> np.ndarray:
+    """The radiance (N, N, 3; W m^-2 sr^-1 in the renderers' units) the base sheet emits downwards
+    where it is cloud, for the horizontal irradiance ``irradiance_rgb`` (3,) on the deck's top:
+    ``transmission E / pi``, spread evenly over the lower hemisphere (a thick cloud's base is about
+    Lambertian). Multiply by the opacity where the sheet is partly clear."""
+    e = np.asarray(irradiance_rgb, np.float64).reshape(3)
+    return (deck.transmission[..., None] * (e / math.pi)).astype(np.float32)
 
 
 def cloud_field(kind: str, seed: int, texels: int = TILE_TEXELS) -> np.ndarray:

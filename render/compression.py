@@ -24,8 +24,10 @@ def encode(image8: np.ndarray, kind: str, quality: int) -> bytes:
     """The encoded bytes of a uint8 image (H, W) grey or (H, W, 3) R, G, B; ``quality`` is the
     JPEG quality or the H.264 CRF."""
     if kind == "jpeg":
-        img = image8[..., ::-1] if image8.ndim == 3 else image8  # OpenCV encodes B, G, R
-        ok, buf = cv2.imencode(".jpg", np.ascontiguousarray(img), [cv2.IMWRITE_JPEG_QUALITY, int(quality)])
+        # OpenCV encodes B, G, R (cvtColor swaps the channels, as a reversed copy would, faster)
+        img = np.ascontiguousarray(image8)
+        img = cv2.cvtColor(img, cv2.COLOR_RGB2BGR) if img.ndim == 3 else img
+        ok, buf = cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, int(quality)])
         if not ok:
             raise RuntimeError("JPEG encoding failed")
         return buf.tobytes()
@@ -39,7 +41,7 @@ def decode(data: bytes, kind: str, shape: tuple[int, ...]) -> np.ndarray:
     if kind == "jpeg":
         flags = cv2.IMREAD_COLOR if len(shape) == 3 else cv2.IMREAD_GRAYSCALE
         img = cv2.imdecode(np.frombuffer(data, np.uint8), flags)
-        img = img[..., ::-1] if len(shape) == 3 else img
+        img = cv2.cvtColor(img, cv2.COLOR_BGR2RGB) if len(shape) == 3 else img
     elif kind == "h264":
         ctx = av.CodecContext.create("h264", "r")
         ctx.thread_count = 1

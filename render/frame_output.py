@@ -20,6 +20,7 @@ import io
 import json
 import math
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, replace
 from pathlib import Path
 
@@ -148,15 +149,25 @@ def _develop(
     sensor = spec.rig.sensor
     sun = _sun(seq, spec, frame, camera_name) if sensor.spreads_sun else None
     image, ev = expose_with_ev(rgb_cam, cal.camera, sensor, spec.seed, frame, camera_name, sun, sky_cam, follow)
-    grey_image = grey(image) if image.ndim == 3 else image
-    glare_of = sensor if sensor.spreads_sun else None  # the glare on the horizon, as check measures it
-    seen = visibility.measure(
-        grey_image, cal.camera, g_cam, dip_rad, sky_cam, sensor.response, sensor.gamma, glare_of, sun
-    )
     rel_img = Path("images") / camera_name / f"{frame:06d}.png"
-    write_png(seq.root / rel_img, image, rgb=True)
-    return replace(staged, image=rel_img.as_posix(), image_sha256=sha256_file(seq.root / rel_img),
+    # The PNG's encoder (zlib, outside the GIL) runs beside the picture check: neither reads what
+    # the other writes, so the bytes and the record are those of one after the other, in less time.
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        written = pool.submit(_write_image, seq.root / rel_img, image)
+        grey_image = grey(image) if image.ndim == 3 else image
+        glare_of = sensor if sensor.spreads_sun else None  # the glare on the horizon, as check measures it
+        seen = visibility.measure(
+            grey_image, cal.camera, g_cam, dip_rad, sky_cam, sensor.response, sensor.gamma, glare_of, sun
+        )
+        image_sha256 = written.result()
+    return replace(staged, image=rel_img.as_posix(), image_sha256=image_sha256,
                    visibility=seen.to_row(), exposure_ev=float(ev))  # fmt: skip
+
+
+def _write_image(path: Path, image: np.ndarray) -> str:
+    """Write an item's image (PNG, R, G, B or monochrome) and return its file's SHA-256."""
+    write_png(path, image, rgb=True)
+    return sha256_file(path)
 
 
 def _sun(seq: Sequence, spec: SequenceSpec, frame: int, camera_name: str) -> np.ndarray | None:

@@ -87,11 +87,7 @@ def expose_with_ev(
         return _camera(radiance_rgb, camera, sensor, seed, frame, camera_name, sun_cam, sky, follow)
     lum = radiance_rgb @ LUMA if radiance_rgb.ndim == 3 else radiance_rgb
     signal = np.clip(lum * 2.0**sensor.exposure_ev, 0.0, None) * vignetting(camera, sensor.vignetting)
-    electrons = np.minimum(signal, 1.0) * sensor.full_well_e
-    gen = rng(seed, "sensor", frame, camera_name)
-    noisy = gen.poisson(electrons).astype(np.float64) + sensor.read_noise_e * gen.standard_normal(electrons.shape)
-    levels = 2**sensor.bit_depth - 1
-    dn = np.clip(np.rint(noisy / sensor.full_well_e * levels), 0, levels).astype(np.uint32)
+    dn = _adc(signal, sensor, rng(seed, "sensor", frame, camera_name))
     return (dn << (16 - sensor.bit_depth)).astype(np.uint16), float(sensor.exposure_ev)
 
 
@@ -121,26 +117,74 @@ def _camera(
     ev = exposure.auto_ev(lum * vig, sensor) if sensor.exposure == "auto" else float(sensor.exposure_ev)
     if follow is not None:
         ev = follow(ev)
-    signal = np.clip(radiance * 2.0**ev, 0.0, None) * (vig[..., None] if radiance.ndim == 3 else vig)
-    signal = local_tone.local_tone_map(signal, sensor.local_tone)  # on light the well has not clipped yet
-    if sensor.bayer != "none":
-        signal = bayer.mosaic(signal, sensor.bayer)
-    electrons = np.minimum(signal, 1.0) * sensor.full_well_e
-    gen = rng(seed, "sensor", frame, camera_name)
-    noisy = gen.poisson(electrons).astype(np.float64) + sensor.read_noise_e * gen.standard_normal(electrons.shape)
+    if sensor.bayer != "none" and sensor.local_tone == 0.0:
+        # Each photosite sees one channel: pick it before the per-pixel arithmetic, which is
+        # elementwise, so the mosaic is the very one of the full image at a third of the cost.
+        signal = bayer.mosaic(radiance, sensor.bayer)
+        signal *= 2.0**ev
+        np.clip(signal, 0.0, None, out=signal)
+        signal *= vig
+    else:
+        signal = np.clip(radiance * 2.0**ev, 0.0, None) * (vig[..., None] if radiance.ndim == 3 else vig)
+        signal = local_tone.local_tone_map(signal, sensor.local_tone)  # on light the well has not clipped yet
+        if sensor.bayer != "none":
+            signal = bayer.mosaic(signal, sensor.bayer)
+    raw = _adc(signal, sensor, rng(seed, "sensor", frame, camera_name))
     levels = 2**sensor.bit_depth - 1
     shift = 16 - sensor.bit_depth
-    raw = np.clip(np.rint(noisy / sensor.full_well_e * levels), 0, levels).astype(np.uint32)  # the ADC
     if sensor.bayer != "none":
-        value = bayer.demosaic((raw << shift).astype(np.uint16), sensor.bayer, sensor.demosaic) / float(levels << shift)
+        code = bayer.demosaic((raw << shift).astype(np.uint16), sensor.bayer, sensor.demosaic)
+        full, codes = levels << shift, 65536  # a demosaiced value may be any uint16
     else:
-        value = raw / float(levels)
-    if sensor.colour == "mono" and value.ndim == 3:
-        value = value @ LUMA
-    coded = camera_response.tone_curve(value, sensor.response, sensor.gamma)
-    image = (np.clip(np.rint(coded * levels), 0, levels).astype(np.uint32) << shift).astype(np.uint16)
+        code, full, codes = raw, levels, levels + 1
+    if sensor.colour == "mono" and code.ndim == 3:  # the luminance of the colour image: not an integer code
+        coded = camera_response.tone_curve((code / float(full)) @ LUMA, sensor.response, sensor.gamma)
+        image = (np.clip(np.rint(coded * levels), 0, levels).astype(np.uint32) << shift).astype(np.uint16)
+    else:  # an integer code: its stored value from a table, bit for bit the formula's
+        image = None
     if sensor.compression == "none":
+        if image is None:
+            image = _stored_table(sensor.response, sensor.gamma, sensor.bit_depth, full, codes)[code]
         return image, ev
     quality = sensor.jpeg_quality if sensor.compression == "jpeg" else sensor.h264_crf
-    image8 = np.rint(image / 257.0).astype(np.uint8)
-    return compression.compress(image8, sensor.compression, quality).astype(np.uint16) * 257, ev
+    if image is None:
+        image8 = _stored_table(sensor.response, sensor.gamma, sensor.bit_depth, full, codes, True)[code]
+    else:
+        image8 = np.rint(image / 257.0).astype(np.uint8)
+    decoded = compression.compress(image8, sensor.compression, quality).astype(np.uint16)
+    decoded *= 257
+    return decoded, ev
+
+
+def _adc(signal: np.ndarray, sensor: SensorSpec, gen: np.random.Generator) -> np.ndarray:
+    """The ADC's codes (uint32, 0 .. 2^bit_depth - 1) of the exposed light ``signal`` (share of full
+    scale; overwritten in place): the well clips it, Poisson shot noise in electrons, Gaussian read
+    noise (one definition for the raw monochrome sensor and the camera)."""
+    electrons = np.minimum(signal, 1.0, out=signal)
+    electrons *= sensor.full_well_e
+    noisy = gen.poisson(electrons).astype(np.float64)
+    read = gen.standard_normal(electrons.shape)
+    read *= sensor.read_noise_e
+    noisy += read
+    levels = 2**sensor.bit_depth - 1
+    noisy /= sensor.full_well_e
+    noisy *= levels
+    np.rint(noisy, out=noisy)
+    np.clip(noisy, 0, levels, out=noisy)
+    return noisy.astype(np.uint32)
+
+
+@functools.lru_cache(maxsize=16)
+def _stored_table(
+    response: str, gamma: float, bit_depth: int, full_scale: int, codes: int, eight_bit: bool = False
+) -> np.ndarray:
+    """The stored value of every integer code ``0 .. codes - 1``: the tone curve of ``code /
+    full_scale``, quantized to ``bit_depth`` bits, MSB-aligned in 16 (uint16), or that value's 8-bit
+    image for the encoder (uint8); read-only, kept per curve."""
+    levels = 2**bit_depth - 1
+    coded = camera_response.tone_table(response, gamma, codes, full_scale)
+    table = (np.clip(np.rint(coded * levels), 0, levels).astype(np.uint32) << (16 - bit_depth)).astype(np.uint16)
+    if eight_bit:
+        table = np.rint(table / 257.0).astype(np.uint8)
+    table.flags.writeable = False
+    return table

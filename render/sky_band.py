@@ -99,3 +99,17 @@ def sun_direction(elevation_deg: float, azimuth_deg: float) -> np.ndarray:
     """Unit direction to the sun in the z-up world (x east, y north), azimuth clockwise from north."""
     el, az = math.radians(elevation_deg), math.radians(azimuth_deg)
     return np.array([math.cos(el) * math.sin(az), math.cos(el) * math.cos(az), math.sin(el)])
+
+
+def horizontal_irradiance(radiance: np.ndarray, top_deg: float = 90.0, bottom_deg: float = -90.0) -> np.ndarray:
+    """The irradiance (3,) on an upward-facing horizontal surface from an equirectangular map of
+    radiance (H, W, 3), its top row at elevation ``top_deg`` and its bottom row at ``bottom_deg``
+    (row edges evenly spaced): the sum over the texels above the horizontal of radiance times
+    ``sin(elevation)`` times the texel's solid angle ``cos(elevation) d_elevation d_azimuth``. A texel
+    keeps its energy wherever the sun's disc falls in it (the renderers' bakes average samples)."""
+    rgb = np.asarray(radiance, np.float64)
+    h, w = rgb.shape[:2]
+    step = math.radians(top_deg - bottom_deg) / h
+    el = math.radians(top_deg) - (np.arange(h) + 0.5) * step
+    weight = np.where(el > 0.0, np.sin(el) * np.cos(el), 0.0) * step * (2.0 * math.pi / w)
+    return np.einsum("h,hwc->c", weight, rgb)

@@ -50,6 +50,7 @@ It runs on every rendered frame (the values go into frames.parquet) and on any s
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, replace
 
@@ -123,6 +124,18 @@ def full_scale(image: np.ndarray) -> np.ndarray:
     if img.dtype == np.uint16:
         return img.astype(np.float32) / 65535.0
     return img.astype(np.float32)
+
+
+@functools.lru_cache(maxsize=8)
+def linear_of_codes(response: str, gamma: float, max_code: int) -> np.ndarray:
+    """The linear signal (float32, read-only, kept per curve) of every stored code 0 .. ``max_code``
+    of a uint8 (255) or uint16 (65535) image: ``linear_signal`` of its :func:`full_scale` value."""
+    if max_code not in (255, 65535):
+        raise ValueError(f"max_code = {max_code} is not allowed: 255 (uint8) or 65535 (uint16)")
+    codes = np.arange(max_code + 1, dtype=np.uint8 if max_code == 255 else np.uint16)
+    out = linear_signal(full_scale(codes), response, gamma).astype(np.float32)
+    out.flags.writeable = False
+    return out
 
 
 def _curve_points(camera: Camera, g_cam: np.ndarray, dip_rad: float) -> tuple[np.ndarray, np.ndarray]:
@@ -215,8 +228,14 @@ def measure(
     ``sensor``, the sun's glare on the horizon from the sun's direction ``sun_cam`` (camera frame,
     None: no sun) as ``horizon_glare`` (NaN without a ``sensor``; pass one only where it has bloom
     or glare, as :func:`measure_frame` does, so that both agree)."""
+    image = np.asarray(image)
     coded = full_scale(image)
-    img = coded if response == "linear" else linear_signal(coded, response, gamma).astype(np.float32)
+    if response == "linear":
+        img = coded
+    elif image.dtype in (np.uint8, np.uint16):  # a table per code: the same values at a tenth of the cost
+        img = linear_of_codes(response, gamma, np.iinfo(image.dtype).max)[image]
+    else:
+        img = linear_signal(coded, response, gamma).astype(np.float32)
     pts, normals = _curve_points(camera, g_cam, dip_rad)
     found, inside = _step(img, pts, normals) if len(pts) else (None, np.zeros(0, bool))
     if found is None:

@@ -1,12 +1,17 @@
 """Blender's cloud deck: ``render.clouds``' two sheets as meshes with its opacity and albedo tiles.
 
 Each sheet's material mixes a transparent BSDF with a white diffuse one (hazed like the ground,
-``render.blender.materials.haze``) by the tile's opacity. Cycles writes the depth and object index
-of the first surface whose alpha (here the opacity) reaches the view layer's threshold, set to
-``render.clouds.SKY_OPACITY``, so ``render.blender.readback`` reads a cloud of opacity above it as
-sky and a thinner edge as whatever lies behind. Those labels come from a pass of their own (one
-unjittered sample per pixel, no bounces) in which each sheet's opacity is 0 or 1 by that rule: in
-the image pass a camera path may bounce off a thin edge before any label is written.
+``render.blender.materials.haze``) by the tile's opacity. Seen from below (Backfacing), each sheet shines with
+``render.clouds.underside_radiance``, the light diffused through the cloud from above, kept out of
+light sampling as Mitsuba's is: the base adds it to its diffuse reflection of the ground's light;
+the top, seen from below only through a gap in the base, is the cloud's body and shows that light
+alone (lit by a two-bounce path instead, it came out as a salt-and-pepper grey at 4 samples).
+Cycles writes the depth and object index of the first surface whose alpha (here the opacity)
+reaches the view layer's threshold, set to ``render.clouds.SKY_OPACITY``, so
+``render.blender.readback`` reads a cloud of opacity above it as sky and a thinner edge as
+whatever lies behind. Those labels come from a pass of their own (one unjittered sample per pixel,
+no bounces) in which each sheet's opacity is 0 or 1 by that rule: in the image pass a camera path
+may bounce off a thin edge before any label is written.
 """
 
 from __future__ import annotations
@@ -15,12 +20,13 @@ from horizon_bench.render.blender.materials import haze
 from horizon_bench.render.blender.meshes import mesh_object
 from horizon_bench.render.blender.nodes import float_image, link
 from horizon_bench.render.blender.readback import CLOUD_MATERIALS, CLOUD_PASS_INDEX, LABELS_NODE
-from horizon_bench.render.clouds import SKY_OPACITY, cloud_deck, sheets
+from horizon_bench.render.clouds import SKY_OPACITY, cloud_deck, sheets, underside_radiance
 from horizon_bench.scenes.spec import SequenceSpec
 
 
-def build_clouds(bpy, scene, spec: SequenceSpec, path_image) -> list:
-    """The spec's cloud sheets as objects (none without cover), and the passes that label them."""
+def build_clouds(bpy, scene, spec: SequenceSpec, path_image, irradiance_rgb) -> list:
+    """The spec's cloud sheets as objects (none without cover), and the passes that label them;
+    ``irradiance_rgb`` (3,) is the world's horizontal irradiance (``render.blender.sky.bake_irradiance``)."""
     deck = cloud_deck(spec.sky, spec.seed)
     if deck is None:
         return []
@@ -28,10 +34,11 @@ def build_clouds(bpy, scene, spec: SequenceSpec, path_image) -> list:
     layer.use_pass_object_index = True
     layer.pass_alpha_threshold = SKY_OPACITY
     opacity = float_image(bpy, "clouds-opacity", deck.opacity)  # row 0 at v = 0, as render.clouds lays it out
+    underside = float_image(bpy, "clouds-underside", underside_radiance(deck, irradiance_rgb))
     objects = []
     for name, verts, tris, albedo in sheets(spec, deck):
         mat = _sheet_material(bpy, spec, name, opacity, float_image(bpy, f"{name}-albedo", albedo),
-                              deck.period_m, path_image)  # fmt: skip
+                              deck.period_m, path_image, underside)  # fmt: skip
         ob = mesh_object(bpy, scene, name, verts, [tris], mat, smooth=False)
         ob.pass_index = CLOUD_PASS_INDEX
         objects.append(ob)
@@ -50,7 +57,8 @@ def _math(nt, operation: str, a, b):
     return node
 
 
-def _sheet_material(bpy, spec: SequenceSpec, name: str, opacity_image, albedo_image, period_m: float, path_image):
+def _sheet_material(bpy, spec: SequenceSpec, name: str, opacity_image, albedo_image, period_m: float, path_image,
+                    underside_image):  # fmt: skip
     mat = bpy.data.materials.new(name)
     mat.use_nodes = True
     mat.cycles.emission_sampling = "NONE"  # the haze's emission lights nothing (as the ground's)
@@ -64,7 +72,7 @@ def _sheet_material(bpy, spec: SequenceSpec, name: str, opacity_image, albedo_im
     uv.inputs["Scale"].default_value = 1.0 / period_m
     link(nt, geo.outputs["Position"], uv.inputs[0])
     textures = []
-    for image in (opacity_image, albedo_image):
+    for image in (opacity_image, albedo_image, underside_image):
         tex = nt.nodes.new("ShaderNodeTexImage")
         tex.image, tex.interpolation, tex.extension = image, "Linear", "REPEAT"
         link(nt, uv.outputs[0], tex.inputs["Vector"])
@@ -87,6 +95,19 @@ def _sheet_material(bpy, spec: SequenceSpec, name: str, opacity_image, albedo_im
     fac = _math(nt, "ADD", scaled.outputs[0], bw.outputs[0])
     link(nt, fac.outputs[0], mix.inputs["Fac"])
     link(nt, clear.outputs[0], mix.inputs[1])
-    link(nt, haze(nt, spec, diffuse.outputs[0], path_image), mix.inputs[2])
+    # Seen from below, a sheet shines with the light diffused through the cloud (the sheets face up).
+    glow = nt.nodes.new("ShaderNodeEmission")
+    link(nt, textures[2].outputs["Color"], glow.inputs["Color"])
+    if name == "clouds-base":  # the base also reflects the ground's light
+        link(nt, geo.outputs["Backfacing"], glow.inputs["Strength"])
+        surface = nt.nodes.new("ShaderNodeAddShader")
+        link(nt, diffuse.outputs[0], surface.inputs[0])
+        link(nt, glow.outputs["Emission"], surface.inputs[1])
+    else:  # the top seen from below through a gap is the cloud's body: its diffused light alone
+        surface = nt.nodes.new("ShaderNodeMixShader")
+        link(nt, geo.outputs["Backfacing"], surface.inputs["Fac"])
+        link(nt, diffuse.outputs[0], surface.inputs[1])
+        link(nt, glow.outputs["Emission"], surface.inputs[2])
+    link(nt, haze(nt, spec, surface.outputs[0], path_image), mix.inputs[2])
     link(nt, mix.outputs[0], out.inputs["Surface"])
     return mat

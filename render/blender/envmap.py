@@ -17,32 +17,14 @@ from __future__ import annotations
 
 import io
 import json
-import math
 import sys
 from pathlib import Path
 
 import numpy as np
 from horizon_bench.core.files import atomic_write_bytes
-from horizon_bench.render.exr import find_channel, read_layers
+from horizon_bench.render.blender.sky import SAMPLES, bake_equirect, width_for
 from horizon_bench.render.protocol import die_with_parent, while_parent_lives
 from horizon_bench.scenes.spec import SequenceSpec, parse_spec
-
-WIDTH = 2048  # the widest bake: texels finer than this add nothing at the project's image sizes
-MIN_WIDTH = 256
-SAMPLES = 16
-
-
-def width_for(spec: SequenceSpec) -> int:
-    """The bake's width in texels for ``spec``'s cameras: a power of two with at least one texel
-    per pixel where the rig's pixels are densest in angle (a pinhole's image edge, ``f / cos^2``
-    of the edge's angle, per radian), between :data:`MIN_WIDTH` and :data:`WIDTH`. A finer map
-    than the pixels only costs bake time: a 48x36 test render needs 512 texels, not 2048."""
-    densest = 0.0
-    for cam in (c.camera() for c in spec.rig.cameras):
-        edge = max(cam.cx, cam.width - cam.cx, cam.cy, cam.height - cam.cy)
-        densest = max(densest, max(cam.fx, cam.fy) + edge**2 / min(cam.fx, cam.fy))
-    needed = 2.0 * math.pi * densest
-    return int(min(WIDTH, max(MIN_WIDTH, 2 ** math.ceil(math.log2(needed)))))
 
 
 def bake_sky(spec: SequenceSpec, width: int | None = None, samples: int = SAMPLES) -> dict[str, np.ndarray]:
@@ -55,22 +37,8 @@ def bake_sky(spec: SequenceSpec, width: int | None = None, samples: int = SAMPLE
     bpy, sc = scene.bpy, scene.scene
     for ob in sc.collection.objects:  # the scene's own camera: nothing but the world may be seen
         ob.hide_render = True
-    data = bpy.data.cameras.new("envmap")
-    data.type = "PANO"
-    data.panorama_type = "EQUIRECTANGULAR"
-    data.latitude_min, data.latitude_max = -math.pi / 2, math.pi / 2
-    data.longitude_min, data.longitude_max = -math.pi, math.pi
-    cam = bpy.data.objects.new("envmap", data)
-    sc.collection.objects.link(cam)
-    cam.rotation_euler = (math.pi / 2, 0.0, -math.pi / 2)  # the layout of sky_band's maps
-    sc.camera = cam
-    sc.render.resolution_x, sc.render.resolution_y = width, width // 2
-    sc.cycles.seed = 0
     path = Path(scene._tmp.name) / "envmap.exr"
-    sc.render.filepath = str(path)
-    bpy.ops.render.render(write_still=True)
-    layers = read_layers(path)
-    rgb = np.stack([find_channel(layers, f"Combined.{c}") for c in "RGB"], -1).astype(np.float32)
+    rgb = bake_equirect(bpy, sc, path, (-90.0, 90.0), (width, width // 2), samples, None).astype(np.float32)
     return {"radiance": rgb, "path_radiance": np.asarray(scene.sky_band.path_radiance, np.float32)}
 
 

@@ -46,7 +46,9 @@ def _hazy_material(bpy, name: str):
 def haze(nt, spec: SequenceSpec, surface, path_image):
     """Path radiance: the sky just above the horizon in the direction of view, the radiance an
     infinitely long hazy path tends to. Over the finite distance to the ground it stays below
-    that sky: L = L_ground T + L_path (1 - T), T = exp(-distance / visibility)."""
+    that sky: L = L_ground T + L_path (1 - T), T = exp(-distance / visibility). On camera rays
+    only, as Mitsuba's ``render.mitsuba.haze``: the haze is what lies between the camera and what it
+    sees, not a glow that lights the ground and the clouds' undersides on bounce rays."""
     geo = nt.nodes.new("ShaderNodeNewGeometry")
     flip = nt.nodes.new("ShaderNodeVectorMath")
     flip.operation = "SCALE"
@@ -70,8 +72,13 @@ def haze(nt, spec: SequenceSpec, surface, path_image):
     fac.operation = "SUBTRACT"
     fac.inputs[0].default_value = 1.0
     link(nt, ex.outputs[0], fac.inputs[1])
+    ray = nt.nodes.new("ShaderNodeLightPath")
+    gated = nt.nodes.new("ShaderNodeMath")
+    gated.operation = "MULTIPLY"
+    link(nt, fac.outputs[0], gated.inputs[0])
+    link(nt, ray.outputs["Is Camera Ray"], gated.inputs[1])
     mix = nt.nodes.new("ShaderNodeMixShader")
-    link(nt, fac.outputs[0], mix.inputs["Fac"])
+    link(nt, gated.outputs[0], mix.inputs["Fac"])
     link(nt, surface, mix.inputs[1])
     link(nt, emit.outputs["Emission"], mix.inputs[2])
     return mix.outputs[0]

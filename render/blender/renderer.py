@@ -16,8 +16,10 @@ from horizon_bench.scenes.spec import SequenceSpec
 # 2: the haze's emission left Cycles' light sampling (render/blender/materials.py).
 # 3: the buildings' faces point outwards and are shaded flat (render/ground_mesh.py). 4: one
 # relief for the flight, trees and clouds. 5: the sea's resolved waves and whitecaps
-# (render/wave_texture.py), the camera's exposure in steps of render.exposure.EV_STEP.
-SCENE_REVISION = "5"
+# (render/wave_texture.py), the camera's exposure in steps of render.exposure.EV_STEP. 6: the
+# haze on camera rays only (render/blender/materials.py haze), the clouds' bases shine with the
+# light diffused through them (render/clouds.py underside_radiance).
+SCENE_REVISION = "6"
 
 
 class BlenderRenderer(Renderer):

@@ -26,7 +26,7 @@ from horizon_bench.render.blender.materials import building_material, ground_mat
 from horizon_bench.render.blender.meshes import mesh_object, set_vertices
 from horizon_bench.render.blender.quality import Quality, apply
 from horizon_bench.render.blender.readback import SKY_DEPTH, read_rgb_depth, render_still
-from horizon_bench.render.blender.sky import build_world
+from horizon_bench.render.blender.sky import bake_irradiance, build_world
 from horizon_bench.render.blender.trees import build_trees
 from horizon_bench.render.buildings import buildings_drop_m
 from horizon_bench.render.farmsteads import place_buildings
@@ -61,9 +61,13 @@ class BlenderScene:
         self.world_only = world_only
         self.ground = self.relief = self.buildings = self.trees = self.farmsteads = None
         self.clouds = []
+        self.cloud_irradiance = None  # the horizontal irradiance (3,) on the clouds' tops, with clouds
         if world_only:
             self.camera = new_camera(bpy, sc)
             return
+        # The light on the clouds' tops, baked while the world is all there is.
+        if spec.sky.cloud_cover > 0.0:
+            self.cloud_irradiance = bake_irradiance(bpy, sc, spec, Path(self._tmp.name))
         self.ground = self._build_ground()
         self.relief = self._build_relief()
         self.buildings = self._build_buildings()
@@ -72,7 +76,7 @@ class BlenderScene:
         if spec.terrain.farmsteads and spec.terrain.kind != "sea":
             self.farmsteads = build_farmsteads(bpy, sc, spec, place_buildings(spec, self._tiles),
                                                self._path_image)  # fmt: skip
-        self.clouds = build_clouds(bpy, sc, spec, self._path_image)
+        self.clouds = build_clouds(bpy, sc, spec, self._path_image, self.cloud_irradiance)
         self.camera = new_camera(bpy, sc)
 
     def _build_ground(self):

@@ -20,8 +20,10 @@ MIN_LLVM = 16
 # black from inside) and are shaded flat. 4: the image pass samples pixels with the
 # low-discrepancy ldsampler (render/mitsuba/scene.py pixel_sampler). 5: one relief for the
 # flight, trees and clouds. 6: the sea's resolved waves and whitecaps (render/wave_texture.py),
-# the camera's exposure in steps of render.exposure.EV_STEP.
-SCENE_REVISION = "6"
+# the camera's exposure in steps of render.exposure.EV_STEP. 7: the clouds' bases shine with the
+# light diffused through them (render/clouds.py underside_radiance); a camera traced in its own
+# pixels gets the warp's average blur (render/mitsuba/scene.py resample_blur).
+SCENE_REVISION = "7"
 FAST_VARIANT, FALLBACK_VARIANT = "llvm_ad_rgb", "scalar_rgb"
 INSTALL_HINT = (
     "the Mitsuba renderer needs the mitsuba module (Mitsuba 3.9): install it with"

@@ -1,7 +1,12 @@
 """Mitsuba's cloud deck: ``render.clouds``' two sheets as meshes, and the labels pass that reads them.
 
 Each sheet is a ``mask`` BSDF (the tile's opacity) over a two-sided white ``diffuse`` one (the
-tile's albedo), the same surfaces as Blender's (``render.blender.clouds``). Mitsuba's depth AOV
+tile's albedo), the same surfaces as Blender's (``render.blender.clouds``). Both sheets are wound
+to face down and carry an ``area`` emitter of ``render.clouds.underside_radiance`` times the
+opacity (an emitter shines whatever the mask lets through), with a sampling weight of 0: no shadow
+ray aims at a 300 km sheet whose light is a share of the sky's, which only added noise to the
+ground; paths that meet it by chance still see it, as Blender's emission of the same. The top's
+underside reflects nothing (black ``front``): from below it is the cloud's body, as in Blender. Mitsuba's depth AOV
 stops at any surface, so the labels pass here walks each pixel-centre ray through the sheets: a
 first hit on cloud of opacity above ``render.clouds.SKY_OPACITY`` labels the pixel as sky (depth
 0, as a ray that hit nothing), a thinner edge lets the ray on to what lies behind.
@@ -10,7 +15,7 @@ first hit on cloud of opacity above ``render.clouds.SKY_OPACITY`` labels the pix
 from __future__ import annotations
 
 import numpy as np
-from horizon_bench.render.clouds import SKY_OPACITY, CloudDeck, cloud_deck, sheets
+from horizon_bench.render.clouds import SKY_OPACITY, CloudDeck, cloud_deck, sheets, underside_radiance
 from horizon_bench.scenes.spec import SequenceSpec
 
 MAX_CROSSINGS = 4  # two sheets, each crossed at most twice by a ray on a curved earth
@@ -22,18 +27,26 @@ def _tile(mi, values: np.ndarray):
                          "filter_type": "bilinear", "wrap_mode": "repeat"})  # fmt: skip
 
 
-def cloud_shapes(mi, spec: SequenceSpec) -> tuple[dict, CloudDeck | None]:
-    """The spec's cloud sheets as Mitsuba meshes by name (empty without cover), and the deck."""
+def cloud_shapes(mi, spec: SequenceSpec, irradiance_rgb: np.ndarray) -> tuple[dict, CloudDeck | None]:
+    """The spec's cloud sheets as Mitsuba meshes by name (empty without cover), and the deck;
+    ``irradiance_rgb`` (3,) is the sky's horizontal irradiance (``sky_band.horizontal_irradiance``)."""
     deck = cloud_deck(spec.sky, spec.seed)
     if deck is None:
         return {}, None
     shapes = {}
+    glow = underside_radiance(deck, irradiance_rgb) * deck.opacity[..., None]
     for name, verts, tris, albedo in sheets(spec, deck):
         diffuse = mi.load_dict({"type": "diffuse", "reflectance": _tile(mi, albedo)})
+        # Wound to face down (below): the base reflects the ground's light on both sides; the top,
+        # seen from below only through a gap in the base, shows the diffused light alone there.
+        sides = ({"bsdf": diffuse} if name == "clouds-base"
+                 else {"front": {"type": "diffuse", "reflectance": 0.0}, "back": diffuse})  # fmt: skip
         bsdf = mi.load_dict({"type": "mask", "opacity": _tile(mi, deck.opacity[..., None]),
-                             "bsdf": {"type": "twosided", "bsdf": diffuse}})  # fmt: skip
+                             "bsdf": {"type": "twosided", **sides}})  # fmt: skip
         props = mi.Properties()
         props["bsdf"] = bsdf
+        props["emitter"] = mi.load_dict({"type": "area", "radiance": _tile(mi, glow), "sampling_weight": 0.0})
+        tris = tris[:, ::-1]  # an area emitter shines along the normal: down
         key = name.replace("-", "_")
         mesh = mi.Mesh(key, len(verts), len(tris), props=props, has_vertex_normals=False, has_vertex_texcoords=True)
         p = mi.traverse(mesh)

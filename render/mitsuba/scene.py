@@ -21,6 +21,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+import cv2
 import numpy as np
 from horizon_bench.core.seeding import sub_seed
 from horizon_bench.render.buildings import BUILDING_COLOR, BUILDING_ROUGHNESS, buildings_drop_m
@@ -33,6 +34,7 @@ from horizon_bench.render.mitsuba import choose_variant, require_mitsuba
 from horizon_bench.render.mitsuba.clouds import CloudHits, cloud_labels, cloud_shapes
 from horizon_bench.render.mitsuba.land import land_texture
 from horizon_bench.render.mitsuba.sea import foam_weight
+from horizon_bench.render.sky_band import horizontal_irradiance
 from horizon_bench.render.vegetation import cached_trees, curvature_matrix, merged_mesh
 from horizon_bench.render.warp import Overscan
 from horizon_bench.render.water import FOAM_ALBEDO, WATER_COLOR, WATER_IOR, water_roughness
@@ -58,6 +60,22 @@ def pixel_sampler(samples: int) -> dict:
     if n >= 4 and n & (n - 1) == 0 and (n.bit_length() - 1) % 2 == 0:
         return {"type": "ldsampler", "sample_count": n}
     return {"type": "independent", "sample_count": n}
+
+
+# Blender's images (and Mitsuba's through an overscan) are resampled from the pinhole render by
+# the warp, bilinearly: on average a filter of variance 1/6 px^2 per axis on top of the pixel.
+# A camera Mitsuba traces in its own pixels skips the warp, so its box-filtered pixels came out
+# noisier (paper-plains' ground_edges 0.132 against Blender's 0.104). The same variance as a
+# three-tap kernel [a, 1 - 2a, a], 2a = 1/6, costs a few milliseconds; a non-box film filter in
+# Mitsuba costs 0.7-0.9 s a frame at 1280x960.
+RESAMPLE_TAPS = np.array([1.0, 10.0, 1.0], np.float32) / 12.0
+
+
+def resample_blur(rgb: np.ndarray) -> np.ndarray:
+    """The warp's average blur (:data:`RESAMPLE_TAPS` along both axes, edges replicated) on an image
+    (H, W, 3) rendered in the camera's own pixels."""
+    return cv2.sepFilter2D(np.ascontiguousarray(rgb, np.float32), -1, RESAMPLE_TAPS, RESAMPLE_TAPS,
+                           borderType=cv2.BORDER_REPLICATE)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -118,7 +136,7 @@ class MitsubaScene:
             shapes.update(self._coloured_group("farmsteads", verts, faces, albedo) if self.farmsteads else {})
         env = {"type": "envmap", "bitmap": mi.Bitmap(np.ascontiguousarray(sky["radiance"][..., :3], np.float32)),
                "to_world": mi.ScalarTransform4f(ENVMAP_TO_WORLD)}  # fmt: skip
-        clouds, deck = cloud_shapes(mi, spec)
+        clouds, deck = cloud_shapes(mi, spec, horizontal_irradiance(sky["radiance"][..., :3]))
         self.scene = mi.load_dict({"type": "scene", "sky": env, **shapes, **clouds})
         self.params = mi.traverse(self.scene)
         self.haze = HazeIntegrator(
@@ -287,4 +305,6 @@ class MitsubaScene:
         rgb = np.array(mi.render(self.scene, sensor=image, integrator=self.haze, seed=seed,
                                  spp=self.quality.samples), dtype=np.float32)[..., :3]  # fmt: skip
         depth = np.array(mi.render(self.scene, sensor=labels, integrator=self.labels, seed=0, spp=1), np.float32)
+        if self.in_camera(over):
+            rgb = resample_blur(rgb)
         return rgb, depth[..., 0]

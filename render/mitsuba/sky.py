@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 from horizon_bench.core.errors import HorizonBenchError
-from horizon_bench.render.blender import envmap
+from horizon_bench.render.blender.sky import SAMPLES, width_for
 from horizon_bench.render.protocol import worker_env
 from horizon_bench.scenes.spec import SequenceSpec
 
@@ -29,7 +29,7 @@ def sky_path(root: Path, spec: SequenceSpec) -> Path:
     # (render.clouds): their fields and the seed stay out of the key.
     sky = spec.sky.model_dump(mode="json", exclude={"cloud_cover", "cloud_kind", "cloud_base_m", "cloud_top_m"})
     world = {"sky": sky, "altitude_m": spec.flight.altitude_m}
-    key = json.dumps({**world, "width": envmap.width_for(spec), "samples": envmap.SAMPLES}, sort_keys=True)
+    key = json.dumps({**world, "width": width_for(spec), "samples": SAMPLES}, sort_keys=True)
     return Path(root) / "cache" / f"sky-{hashlib.sha256(key.encode()).hexdigest()[:16]}.npz"
 
 

@@ -38,3 +38,11 @@ def test_ahrs_only_returns_the_prior():
 def test_vision_only_detectors_refuse_blank_images(name, fill):
     img = np.full((480, 640), fill, np.uint16)
     assert not make_detector(name).run(img, FrameInput(Calibration(BARREL))).valid
+
+
+@pytest.mark.parametrize("name", ["hough", "ettinger", "gradient-sampling", "robust"])
+def test_an_image_of_another_size_is_answered_invalid_naming_both_sizes(name):
+    img = np.full((240, 320), 1000, np.uint16)  # BARREL is 640x480
+    det = make_detector(name).run(img, FrameInput(Calibration(BARREL), 0.0, 0.0, 0.0))
+    assert not det.valid
+    assert det.extra["reason"] == f"image 320x240 does not match the camera ({BARREL.width}x{BARREL.height})"

@@ -16,6 +16,7 @@ from horizon_bench.detector.base import FrameInput, make_detector
 from horizon_bench.scenes.attitude import Attitude
 from horizon_bench.scenes.calibration import Calibration
 from horizon_bench.scenes.camera import Camera
+from horizon_bench.scenes.lines import wrap_deg
 from horizon_bench.scenes.synthetic import horizon_image
 
 CAMERA = Camera.from_fov(96, 64, 60.0, -0.05, 0.01)
@@ -170,3 +171,16 @@ def test_paper_camera_counts_and_ratio():
     assert ratio["reads"] == pytest.approx(r.total.reads / paper.total.reads)
     assert math.isnan(ratio["logs"])  # the paper's search takes no logarithm
     assert np.isfinite(ratio["arithmetic"]) and ratio["arithmetic"] > 1.0
+
+
+def test_the_weight_cap_keeps_a_clear_horizon_and_counts_its_median():
+    img, frame = _frame()
+    plain, capped = make_detector("robust", {"edges": 12}), make_detector("robust", {"edges": 12, "weight_cap": 1.0})
+    a, b = plain.detect(img, frame), capped.detect(img, frame)
+    assert a.valid and b.valid
+    assert abs(wrap_deg(a.roll_deg - b.roll_deg)) < 0.1 and abs(a.pitch_deg - b.pitch_deg) < 0.1
+    # The cap adds, per edge point, the median's log2(m) comparisons, a product and a minimum.
+    with_cap = op_counts.robust_ops(capped.params, CAMERA).stages["tukey"]
+    without = op_counts.robust_ops(plain.params, CAMERA).stages["tukey"]
+    extra = {k: getattr(with_cap, k) - getattr(without, k) for k in ("comps", "mults", "adds")}
+    assert extra == {"comps": 12 * (math.ceil(math.log2(12)) + 1), "mults": 12, "adds": 0}

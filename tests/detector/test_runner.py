@@ -6,7 +6,8 @@ import numpy as np
 import pandas as pd
 import pytest
 from horizon_bench.core.errors import HorizonBenchError
-from horizon_bench.detector import base
+from horizon_bench.core.version import source_sha256
+from horizon_bench.detector import base, runner
 from horizon_bench.detector.base import Detection, Detector, FrameInput, make_detector
 from horizon_bench.detector.runner import run_on_sequence
 from horizon_bench.scenes.lines import wrap_deg
@@ -58,6 +59,29 @@ def test_an_interrupted_run_resumes_and_equals_an_uninterrupted_one(analytic_seq
     resumed = pd.read_parquet(res.path)
     cols = [c for c in full.columns if c != "runtime_s"]
     pd.testing.assert_frame_equal(full[cols], resumed[cols])
+
+
+def test_a_change_to_the_detectors_code_recomputes_the_table(analytic_sequence, tmp_path, monkeypatch):
+    seq_dir = shutil.copytree(analytic_sequence, tmp_path / "seq")
+    run_on_sequence(read_sequence(seq_dir), make_detector("ahrs-only"))
+    meta = json.loads((seq_dir / "detections" / "ahrs-only.json").read_text())
+    assert meta["code_sha256"] == source_sha256(*runner.CODE_DIRS)
+    assert run_on_sequence(read_sequence(seq_dir), make_detector("ahrs-only")).up_to_date
+    monkeypatch.setattr(runner, "source_sha256", lambda *dirs: "0" * 64)  # as if a detector's source changed
+    res = run_on_sequence(read_sequence(seq_dir), make_detector("ahrs-only"))
+    assert not res.up_to_date and res.skipped == 0 and res.rows == len(read_sequence(seq_dir).frames)
+
+
+def test_the_source_digest_follows_every_file_under_a_directory(tmp_path):
+    (tmp_path / "pkg" / "sub").mkdir(parents=True)
+    (tmp_path / "pkg" / "a.py").write_text("x = 1\n")
+    (tmp_path / "pkg" / "sub" / "b.py").write_text("y = 2\n")
+    first = source_sha256(tmp_path / "pkg")
+    source_sha256.cache_clear()
+    assert source_sha256(tmp_path / "pkg") == first
+    (tmp_path / "pkg" / "sub" / "b.py").write_text("y = 3\n")
+    source_sha256.cache_clear()
+    assert source_sha256(tmp_path / "pkg") != first
 
 
 def test_labels_only_sequence_is_refused(tmp_path):

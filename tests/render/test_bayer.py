@@ -1,7 +1,7 @@
 import cv2
 import numpy as np
 import pytest
-from horizon_bench.render.bayer import mosaic
+from horizon_bench.render.bayer import channel_map, mosaic
 from horizon_bench.render.sensor import expose
 from horizon_bench.scenes.camera import Camera
 
@@ -46,3 +46,12 @@ def test_the_stored_colour_image_is_opencvs_demosaicing_of_the_mosaic(pattern, m
     # Shot noise at 1e6 electrons is about 0.1 % of the signal; the wrong pattern's colours are off by far more.
     assert np.abs(got - demosaiced(pattern)).mean() < 0.002 * 65535
     assert np.abs(got - demosaiced("BGGR" if pattern != "BGGR" else "RGGB")).mean() > 0.05 * 65535
+
+
+@pytest.mark.parametrize("pattern", sorted(OPENCV))
+@pytest.mark.parametrize("shape", [(47, 63), (1, 1), (2, 5), (6, 1)])
+def test_the_mosaic_of_any_size_is_each_photosites_pick_of_its_channel(pattern, shape):
+    rgb = np.random.default_rng(7).uniform(0.0, 1.0, (*shape, 3)).astype(np.float32)
+    pick = np.take_along_axis(rgb, channel_map(pattern, *shape)[..., None], axis=2)[..., 0]
+    got = mosaic(rgb, pattern)
+    assert got.dtype == np.float32 and np.array_equal(got, pick)

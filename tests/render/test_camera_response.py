@@ -1,6 +1,6 @@
 import numpy as np
 import pytest
-from horizon_bench.render.camera_response import linear_signal, tone_curve
+from horizon_bench.render.camera_response import linear_signal, tone_curve, tone_table
 from horizon_bench.render.sensor import expose
 from horizon_bench.scenes.camera import Camera
 
@@ -46,3 +46,25 @@ def test_the_stored_image_is_the_curve_of_the_exposed_signal(response):
     got = img.reshape(30, 6, 40).mean(axis=(0, 2))
     want = {"srgb": _srgb(levels), "gamma": levels ** (1 / 1.8), "film": tone_curve(levels, "film")}[response]
     assert got == pytest.approx(want, abs=2e-4)
+
+
+@pytest.mark.parametrize("response", ["linear", "srgb", "gamma", "film"])
+@pytest.mark.parametrize(("size", "full_scale"), [(4096, 4095), (65536, 4095 << 4), (1024, 1023)])
+def test_the_table_is_the_curve_of_every_integer_code(response, size, full_scale):
+    table = tone_table(response, 1.8, size, full_scale)
+    codes = np.random.default_rng(1).integers(0, size, (50, 100))  # any order, any shape
+    assert table.shape == (size,) and not table.flags.writeable
+    assert np.array_equal(table[codes], tone_curve(codes / float(full_scale), response, 1.8))
+    x = np.minimum(np.arange(size) / full_scale, 1.0)  # codes above full scale clip, as the curve does
+    want = {
+        "linear": x,
+        "srgb": _srgb(x),
+        "gamma": x ** (1 / 1.8),
+        "film": (1 + 0.18**1.5) * x**1.5 / (x**1.5 + 0.18**1.5),
+    }
+    assert np.allclose(table, want[response], rtol=0, atol=1e-14)
+
+
+def test_a_table_needs_codes_and_a_full_scale():
+    with pytest.raises(ValueError, match="full_scale = 0"):
+        tone_table("film", 2.2, 10, 0)

@@ -46,6 +46,24 @@ def test_cover_is_the_share_of_the_area_that_counts_as_cloud(kind, cover):
         assert deck.opacity.min() == 0.0  # the gaps are clear
 
 
+def test_the_base_transmits_the_two_stream_share_of_the_light_on_the_top():
+    # The two-stream diffuse transmission of a conservative layer: T = 1 / (1 + 3/4 (1 - g) tau).
+    g = clouds.ASYMMETRY
+    for tau in (0.0, 10.0, 60.0):
+        assert math.isclose(float(clouds.diffuse_transmission(tau)), 1.0 / (1.0 + 0.75 * (1.0 - g) * tau))
+    deck = clouds.cloud_deck(_sky("cumulus", 0.4), 7, TEXELS)
+    thin, thick = clouds.diffuse_transmission(clouds.TAU_EDGE), clouds.diffuse_transmission(clouds.TAU_THICK)
+    assert deck.transmission.max() <= thin + 1e-6 and deck.transmission.min() >= thick - 1e-6
+    # Thicker cloud (a greyer base) lets less through.
+    order = np.argsort(deck.base_albedo[..., 0].ravel(), kind="stable")
+    assert np.all(np.diff(deck.transmission.ravel()[order]) >= -1e-6)
+    assert deck.transmission.max() - deck.transmission.min() > 0.5 * (thin - thick)
+    e = np.array([300.0, 250.0, 200.0])
+    glow = clouds.underside_radiance(deck, e)
+    assert glow.shape == (*deck.opacity.shape, 3)
+    assert np.allclose(glow, deck.transmission[..., None] * e / math.pi, rtol=1e-6)
+
+
 def test_no_cover_no_deck_and_the_top_above_the_base():
     assert clouds.cloud_deck(SkySpec(), 1) is None
     with pytest.raises(HorizonBenchError, match="cloud_top_m"):
@@ -109,18 +127,22 @@ def _pose(spec):
     return np.array([row.north_m, row.east_m, -row.altitude_m]), r_wb, spec.rig.cameras[0].mount.model()
 
 
+def _pixel_rays(spec) -> tuple[np.ndarray, np.ndarray]:
+    """The camera's position and every overscan pixel centre's ray direction (H, W, 3), z-up world."""
+    pos, r_wb, mount = _pose(spec)
+    over = overscan_for(spec.rig.cameras[0].camera())
+    v, u = np.mgrid[0 : over.height, 0 : over.width].astype(float)
+    d_cv = np.stack([(u - over.cx) / over.f, (v - over.cy) / over.f, np.ones_like(u)], -1)
+    return BLENDER_FROM_NED @ pos, d_cv @ (BLENDER_FROM_NED @ r_wb @ mount.body_from_camera()).T
+
+
 def _reference_sky(spec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per pixel: sky by the rule (first sheet crossed with opacity above one half, or no ground
     ahead); whether the ray crossed a thinner cloud edge (0.1 < opacity <= 0.5) on its way to the
     ground; and whether every sheet it crossed is clearly clear or clearly cloud (the rule and any
     way of sampling the edge then agree)."""
-    pos, r_wb, mount = _pose(spec)
-    over = overscan_for(spec.rig.cameras[0].camera())
+    origin, d = _pixel_rays(spec)
     deck = clouds.cloud_deck(spec.sky, spec.seed)
-    v, u = np.mgrid[0 : over.height, 0 : over.width].astype(float)
-    d_cv = np.stack([(u - over.cx) / over.f, (v - over.cy) / over.f, np.ones_like(u)], -1)
-    d = d_cv @ (BLENDER_FROM_NED @ r_wb @ mount.body_from_camera()).T
-    origin = BLENDER_FROM_NED @ pos
     down = d[..., 2] < 0
     sky = ~down
     thin_crossed = np.zeros_like(sky)
@@ -189,3 +211,59 @@ def test_both_renderers_give_the_same_mask_over_clouds():
     _, _, clear_cut = _reference_sky(_render_spec())
     masks = _masks()
     assert (masks["blender"] != masks["mitsuba"])[clear_cut].mean() < 0.02
+
+
+# -- the bases' light ------------------------------------------------------------------------------
+def _overcast_above_spec():
+    """A full deck 900 m above a camera at 300 m over a flat earth, looking 60 deg up, the haze
+    thin enough (500 km) to leave the cloud's own light as it is."""
+    data = with_overrides(load_spec("paper-plains"), frames=1, resolution=(64, 48)).model_dump(mode="python")
+    data["world"] = {"earth": "flat"}
+    data["terrain"].update(relief_height_m=0.0)
+    data["flight"]["altitude_m"] = 300.0
+    data["sky"].update(cloud_cover=1.0, cloud_kind="overcast", cloud_base_m=1200.0, cloud_top_m=1600.0,
+                       haze_visibility_km=500.0)  # fmt: skip
+    cam = {**data["rig"]["cameras"][0], "k1": 0.0, "k2": 0.0, "mount": {"pitch_deg": 60.0}}
+    data["rig"]["cameras"] = [cam]
+    return parse_spec(data)
+
+
+def _base_transmission_seen(spec) -> np.ndarray:
+    """Per overscan pixel: the deck's transmission where the pixel centre's ray meets the base."""
+    origin, d = _pixel_rays(spec)
+    deck = clouds.cloud_deck(spec.sky, spec.seed)
+    assert np.all(d[..., 2] > 0.2)  # every ray rises to the base
+    t = (deck.base_m - origin[2]) / d[..., 2]
+    return clouds.tile_lookup(deck.transmission, deck.period_m, origin[0] + t * d[..., 0], origin[1] + t * d[..., 1])
+
+
+@pytest.mark.slow  # a Blender and a Mitsuba render, 64x48, 16 samples
+@pytest.mark.parametrize("renderer", ["blender", "mitsuba"])
+def test_a_cloud_base_shines_with_the_light_diffused_through_it(renderer):
+    # Seen from below, a full deck's base is its transmission times the light on its top over pi,
+    # plus a little of the ground's light reflected (a dark ground under a grey base: under a tenth).
+    # Lit only from below, as before, it came out at a small share of that.
+    from horizon_bench.core.images import LUMA
+    from horizon_bench.render.blender.scene import BlenderScene
+    from horizon_bench.render.blender.scene import Quality as BlenderQuality
+    from horizon_bench.render.mitsuba.scene import MitsubaScene
+    from horizon_bench.render.mitsuba.scene import Quality as MitsubaQuality
+
+    spec = _overcast_above_spec()
+    pos, r_wb, mount = _pose(spec)
+    over = overscan_for(spec.rig.cameras[0].camera())
+    if renderer == "blender":
+        scene = BlenderScene(spec, BlenderQuality(samples=16))
+        scene.set_camera(over)
+        scene.set_pose(pos, r_wb, mount)
+        rgb = scene.render((0, "cam0"))[0]
+        irradiance = scene.cloud_irradiance
+    else:  # a uniform sky of radiance 1: E = pi, so the base shines with its transmission itself
+        sky = {"radiance": np.ones((64, 128, 3), np.float32), "path_radiance": np.ones((COLUMNS, 3), np.float32)}
+        scene = MitsubaScene(spec, sky, MitsubaQuality(samples=16))
+        scene.set_pose(pos, r_wb, mount)
+        rgb = scene.render(over, (0, "cam0"))[0]
+        irradiance = np.full(3, math.pi)
+    expected = _base_transmission_seen(spec) * float(np.asarray(irradiance) @ LUMA) / math.pi
+    ratio = float(np.median((np.asarray(rgb) @ LUMA) / expected))
+    assert 0.97 < ratio < 1.2, ratio

@@ -57,3 +57,15 @@ def test_a_distorted_camera_renders_its_own_pixels(mi):
     assert scene.in_camera(overscan_for(distorted))
     assert isinstance(scene._sensor_pair(overscan_for(distorted))[0], CalibratedCamera)
     assert not scene.in_camera(overscan_for(pinhole))
+
+
+def test_the_resample_blur_is_the_three_tap_kernel_of_the_warps_average_variance():
+    from horizon_bench.render.mitsuba.scene import RESAMPLE_TAPS, resample_blur
+    from scipy.ndimage import convolve1d
+
+    # A bilinear tap pair (1 - t, t) at a uniform offset t has variance t (1 - t), 1/6 on average.
+    taps = RESAMPLE_TAPS.astype(np.float64)
+    assert taps.sum() == pytest.approx(1.0) and float(taps @ np.array([1.0, 0.0, 1.0])) == pytest.approx(1 / 6)
+    img = np.random.default_rng(3).uniform(0, 1, (9, 13, 3)).astype(np.float32)
+    ref = convolve1d(convolve1d(img.astype(np.float64), taps, axis=0, mode="nearest"), taps, axis=1, mode="nearest")
+    np.testing.assert_allclose(resample_blur(img), ref, rtol=1e-5, atol=1e-6)

@@ -1,10 +1,14 @@
 import zlib
 
+import cv2
 import numpy as np
 import pytest
+from horizon_bench.render.bayer import channel_map
+from horizon_bench.render.camera_response import tone_curve
+from horizon_bench.render.exposure import auto_ev
 from horizon_bench.render.sensor import expose, vignetting
 from horizon_bench.scenes.camera import Camera
-from horizon_bench.scenes.spec import SpecError, parse_spec
+from horizon_bench.scenes.spec import SensorSpec, SpecError, parse_spec
 
 from tests.conftest import clean_sensor
 
@@ -112,3 +116,64 @@ def test_a_monochrome_bayer_camera_stores_the_luminance_of_its_colour_image():
     lum = rgb.astype(float) @ np.array([0.2126, 0.7152, 0.0722])
     assert mono.shape == (48, 64) and rgb.shape == (48, 64, 3)
     assert np.abs(mono - lum).max() <= 16.0 + 1e-9  # one 12-bit step: each channel was rounded apart
+
+
+def _colour_camera_by_formula(rad, camera, sensor, seed, frame, camera_name):
+    """The colour camera (no sun, no local tone) written out stage by stage as it was before its
+    tables: the tone curve's formula on every pixel, the mosaic picked from the full image."""
+    colour = sensor.colour == "rgb" or sensor.bayer != "none"
+    rad = np.asarray(rad, dtype=np.float64) if colour else rad @ np.array([0.2126, 0.7152, 0.0722])
+    lum = rad @ np.array([0.2126, 0.7152, 0.0722]) if rad.ndim == 3 else rad
+    cos = camera.pixel_rays()[..., 2]
+    vig = (1.0 - sensor.vignetting) + sensor.vignetting * cos**4
+    ev = auto_ev(lum * vig, sensor) if sensor.exposure == "auto" else sensor.exposure_ev
+    signal = np.clip(rad * 2.0**ev, 0.0, None) * (vig[..., None] if rad.ndim == 3 else vig)
+    if sensor.bayer != "none":
+        signal = np.take_along_axis(signal, channel_map(sensor.bayer, *signal.shape[:2])[..., None], axis=2)[..., 0]
+    electrons = np.minimum(signal, 1.0) * sensor.full_well_e
+    gen = np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed, spawn_key=(
+        zlib.crc32(b"sensor"), frame, zlib.crc32(camera_name.encode())))))  # fmt: skip
+    noisy = gen.poisson(electrons).astype(np.float64) + sensor.read_noise_e * gen.standard_normal(electrons.shape)
+    levels, shift = 2**sensor.bit_depth - 1, 16 - sensor.bit_depth
+    raw = np.clip(np.rint(noisy / sensor.full_well_e * levels), 0, levels).astype(np.uint32)
+    if sensor.bayer != "none":
+        name = {"RGGB": "BG", "BGGR": "RG", "GRBG": "GB", "GBRG": "GR"}[sensor.bayer]
+        code = getattr(cv2, f"COLOR_Bayer{name}2RGB" + ("_EA" if sensor.demosaic == "edge-aware" else ""))
+        value = cv2.cvtColor((raw << shift).astype(np.uint16), code) / float(levels << shift)
+    else:
+        value = raw / float(levels)
+    if sensor.colour == "mono" and value.ndim == 3:
+        value = value @ np.array([0.2126, 0.7152, 0.0722])
+    coded = tone_curve(value, sensor.response, sensor.gamma)
+    image = (np.clip(np.rint(coded * levels), 0, levels).astype(np.uint32) << shift).astype(np.uint16)
+    if sensor.compression == "none":
+        return image
+    image8 = np.rint(image / 257.0).astype(np.uint8)
+    bgr = image8[..., ::-1] if image8.ndim == 3 else image8
+    buf = cv2.imencode(".jpg", np.ascontiguousarray(bgr), [cv2.IMWRITE_JPEG_QUALITY, sensor.jpeg_quality])[1]
+    decoded = cv2.imdecode(buf, cv2.IMREAD_COLOR if image8.ndim == 3 else cv2.IMREAD_GRAYSCALE)
+    return (decoded[..., ::-1] if image8.ndim == 3 else decoded).astype(np.uint16) * 257
+
+
+@pytest.mark.parametrize(
+    "fields",
+    [
+        {},  # the realistic look's camera: film curve, metered, RGGB edge-aware, JPEG 90
+        {"compression": "none"},
+        {"compression": "none", "bayer": "none"},
+        {"compression": "none", "bayer": "none", "colour": "mono", "response": "gamma", "gamma": 1.7},
+        {"compression": "none", "colour": "mono"},  # the luminance of the demosaiced image: no table
+        {"compression": "none", "bayer": "GBRG", "demosaic": "bilinear", "response": "srgb", "bit_depth": 10},
+        {"compression": "none", "bit_depth": 16, "exposure": "fixed", "exposure_ev": 1.0, "vignetting": 0.4},
+        {"bayer": "GRBG", "bit_depth": 8, "response": "linear"},
+    ],
+)
+def test_the_colour_camera_is_its_formula_bit_for_bit(fields):
+    # Odd sizes: the mosaic's last row and column hold only half of the 2 x 2 block.
+    camera = Camera.from_fov(63, 47, 60.0)
+    rad = np.random.default_rng(5).uniform(0.0, 2.0, (47, 63, 3)) * np.linspace(0.05, 1.0, 63)[:, None]
+    s = SensorSpec(**fields)
+    got = expose(rad, camera, s, 9, 4, "cam2")
+    assert got.dtype == np.uint16 and np.array_equal(got, _colour_camera_by_formula(rad, camera, s, 9, 4, "cam2"))
+    assert np.array_equal(expose(rad.astype(np.float32), camera, s, 9, 4, "cam2"),
+                          _colour_camera_by_formula(rad.astype(np.float32), camera, s, 9, 4, "cam2"))  # fmt: skip

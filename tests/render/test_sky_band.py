@@ -74,3 +74,24 @@ def test_column_directions_follow_the_environment_map_layout():
     d = sky_band.column_directions(4)
     h = math.sqrt(0.5)
     np.testing.assert_allclose(d, [[-h, h], [h, h], [h, -h], [-h, -h]], atol=1e-12)
+
+
+def test_horizontal_irradiance_of_a_uniform_sky_is_pi_times_its_radiance():
+    # A uniform upper hemisphere of radiance L gives E = pi L; the lower half adds nothing (the sum
+    # over rows is the midpoint rule: 1e-4 high at 64 rows).
+    full = np.concatenate([np.full((64, 256, 3), 2.0), np.full((64, 256, 3), 50.0)])
+    assert np.allclose(sky_band.horizontal_irradiance(full), 2.0 * math.pi, rtol=3e-4)
+    upper = np.full((64, 256, 3), 2.0)
+    assert np.allclose(sky_band.horizontal_irradiance(upper, 90.0, 0.0), 2.0 * math.pi, rtol=3e-4)
+
+
+def test_horizontal_irradiance_of_a_sun_is_its_flux_times_the_sine_of_its_elevation():
+    # One texel holding a sun of flux F (W m^-2 normal to it), at the texel's centre elevation e:
+    # its radiance is F / (the texel's solid angle), and E = F sin(e).
+    h, w = 360, 720
+    i, j = 100, 37  # row 100 of 360 from the zenith: centre at 90 - 100.5 / 2 = 39.75 deg
+    e = math.radians(90.0 - (i + 0.5) * 180.0 / h)
+    solid = math.radians(180.0 / h) * (2.0 * math.pi / w) * math.cos(e)
+    sky = np.zeros((h, w, 3))
+    sky[i, j] = (1000.0 / solid, 500.0 / solid, 0.0)
+    assert np.allclose(sky_band.horizontal_irradiance(sky), np.array([1000.0, 500.0, 0.0]) * math.sin(e))
