@@ -137,23 +137,26 @@ def _camera(
         full, codes = levels << shift, 65536  # a demosaiced value may be any uint16
     else:
         code, full, codes = raw, levels, levels + 1
+    eight_bit = sensor.compression != "none"  # the encoders take the 8-bit view of the stored value
     if sensor.colour == "mono" and code.ndim == 3:  # the luminance of the colour image: not an integer code
-        coded = camera_response.tone_curve((code / float(full)) @ LUMA, sensor.response, sensor.gamma)
-        image = (np.clip(np.rint(coded * levels), 0, levels).astype(np.uint32) << shift).astype(np.uint16)
+        image = _stored(camera_response.tone_curve((code / float(full)) @ LUMA, sensor.response, sensor.gamma),
+                        sensor.bit_depth, eight_bit)  # fmt: skip
     else:  # an integer code: its stored value from a table, bit for bit the formula's
-        image = None
-    if sensor.compression == "none":
-        if image is None:
-            image = _stored_table(sensor.response, sensor.gamma, sensor.bit_depth, full, codes)[code]
+        image = _stored_table(sensor.response, sensor.gamma, sensor.bit_depth, full, codes, eight_bit)[code]
+    if not eight_bit:
         return image, ev
     quality = sensor.jpeg_quality if sensor.compression == "jpeg" else sensor.h264_crf
-    if image is None:
-        image8 = _stored_table(sensor.response, sensor.gamma, sensor.bit_depth, full, codes, True)[code]
-    else:
-        image8 = np.rint(image / 257.0).astype(np.uint8)
-    decoded = compression.compress(image8, sensor.compression, quality).astype(np.uint16)
+    decoded = compression.compress(image, sensor.compression, quality).astype(np.uint16)
     decoded *= 257
     return decoded, ev
+
+
+def _stored(coded: np.ndarray, bit_depth: int, eight_bit: bool) -> np.ndarray:
+    """The stored value of code values ``coded`` (share of full scale): quantized to ``bit_depth``
+    bits, MSB-aligned in 16 (uint16), or that value's 8-bit view for the encoder (uint8)."""
+    levels = 2**bit_depth - 1
+    image = (np.clip(np.rint(coded * levels), 0, levels).astype(np.uint32) << (16 - bit_depth)).astype(np.uint16)
+    return np.rint(image / 257.0).astype(np.uint8) if eight_bit else image
 
 
 def _adc(signal: np.ndarray, sensor: SensorSpec, gen: np.random.Generator) -> np.ndarray:
@@ -178,13 +181,8 @@ def _adc(signal: np.ndarray, sensor: SensorSpec, gen: np.random.Generator) -> np
 def _stored_table(
     response: str, gamma: float, bit_depth: int, full_scale: int, codes: int, eight_bit: bool = False
 ) -> np.ndarray:
-    """The stored value of every integer code ``0 .. codes - 1``: the tone curve of ``code /
-    full_scale``, quantized to ``bit_depth`` bits, MSB-aligned in 16 (uint16), or that value's 8-bit
-    image for the encoder (uint8); read-only, kept per curve."""
-    levels = 2**bit_depth - 1
-    coded = camera_response.tone_table(response, gamma, codes, full_scale)
-    table = (np.clip(np.rint(coded * levels), 0, levels).astype(np.uint32) << (16 - bit_depth)).astype(np.uint16)
-    if eight_bit:
-        table = np.rint(table / 257.0).astype(np.uint8)
+    """:func:`_stored` of the tone curve of every integer code ``0 .. codes - 1`` over ``full_scale``;
+    read-only, kept per curve."""
+    table = _stored(camera_response.tone_table(response, gamma, codes, full_scale), bit_depth, eight_bit)
     table.flags.writeable = False
     return table

@@ -294,8 +294,9 @@ class MitsubaScene:
         nothing), float32, top row first; in the camera's own pixels when :meth:`in_camera`."""
         mi = self.mi
         image, labels = self._sensor_pair(over)
+        own_pixels = self.in_camera(over)
         for sensor in (image, labels):
-            if self.in_camera(over):
+            if own_pixels:
                 sensor.set_to_world(self._to_world)
                 continue
             p = mi.traverse(sensor)
@@ -305,6 +306,6 @@ class MitsubaScene:
         rgb = np.array(mi.render(self.scene, sensor=image, integrator=self.haze, seed=seed,
                                  spp=self.quality.samples), dtype=np.float32)[..., :3]  # fmt: skip
         depth = np.array(mi.render(self.scene, sensor=labels, integrator=self.labels, seed=0, spp=1), np.float32)
-        if self.in_camera(over):
+        if own_pixels:
             rgb = resample_blur(rgb)
         return rgb, depth[..., 0]
