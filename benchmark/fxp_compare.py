@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -74,19 +75,27 @@ def frame_image(seq: Sequence, row, analytic: bool) -> np.ndarray | None:
     return read_image(seq, row.image) if isinstance(row.image, str) else None
 
 
-def compare_sequence(root: Path, formats: str = "generous", params: dict | None = None) -> Agreement:
-    """Agreement over every frame and camera of a sequence (analytic images where it has none)."""
+def compare_sequence(root: Path, formats: str = "generous", params: dict | None = None,
+                     fixed_params: dict | None = None) -> Agreement:  # fmt: skip
+    """Agreement over every frame and camera of a sequence (analytic images where it has none):
+    the search with ``params`` against the datapath with ``formats`` and the same ``params``, plus
+    ``fixed_params`` of its own (``model``, say). Each image is read once for both detectors, which
+    step through the frames side by side, so a long full-size sequence is never held in memory."""
     seq = read_sequence(root)
     params = params or {}
     float_det = make_detector("gradient-sampling", params)
-    fxp_det = make_detector("gradient-sampling-fxp", {**params, "formats": formats})
+    fxp_det = make_detector("gradient-sampling-fxp", {**params, **(fixed_params or {}), "formats": formats})
     rows = list(seq.frames.reset_index(drop=True).itertuples())
-    images = [frame_image(seq, row, not isinstance(row.image, str)) for row in rows]
     cals = {c: seq.calibration(c) for c in seq.camera_names}
     out = Agreement()
 
+    @lru_cache(maxsize=2)
+    def image_at(index: int) -> np.ndarray | None:
+        row = rows[index]
+        return frame_image(seq, row, not isinstance(row.image, str))
+
     def image(row):
-        return images[row.Index]
+        return image_at(row.Index)
 
     pairs = zip(detect_frames(float_det, rows, image, cals), detect_frames(fxp_det, rows, image, cals), strict=True)
     for (_, a), (_, b) in pairs:

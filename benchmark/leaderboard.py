@@ -29,6 +29,7 @@ from horizon_bench.benchmark.reliability import (
     reliability_table,
 )
 from horizon_bench.benchmark.report_html import PublicSection, SequenceSection, SweepSection, TablePart, render_page
+from horizon_bench.benchmark.search_gain import GAIN_CAPTION, SEGMENTS_NOTE, gain_markdown
 from horizon_bench.benchmark.suite import Suite, load_suite, sequence_dir
 from horizon_bench.benchmark.sweeps.common import SweepFileError
 from horizon_bench.benchmark.sweeps.files import display_grid
@@ -500,6 +501,11 @@ def write_leaderboard(suite: Suite, suite_path: Path, suite_sha: str, data: Path
         md += [f"![errors](figures/{entry.key}-errors.png)", "",
                f"![frame {mid}](figures/{entry.key}-frame.png) frame {mid}, {cam}: true (blue), AHRS (red),"
                f" {shown_det} (cyan)", ""]  # fmt: skip
+        detectors = {d.label: (d.detector, dict(d.params)) for d in suite.detectors}
+        gain_md, gain_png, segments, fixed = gain_markdown(seq, entry.key, scores, detectors)
+        md += gain_md
+        if gain_png is not None:
+            files[f"figures/{entry.key}-search-gain.png"] = gain_png
         sections.append(SequenceSection(
             key=entry.key, about=f"Preset `{preset}`, seed {seed}, AHRS tier `{sub.ahrs.iloc[0]}`.", check=check,
             table=sub, errors_png=dist_png, frame_png=frame_png.tobytes(),
@@ -507,7 +513,8 @@ def write_leaderboard(suite: Suite, suite_path: Path, suite_sha: str, data: Path
             " where the true horizon is visible and the detector gave a line; the legend gives each mean.",
             frame_caption=f"Frame {mid}, camera `{cam}`: the true horizon (blue), the AHRS prior's (red) and"
             f" `{shown_det}`'s (cyan).",
-            appearance=looks_md, appearance_note=APPEARANCE_NOTE,
+            appearance=looks_md, appearance_note=APPEARANCE_NOTE, gain_png=gain_png, gain_caption=GAIN_CAPTION,
+            segments=segments, segments_note=SEGMENTS_NOTE, fixed_point=fixed,
         ))  # fmt: skip
     files["appearance.csv"] = pd.DataFrame(looks_rows).to_csv(index=False, float_format="%.6g").encode("utf-8")
     public = public_sections(table, pooled_reliability(suite, data))

@@ -33,6 +33,11 @@ class SequenceSection:
     frame_caption: str  # Markdown
     appearance: str | None = None  # Markdown table: the pictures' appearance medians, if it has pictures
     appearance_note: str = ""  # Markdown: what that table is
+    gain_png: bytes | None = None  # the prior's and the search's errors (benchmark.search_gain)
+    gain_caption: str = ""  # Markdown
+    segments: str | None = None  # Markdown table: errors per flight segment
+    segments_note: str = ""  # Markdown
+    fixed_point: str | None = None  # Markdown: the fixed-point datapath's agreement with the float search
 
 
 @dataclass(frozen=True)
@@ -267,6 +272,9 @@ def render_page(
             + table_html(headers, rows)
             + _figure(s.errors_png, f"{s.key}: error distributions", s.errors_caption)
             + _figure(s.frame_png, f"{s.key}: a frame with its horizons", s.frame_caption)
+            + (_figure(s.gain_png, f"{s.key}: before and after the search", s.gain_caption) if s.gain_png else "")
+            + (f"<p>{inline(s.segments_note)}</p>" + markdown_table_html(s.segments, "detector") if s.segments else "")
+            + (f"<p>{inline(s.fixed_point)}</p>" if s.fixed_point else "")
             + "</section>"
         )
     if public is not None:

@@ -101,6 +101,18 @@ def sun_direction(elevation_deg: float, azimuth_deg: float) -> np.ndarray:
     return np.array([math.cos(el) * math.sin(az), math.cos(el) * math.cos(az), math.sin(el)])
 
 
+def texel_grid(
+    height: int, width: int, top_deg: float = 90.0, bottom_deg: float = -90.0
+) -> tuple[np.ndarray, float, np.ndarray]:
+    """An equirectangular map's rows (its top row at elevation ``top_deg``, its bottom row at
+    ``bottom_deg``, row edges evenly spaced; a full map is top row first, unlike the band): each
+    row centre's elevation (H,) in radians, the row height in radians, and each row's texel solid
+    angle ``cos(elevation) d_elevation d_azimuth`` (H,) in steradians."""
+    step = math.radians(top_deg - bottom_deg) / height
+    el = math.radians(top_deg) - (np.arange(height) + 0.5) * step
+    return el, step, np.cos(el) * step * (2.0 * math.pi / width)
+
+
 def horizontal_irradiance(radiance: np.ndarray, top_deg: float = 90.0, bottom_deg: float = -90.0) -> np.ndarray:
     """The irradiance (3,) on an upward-facing horizontal surface from an equirectangular map of
     radiance (H, W, 3), its top row at elevation ``top_deg`` and its bottom row at ``bottom_deg``
@@ -109,7 +121,8 @@ def horizontal_irradiance(radiance: np.ndarray, top_deg: float = 90.0, bottom_de
     keeps its energy wherever the sun's disc falls in it (the renderers' bakes average samples)."""
     rgb = np.asarray(radiance, np.float64)
     h, w = rgb.shape[:2]
-    step = math.radians(top_deg - bottom_deg) / h
-    el = math.radians(top_deg) - (np.arange(h) + 0.5) * step
+    el, step, _ = texel_grid(h, w, top_deg, bottom_deg)
+    # sin(elevation) times the texel's solid angle, in the order of operations the published
+    # cloud renders were made with (a reordering moves the last bits).
     weight = np.where(el > 0.0, np.sin(el) * np.cos(el), 0.0) * step * (2.0 * math.pi / w)
     return np.einsum("h,hwc->c", weight, rgb)

@@ -88,6 +88,21 @@ def _schedule(spec: FlightSpec, t_end: float) -> list[tuple[float, SegmentSpec]]
     return out
 
 
+def segment_at(spec: FlightSpec, t_s: np.ndarray) -> np.ndarray:
+    """The kind of the flight plan's segment (``straight``, ``turn``, ``s-turn``, ``climb``) flown
+    at each time ``t_s`` (s from the first frame; the plan repeats when it is shorter than the
+    flight; before t = 0 the aircraft flies straight, as ``commanded_profile`` has it). A segment's
+    first ``spec.transition_s`` blend in from the one before it."""
+    t = np.asarray(t_s, float)
+    if not spec.segments:
+        return np.full(t.shape, "straight", dtype=object)
+    plan = _schedule(spec, float(np.max(t, initial=0.0)) + 1e-9)
+    starts = np.array([t0 for t0, _ in plan])
+    kinds = np.array([seg.kind for _, seg in plan], dtype=object)
+    at = kinds[np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(plan) - 1)]
+    return np.where(t < 0.0, "straight", at).astype(object)
+
+
 def commanded_profile(spec: FlightSpec, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Bank (rad), bank rate (rad/s), climb rate (m/s), climb acceleration (m/s^2) at times ``t``.
 

@@ -10,8 +10,14 @@ from pathlib import Path
 import typer
 from horizon_bench.benchmark.cli import bench_hardware
 from horizon_bench.benchmark.cli.bench_detect import print_detect_speed
-from horizon_bench.benchmark.cli.bench_render import print_render_speed
-from horizon_bench.benchmark.cli.options import json_option, look_list, out_file_option, renderer_names, sample_counts
+from horizon_bench.benchmark.cli.bench_render import print_render_quality, print_render_speed
+from horizon_bench.benchmark.cli.options import (
+    json_option,
+    look_list,
+    out_file_option,
+    renderer_names,
+)
+from horizon_bench.benchmark.cli.samples import sample_counts, samples_per_renderer
 from horizon_bench.core.jsontext import json_text
 from horizon_bench.render.base import REGISTRY
 from horizon_bench.scenes.spec import LOOKS
@@ -48,9 +54,17 @@ def bench_render(
     presets: list[str] = typer.Option([], "--preset", help="Presets to time (repeatable; default: all)."),
     resolution: str = typer.Option("1280x960", "--resolution", help="WxH of every camera."),
     frames: int = typer.Option(2, "--frames", min=1, help="Frames timed per preset (after a warm-up frame)."),
-    samples: int = typer.Option(4, "--samples", min=1, help="Samples per pixel (the generate default is 4)."),
+    samples: str = typer.Option(
+        "4",
+        "--samples",
+        help="Samples per pixel: one count (the generate default is 4), or one per renderer, "
+        "like blender=4,mitsuba=2 to compare them at equal noise (bench quality measures it).",
+    ),
     renderers: str = typer.Option(
         "blender", "--renderer", help=f"Comma-separated renderers ({RENDERERS}) timed side by side."
+    ),
+    workers: int = typer.Option(
+        1, "--workers", min=1, max=64, help="Render processes (a local Dask cluster when more than 1, as generate's)."
     ),
     looks: str = typer.Option(
         "", "--look", help=f"Comma-separated looks ({', '.join(LOOKS)}) timed side by side, the first the baseline."
@@ -63,13 +77,16 @@ def bench_render(
     renderer; the first frame (scene build, first-render start-up) is reported separately from
     the rest, and Mitsuba's one-off sky bake (cached per sequence) apart from both. With
     ``--look clean,realistic`` each preset is timed in each look in this one run, with the ratio
-    of its seconds per frame to the first look's.
+    of its seconds per frame to the first look's. With ``--workers N`` the frames are split over
+    N processes that share the cores, and seconds per frame are the run's throughput after every
+    process's warm-up frame.
     """
     from horizon_bench.benchmark.perf.render import render_speed
 
     names = renderer_names(renderers)
     look_names = look_list(looks)
-    result = render_speed(presets, resolution, frames, samples, names, look_names)
+    counts = samples_per_renderer(samples, names)
+    result = render_speed(presets, resolution, frames, counts, names, look_names, workers)
     if as_json:
         typer.echo(json_text(result))
         return
@@ -100,12 +117,7 @@ def bench_quality(
     if as_json:
         typer.echo(json_text(result))
         return
-    for r, f in result["renderers"].items():
-        for n, s, e, g in zip(counts, f["seconds"], f["rms_vs_reference"], f["ground_rms_vs_reference"], strict=True):
-            Console().print(f"{r:8s} {n:>4} spp {s:6.1f} s (with start-up)  rms {e:.4f}, ground {g:.4f}")
-        if "sky_bake_s" in f:
-            Console().print(f"{r:8s} sky bake (once per sequence, not in the times above) {f['sky_bake_s']:.1f} s")
-    Console().print(f"figure written to {out}")
+    print_render_quality(result, counts, out)
 
 
 @app.command("score")

@@ -1,4 +1,5 @@
-"""The tables ``horizon-bench bench render`` prints (the benchmark is ``benchmark.perf.render``)."""
+"""What ``horizon-bench bench render`` and ``bench quality`` print (the benchmarks are
+``benchmark.perf.render`` and ``benchmark.perf.quality``)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,10 @@ from rich.table import Table
 
 
 def _title(result: dict, label: str) -> str:
-    return f"render {result['resolution']}, {result['samples']} spp, {label} on {result['machine']['cpu']}"
+    spp = ", ".join(f"{r} {n} spp" for r, n in result["samples"].items())
+    workers = result.get("workers", 1)
+    on = f"{workers} worker processes" if workers > 1 else "one process"
+    return f"render {result['resolution']}, {spp}, {on}, {label} on {result['machine']['cpu']}"
 
 
 def print_render_speed(result: dict, names: list[str], looks: list[str]) -> None:
@@ -45,3 +49,13 @@ def _print_looks(result: dict, names: list[str], looks: list[str]) -> None:
             per = [rows[look][name]["s_per_frame"] for look in looks]
             t.add_row(name, *(f"{v:.2f}" for v in per), *(f"x{v / per[0]:.2f}" for v in per[1:]))
         Console().print(t)
+
+
+def print_render_quality(result: dict, counts: list[int], out: str) -> None:
+    """Seconds and noise per sample count and renderer, and where the figure went."""
+    for r, f in result["renderers"].items():
+        for n, s, e, g in zip(counts, f["seconds"], f["rms_vs_reference"], f["ground_rms_vs_reference"], strict=True):
+            Console().print(f"{r:8s} {n:>4} spp {s:6.1f} s (with start-up)  rms {e:.4f}, ground {g:.4f}")
+        if "sky_bake_s" in f:
+            Console().print(f"{r:8s} sky bake (once per sequence, not in the times above) {f['sky_bake_s']:.1f} s")
+    Console().print(f"figure written to {out}")

@@ -19,7 +19,6 @@ from horizon_bench.core.locking import Wait, check_wait
 from horizon_bench.core.tasks import SCHEDULER_ENV
 from horizon_bench.detector.base import available
 from horizon_bench.render.base import REGISTRY, renderer_class
-from horizon_bench.render.settings import MAX_SAMPLES
 from horizon_bench.scenes.spec import AHRS_TIERS, LOOKS
 
 # The choices of --renderer and --ahrs, from where each is defined.
@@ -132,14 +131,3 @@ def look_list(text: str) -> list[str]:
     if len(set(names)) != len(names) or any(n not in LOOKS for n in names):
         raise InvalidParameterError("--look", text, f"comma-separated look names, each once: {','.join(LOOKS)}")
     return names
-
-
-def sample_counts(text: str) -> list[int]:
-    """``--samples``'s comma-separated counts: distinct whole numbers from 1 to ``MAX_SAMPLES``."""
-    parts = [x.strip() for x in text.split(",")]
-    counts = [int(x) for x in parts if x.isascii() and x.isdigit()]
-    if len(counts) != len(parts) or len(set(counts)) != len(counts) or not all(1 <= n <= MAX_SAMPLES for n in counts):
-        raise InvalidParameterError(
-            "--samples", text, f"distinct comma-separated whole numbers from 1 to {MAX_SAMPLES}, like 1,4,16,64"
-        )
-    return counts

@@ -22,8 +22,10 @@ MIN_LLVM = 16
 # flight, trees and clouds. 6: the sea's resolved waves and whitecaps (render/wave_texture.py),
 # the camera's exposure in steps of render.exposure.EV_STEP. 7: the clouds' bases shine with the
 # light diffused through them (render/clouds.py underside_radiance); a camera traced in its own
-# pixels gets the warp's average blur (render/mitsuba/scene.py resample_blur).
-SCENE_REVISION = "7"
+# pixels gets the warp's average blur (render/mitsuba/scene.py resample_blur). 8: in a clear sky
+# the sun is a light of its own (render/sun_disc.py, render/mitsuba/sun_sky_path.py), direct light
+# only by default, and counts that are not a power of 4 take multijitter samples.
+SCENE_REVISION = "8"
 FAST_VARIANT, FALLBACK_VARIANT = "llvm_ad_rgb", "scalar_rgb"
 INSTALL_HINT = (
     "the Mitsuba renderer needs the mitsuba module (Mitsuba 3.9): install it with"

@@ -19,13 +19,15 @@ import drjit as dr  # noqa: E402  (after mitsuba, whose variant the caller has s
 
 
 class HazeIntegrator(mi.SamplingIntegrator):
-    """Mitsuba's ``path`` integrator with haze mixed into the first hit."""
+    """A path tracer (``inner``) with haze mixed into the first hit."""
 
-    def __init__(self, path_radiance: np.ndarray, visibility_m: float, max_depth: int, clouds=None) -> None:
+    def __init__(self, path_radiance: np.ndarray, visibility_m: float, inner: mi.SamplingIntegrator,
+                 clouds=None) -> None:  # fmt: skip
         super().__init__(mi.Properties())
-        # With cloud sheets (``render.mitsuba.clouds.CloudHits``): ``path`` would take every sheet
-        # as opaque to shadow rays, gaps included; ``volpath`` lets the sun through the gaps.
-        self.inner = mi.load_dict({"type": "volpath" if clouds is not None else "path", "max_depth": int(max_depth)})
+        # ``inner`` traces the light: ``render.mitsuba.sun_sky_path`` in a clear sky; with cloud
+        # sheets (``clouds``, ``render.mitsuba.clouds.CloudHits``) ``volpath``, which lets the sun
+        # through a sheet's gaps where a plain path tracer takes every sheet as opaque.
+        self.inner = inner
         self.clouds = clouds
         # Columns at the centres of sky_band's azimuth layout: a texture repeating in u.
         rgb = np.ascontiguousarray(np.asarray(path_radiance, np.float32)[:, :3])
@@ -33,14 +35,16 @@ class HazeIntegrator(mi.SamplingIntegrator):
         self.inv_visibility = 1.0 / float(visibility_m)
 
     def sample(self, scene, sampler, ray, medium=None, active=True):
-        # Only the hit distance: a preliminary intersection skips the surface interaction's
-        # normals, texture coordinates and frames, which the inner integrator computes anyway.
-        if self.clouds is None:
+        if self.clouds is not None:  # the haze reaches a cloud with its opacity's probability, else what lies behind it
+            t_hit, found, _ = self.clouds.first_hit(scene, ray, sampler.next_1d(active), active)
+            L, valid, aovs = self.inner.sample(scene, sampler, ray, medium, active)
+        elif hasattr(self.inner, "trace"):  # the clear sky's tracer knows its first hit
+            L, t_hit, found = self.inner.trace(scene, sampler, ray, active)
+            valid, aovs = mi.Bool(active), []
+        else:  # Mitsuba's own path tracer (scalar_rgb): only the distance, from a preliminary intersection
             hit = scene.ray_intersect_preliminary(ray, True, active)
             t_hit, found = hit.t, hit.is_valid()
-        else:  # the haze reaches a cloud with its opacity's probability, else what lies behind it
-            t_hit, found, _ = self.clouds.first_hit(scene, ray, sampler.next_1d(active), active)
-        L, valid, aovs = self.inner.sample(scene, sampler, ray, medium, active)
+            L, valid, aovs = self.inner.sample(scene, sampler, ray, medium, active)
         # sky_band: azimuth atan2(y, x) = 2 pi (0.5 - u) in the z-up world.
         u = 0.5 - dr.atan2(ray.d.y, ray.d.x) * dr.inv_two_pi
         p = self.path.eval(mi.Point1f(u))

@@ -34,7 +34,8 @@ from horizon_bench.render.mitsuba import choose_variant, require_mitsuba
 from horizon_bench.render.mitsuba.clouds import CloudHits, cloud_labels, cloud_shapes
 from horizon_bench.render.mitsuba.land import land_texture
 from horizon_bench.render.mitsuba.sea import foam_weight
-from horizon_bench.render.sky_band import horizontal_irradiance
+from horizon_bench.render.sky_band import horizontal_irradiance, sun_direction
+from horizon_bench.render.sun_disc import split_sun
 from horizon_bench.render.vegetation import cached_trees, curvature_matrix, merged_mesh
 from horizon_bench.render.warp import Overscan
 from horizon_bench.render.water import FOAM_ALBEDO, WATER_COLOR, WATER_IOR, water_roughness
@@ -53,12 +54,17 @@ NEAR_CLIP, FAR_CLIP = 0.05, 1e9
 
 def pixel_sampler(samples: int) -> dict:
     """The image pass's sampler for ``samples`` per pixel: Mitsuba's low-discrepancy ``ldsampler``
-    where it keeps the count (powers of 4 from 4: it rounds others up), else independent samples.
-    At 4 per pixel it leaves 1.5 times less noise on the ground than independent ones, at 16 2.5
-    times, for the same time (README, "Renderers")."""
+    where it keeps the count (powers of 4 from 4: it rounds others up), else ``multijitter``
+    (stratified on a grid of ``floor(sqrt(n))`` columns, where the count fills that grid: it
+    rounds others up), else independent samples. At 4 per pixel the ldsampler leaves 1.5 times
+    less noise on the ground than independent samples, at 16 2.5 times, for the same time; at 2,
+    multijitter 1.15 times less (README, "Renderers")."""
     n = int(samples)
     if n >= 4 and n & (n - 1) == 0 and (n.bit_length() - 1) % 2 == 0:
         return {"type": "ldsampler", "sample_count": n}
+    columns = math.isqrt(n)
+    if n == columns * -(-n // columns):
+        return {"type": "multijitter", "sample_count": n}
     return {"type": "independent", "sample_count": n}
 
 
@@ -78,13 +84,22 @@ def resample_blur(rgb: np.ndarray) -> np.ndarray:
                            borderType=cv2.BORDER_REPLICATE)  # fmt: skip
 
 
+def _envmap(mi, radiance: np.ndarray) -> dict:
+    """An environment emitter of a baked map (H, W, 3) in ``render.sky_band``'s layout."""
+    return {"type": "envmap", "bitmap": mi.Bitmap(np.ascontiguousarray(radiance, np.float32)),
+            "to_world": mi.ScalarTransform4f(ENVMAP_TO_WORLD)}  # fmt: skip
+
+
 @dataclass(frozen=True)
 class Quality:
-    """Render quality: samples per pixel and light bounces (``denoise`` is Blender's alone)."""
+    """Render quality: samples per pixel and light bounces (``denoise`` is Blender's alone).
+
+    One bounce is the sun's and the sky's direct light: on paper-plains at 64 samples two more
+    bounces brightened the ground by 0.05 % and cost 15 % of the render (README, "Renderers")."""
 
     samples: int = 4
     denoise: bool = False
-    max_bounces: int = 3
+    max_bounces: int = 1
 
 
 class MitsubaScene:
@@ -96,6 +111,7 @@ class MitsubaScene:
         self.variant = choose_variant()
         import drjit as dr
         from horizon_bench.render.mitsuba.haze import HazeIntegrator
+        from horizon_bench.render.mitsuba.sun_sky_path import SunSkyPath
 
         if threads:
             dr.set_thread_count(threads)
@@ -134,17 +150,19 @@ class MitsubaScene:
             verts, faces, albedo = buildings_merged_mesh(place_buildings(spec, self._land_tiles()))
             self.farmsteads = len(faces) > 0
             shapes.update(self._coloured_group("farmsteads", verts, faces, albedo) if self.farmsteads else {})
-        env = {"type": "envmap", "bitmap": mi.Bitmap(np.ascontiguousarray(sky["radiance"][..., :3], np.float32)),
-               "to_world": mi.ScalarTransform4f(ENVMAP_TO_WORLD)}  # fmt: skip
-        clouds, deck = cloud_shapes(mi, spec, horizontal_irradiance(sky["radiance"][..., :3]))
-        self.scene = mi.load_dict({"type": "scene", "sky": env, **shapes, **clouds})
+        sky_map = sky["radiance"][..., :3]
+        clouds, deck = cloud_shapes(mi, spec, horizontal_irradiance(sky_map))
+        depth = quality.max_bounces + 1
+        if deck is None and self.variant.startswith("llvm"):  # the sun a light of its own (render.sun_disc)
+            sun = split_sun(sky_map, sun_direction(spec.sky.sun_elevation_deg, spec.sky.sun_azimuth_deg))
+            inner = SunSkyPath(depth, sun.direction, sun.irradiance, mi.load_dict(_envmap(mi, sky_map)))
+            sky_map = sun.sky
+        else:  # clouds (their gaps need volpath), or scalar_rgb, where the tracer's masks are Python bools
+            inner = mi.load_dict({"type": "volpath" if deck is not None else "path", "max_depth": depth})
+        self.scene = mi.load_dict({"type": "scene", "sky": _envmap(mi, sky_map), **shapes, **clouds})
         self.params = mi.traverse(self.scene)
-        self.haze = HazeIntegrator(
-            sky["path_radiance"],
-            1000.0 * spec.sky.haze_visibility_km,
-            quality.max_bounces + 1,
-            CloudHits(mi, deck) if deck is not None else None,
-        )
+        cloud_hits = CloudHits(mi, deck) if deck is not None else None
+        self.haze = HazeIntegrator(sky["path_radiance"], 1000.0 * spec.sky.haze_visibility_km, inner, cloud_hits)
         self.labels = cloud_labels(mi, deck, mi.load_dict({"type": "aov", "aovs": "dd.y:depth"}))
         self._sensors: dict[Overscan, tuple] = {}
         self._to_world = np.eye(4)
@@ -293,6 +311,8 @@ class MitsubaScene:
         """Render the current pose: linear RGB (H, W, 3) and depth (H, W, 0 where a ray hit
         nothing), float32, top row first; in the camera's own pixels when :meth:`in_camera`."""
         mi = self.mi
+        import drjit as dr
+
         image, labels = self._sensor_pair(over)
         own_pixels = self.in_camera(over)
         for sensor in (image, labels):
@@ -302,7 +322,9 @@ class MitsubaScene:
             p = mi.traverse(sensor)
             p["to_world"] = mi.ScalarTransform4f(self._to_world.tolist())
             p.update()
+        # An opaque seed: as a literal it would make each frame's kernel a new one to compile.
         seed = sub_seed(self.spec.seed, "mitsuba", *seed_key)
+        seed = dr.opaque(mi.UInt32, seed) if self.variant.startswith("llvm") else seed
         rgb = np.array(mi.render(self.scene, sensor=image, integrator=self.haze, seed=seed,
                                  spp=self.quality.samples), dtype=np.float32)[..., :3]  # fmt: skip
         depth = np.array(mi.render(self.scene, sensor=labels, integrator=self.labels, seed=0, spp=1), np.float32)

@@ -45,3 +45,43 @@ def test_bad_renderer_lists_are_refused(renderers):
         res = runner.invoke(app, ["bench", command, "--renderer", renderers])
         assert isinstance(res.exception, InvalidParameterError), (command, res.output)
         assert res.exception.field == "--renderer"
+
+
+@pytest.mark.parametrize("samples", ["", "0", "4,16", "blender=4", "blender=4,mitsuba=0", "blender=4,mitsuba=x",
+                                     "blender=4,blender=2", "blender=4,mitsuba=2,cycles=1", "blender=4,mitsuba",
+                                     "4,mitsuba=2", "blender=4,,mitsuba=2"])  # fmt: skip
+def test_bench_render_refuses_bad_sample_counts(samples):
+    res = runner.invoke(app, ["bench", "render", "--renderer", "blender,mitsuba", "--samples", samples])
+    assert isinstance(res.exception, InvalidParameterError), res.output
+    assert res.exception.field == "--samples" and "blender=4,mitsuba=2" in str(res.exception)
+
+
+def test_bench_render_takes_one_count_or_one_per_renderer():
+    from horizon_bench.benchmark.cli.samples import samples_per_renderer
+
+    assert samples_per_renderer("4", ["blender", "mitsuba"]) == {"blender": 4, "mitsuba": 4}
+    assert samples_per_renderer(" mitsuba=2, blender=4", ["blender", "mitsuba"]) == {"blender": 4, "mitsuba": 2}
+
+
+def test_bench_render_with_workers_times_the_frames_past_each_workers_first(monkeypatch):
+    # Two workers, 8 timed frames: chunks of 5 frames each. A start-up of 10 s and 3 s a frame per
+    # worker: the short run (one frame each) ends at 13 s, the full one at 10 + 5 x 3 = 25 s; the
+    # cluster renders 2 frames every 3 s, 1.5 s a frame.
+    import contextlib
+
+    import horizon_bench.benchmark.perf.render as perf
+    from horizon_bench.scenes.spec import first_camera, load_spec, with_overrides
+
+    runs = []
+
+    def fake(spec, renderer, info, samples, workers, client=None):
+        per_worker = -(-spec.frames // workers)
+        runs.append(spec.frames)
+        return [100.0 + 10.0 + 3.0 * per_worker] * spec.frames, 100.0, {}
+
+    monkeypatch.setattr(perf, "_render_timed", fake)
+    monkeypatch.setattr(perf, "open_client", lambda workers: contextlib.nullcontext("cluster"))
+    spec = first_camera(with_overrides(load_spec("paper-plains"), frames=10))
+    got = perf._time_one(spec, "mitsuba", {}, 8, 2, 2)
+    assert runs == [2, 2, 10]  # a warm-up, the short run, the full run
+    assert got["first_s"] == 13.0 and got["s_per_frame"] == 1.5

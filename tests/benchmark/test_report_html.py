@@ -82,7 +82,8 @@ def test_the_page_is_self_contained_and_structured(page):
     text = page.read_text()
     assert not re.search(r"""(src|href)=['"]?(https?:)?//""", text) and "<link" not in text  # nothing fetched
     assert "<pre>" not in text  # the headline is a table now, not raw Markdown
-    assert text.count("<figure>") == text.count("<figcaption>") == 3  # errors, frame, sweep
+    # errors, frame, the prior and the search before and after (benchmark.search_gain), sweep
+    assert text.count("<figure>") == text.count("<figcaption>") == 4
     assert "(cyan)" in text and "camera <code>cam0</code>" in text
     key = next(s for s in re.findall(r"<h2>([^<]+)</h2>", text) if s.startswith("paper-plains"))
     assert f"href='#{anchor(key)}'" in text and f"id='{anchor(key)}'" in text

@@ -81,3 +81,27 @@ def test_presets_fly_within_limits():
         assert 30.0 <= tr.altitude_m.min() and tr.altitude_m.max() <= 3000.0
     agg = fly(load_spec("aggressive").flight, 40.0, 0)
     assert np.degrees(np.abs(agg.body_rates_rps[:, 0])).max() > 60.0  # fast roll reversals
+
+
+def test_segment_at_names_the_plans_segment_at_each_time():
+    from horizon_bench.scenes.flight import segment_at
+    from horizon_bench.scenes.spec import load_spec
+
+    flight = load_spec("paper-plains").flight
+    # The plan's own start times, added up here: 20 s straight, 30 s turn, 15 s straight, ...
+    ends = np.cumsum([s.duration_s for s in flight.segments])
+    t = np.arange(0.0, 2.0 * ends[-1], 0.125)  # twice the plan: it repeats
+    kinds = segment_at(flight, t)
+    for time, kind in zip(t, kinds, strict=True):
+        k = int(np.searchsorted(ends, time % ends[-1], side="right"))
+        assert kind == flight.segments[k].kind, (time, kind)
+    assert set(kinds) == {"straight", "turn", "s-turn", "climb"}
+
+
+def test_before_the_first_frame_the_aircraft_flies_straight():
+    from horizon_bench.scenes.flight import segment_at
+    from horizon_bench.scenes.spec import load_spec
+
+    turn = SegmentSpec(kind="turn", duration_s=10.0, bank_deg=20.0)
+    flight = load_spec("paper-plains").flight.model_copy(update={"segments": [turn]})
+    assert list(segment_at(flight, np.array([-1.0, 0.0, 5.0]))) == ["straight", "turn", "turn"]
